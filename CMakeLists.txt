@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.18)
+project(silo VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(SILO_WERROR "Treat warnings as errors" OFF)
+option(SILO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SILO_TESTS "Build the tests" ON)
+option(SILO_BENCHMARKS "Build the micro-benchmarks" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(yaml-cpp REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+# Bitwise reproducibility whatever the thread count or vector lane: no fused multiply-add contraction.
+add_compile_options(-ffp-contract=off)
+if(SILO_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SILO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(solver)
+if(SILO_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SILO_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

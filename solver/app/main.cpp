@@ -1,0 +1,169 @@
+// build/bin/silo: the stages of the silo pipeline (docs/cli.md).
+#include <omp.h>
+
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "progress.hpp"
+#include "simulation.hpp"
+#include "stages.hpp"
+
+using namespace silo;
+
+namespace {
+
+const char* usage = R"(silo: discrete-element silo with an obstacle (linear spring-dashpot with tangential history)
+
+usage:
+  silo fill        --scene S.yaml --out STATE.h5
+  silo equilibrate --scene S.yaml --state IN.h5 --out STATE.h5
+  silo sample      --scene S.yaml --state IN.h5 --out STATE.h5 --frames-out SET.h5
+                   [--frames N] [--frame-interval K] [--snapshot-every M]
+  silo run         --scene S.yaml --state IN.h5 --steps N [--out STATE.h5]
+  silo check       --scene S.yaml
+  silo info        --state STATE.h5
+
+commands:
+  fill         place the scene's grains on a loose lattice in the closed silo and settle them until the
+               mean kinetic energy per grain is below fill.kinetic_energy_per_grain
+  equilibrate  open the outlet and run until the flow is steady (scene section equilibrate:); carves in
+               the scene's obstacle if the state was made without it (grains inside move above the fill)
+  sample       run one sample set of N frames, K steps apart; write the frames (H5MD) and the state
+  run          plain steps, no output but the state; prints ns_per_particle_step (for benchmarks)
+  check        validate a scene; print the collision time, restitution, steps per collision and the
+               effects the scene switches on
+  info         print a JSON summary of a state file
+
+options:
+  --scene FILE         scene file (YAML, docs/scene.md)
+  --state FILE         state file to continue from
+  --out FILE           state file to write (written to FILE.tmp, then renamed)
+  --frames-out FILE    sample-set file to write (H5MD)
+  --frames N           frames per sample set (overrides sample.frames)
+  --frame-interval K   steps between frames (overrides sample.frame_interval)
+  --snapshot-every M   a full snapshot every M frames, 0 = none (overrides sample.snapshot_every)
+  --steps N            steps for `run`
+  --threads N          OpenMP threads (default: OMP_NUM_THREADS or all cores); results do not depend on it
+  -h, --help           this text
+
+exit status: 0 success, 1 failure during the run, 2 bad input.
+)";
+
+struct Args {
+  std::string command;
+  std::map<std::string, std::string> opt;
+};
+
+Args parse(int argc, char** argv) {
+  static const std::map<std::string, std::vector<std::string>> allowed = {
+      {"fill", {"scene", "out", "threads"}},
+      {"equilibrate", {"scene", "state", "out", "threads"}},
+      {"sample", {"scene", "state", "out", "frames-out", "frames", "frame-interval", "snapshot-every", "threads"}},
+      {"run", {"scene", "state", "out", "steps", "threads"}},
+      {"check", {"scene"}},
+      {"info", {"state", "threads"}},
+  };
+  Args a;
+  if (argc < 2) throw InputError("no command given (silo --help lists them)");
+  a.command = argv[1];
+  auto it = allowed.find(a.command);
+  if (it == allowed.end()) throw InputError("unknown command '" + a.command + "' (silo --help lists them)");
+  for (int i = 2; i < argc; ++i) {
+    std::string k = argv[i];
+    if (k == "-h" || k == "--help") {
+      a.opt["help"] = "1";
+      continue;
+    }
+    if (k.rfind("--", 0) != 0) throw InputError("unexpected argument '" + k + "'");
+    k = k.substr(2);
+    if (std::find(it->second.begin(), it->second.end(), k) == it->second.end())
+      throw InputError("silo " + a.command + ": unknown option --" + k);
+    if (i + 1 >= argc) throw InputError("option --" + k + " needs a value");
+    a.opt[k] = argv[++i];
+  }
+  return a;
+}
+
+const std::string& need(const Args& a, const std::string& k) {
+  auto it = a.opt.find(k);
+  if (it == a.opt.end()) throw InputError("silo " + a.command + ": missing option --" + k);
+  return it->second;
+}
+
+long number(const Args& a, const std::string& k, long min_value) {
+  const std::string& v = need(a, k);
+  char* end = nullptr;
+  long x = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || x < min_value)
+    throw InputError("option --" + k + ": expected an integer >= " + std::to_string(min_value) + ", got '" + v + "'");
+  return x;
+}
+
+void print_check(const Scene& s) {
+  const double m = grain_mass(1.0, s.grains.density);
+  const double tc = s.stiffest_collision_time();
+  std::printf("scene %s (%s)\n", s.name.c_str(), s.source.c_str());
+  std::printf("  mean grain d = 1: t_c = %.6g, e_n = %.6g (pair, m_e = m/2); t_c = %.6g, e_n = %.6g (wall, m_e = m)\n",
+              collision_time(s.contact.k_n, s.contact.gamma_n, 0.5 * m), restitution(s.contact.k_n, s.contact.gamma_n, 0.5 * m),
+              collision_time(s.contact.k_n, s.contact.gamma_n, m), restitution(s.contact.k_n, s.contact.gamma_n, m));
+  std::printf("  stiffest contact (two grains of d = %g): t_c = %.6g, %.1f steps of dt = %g (minimum %g)\n",
+              s.grains.diameter_min, tc, tc / s.integration.dt, s.integration.dt, s.integration.min_steps_per_collision);
+  Simulation sim(s);
+  std::printf("  effects: %s\n", sim.effects().describe().c_str());
+  if (s.obstacle)
+    std::printf("  obstacle: %zu bumps of d = %g, centre at y = %g\n", sim.obstacle_grains().size(),
+                s.obstacle->bump_diameter, s.obstacle->centre_y());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help"))) {
+    std::fputs(usage, stdout);
+    return 0;
+  }
+  try {
+    Args a = parse(argc, argv);
+    if (a.opt.count("help")) {
+      std::fputs(usage, stdout);
+      return 0;
+    }
+    if (a.opt.count("threads")) omp_set_num_threads((int)number(a, "threads", 1));
+    if (a.command == "info") {
+      std::printf("%s\n", state_info_json(need(a, "state")).c_str());
+      return 0;
+    }
+    Scene scene = Scene::from_file(need(a, "scene"));
+    if (a.command == "check") {
+      scene.check_time_step();
+      print_check(scene);
+    } else if (a.command == "fill") {
+      run_fill(scene, need(a, "out"));
+    } else if (a.command == "equilibrate") {
+      run_equilibrate(scene, need(a, "state"), need(a, "out"));
+    } else if (a.command == "sample") {
+      if (a.opt.count("frames")) scene.sample.frames = number(a, "frames", 1);
+      if (a.opt.count("frame-interval")) scene.sample.frame_interval = number(a, "frame-interval", 1);
+      if (a.opt.count("snapshot-every")) scene.sample.snapshot_every = number(a, "snapshot-every", 0);
+      run_sample(scene, need(a, "state"), need(a, "out"), need(a, "frames-out"));
+    } else if (a.command == "run") {
+      const long steps = number(a, "steps", 1);
+      const double secs = run_steps(scene, need(a, "state"), a.opt.count("out") ? a.opt.at("out") : "", steps);
+      std::printf("seconds=%.6f steps=%ld grains=%ld threads=%d ns_per_particle_step=%.3f\n", secs, steps,
+                  scene.grains.count, omp_get_max_threads(), 1e9 * secs / (double(steps) * scene.grains.count));
+    }
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "silo: error: %s\n", e.what());
+    return 2;
+  } catch (const RunError& e) {
+    std::fprintf(stderr, "silo: run failed: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "silo: run failed: %s\n", e.what());
+    return 1;
+  }
+}

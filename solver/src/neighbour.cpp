@@ -1,0 +1,179 @@
+#include "neighbour.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "scene.hpp"
+
+namespace silo {
+
+namespace {
+long threshold_ = 2000;
+}
+long parallel_threshold() { return threshold_; }
+void set_parallel_threshold(long grains) { threshold_ = grains; }
+
+CellGrid::CellGrid(double x_min, double x_max, double y_min, double y_max, double cutoff) {
+  x0 = x_min;
+  y0 = y_min;
+  Ly = y_max - y_min;
+  nx = std::max(1, (int)std::floor((x_max - x_min) / cutoff));
+  ny = (int)std::floor(Ly / cutoff);
+  if (ny < 3)
+    throw InputError("recirculation: the periodic box (height " + std::to_string(Ly) +
+                     ") must be at least three neighbour cells (" + std::to_string(cutoff) + ") tall");
+  cx = (x_max - x_min) / nx;
+  cy = Ly / ny;
+}
+
+int CellGrid::cell_x(double x) const {
+  double f = (x - x0) / cx;
+  if (!(f >= 0)) return 0;  // also catches NaN
+  return f >= nx ? nx - 1 : (int)f;
+}
+
+int CellGrid::cell_y(double y) const {
+  double f = (y - y0) / cy;
+  if (!(f >= 0)) return 0;
+  return f >= ny ? ny - 1 : (int)f;
+}
+
+void NeighbourList::sort_order(const CellGrid& grid, const Grains& g, const std::vector<uint32_t>& index_of_id,
+                               std::vector<uint32_t>& order) {
+  const size_t n = g.size();
+  count_.assign(grid.count() + 1, 0);
+  for (size_t k = 0; k < n; ++k) ++count_[grid.cell(g.pos.x[k], g.pos.y[k]) + 1];
+  for (int c = 0; c < grid.count(); ++c) count_[c + 1] += count_[c];
+  order.resize(n);
+  // Walking the grains in id order makes the layout a function of the positions alone.
+  for (size_t id = 0; id < n; ++id) {
+    uint32_t k = index_of_id[id];
+    order[count_[grid.cell(g.pos.x[k], g.pos.y[k])]++] = k;
+  }
+}
+
+namespace {
+
+// Calls f(m) for every grain m in the 3x3 cells around (x, y).
+template <class F>
+inline void for_each_nearby(const CellGrid& grid, const std::vector<uint32_t>& cell_start,
+                            const std::vector<uint32_t>& in_cell, double x, double y, F&& f) {
+  const int cx = grid.cell_x(x), cy = grid.cell_y(y);
+  for (int dy = -1; dy <= 1; ++dy) {
+    const int yy = (cy + dy + grid.ny) % grid.ny;
+    for (int xx = std::max(0, cx - 1); xx <= std::min(grid.nx - 1, cx + 1); ++xx) {
+      const int c = yy * grid.nx + xx;
+      for (uint32_t e = cell_start[c]; e < cell_start[c + 1]; ++e) f(in_cell[e]);
+    }
+  }
+}
+
+inline bool within(const CellGrid& grid, double dx, double dy, double dz, double reach) {
+  dy = grid.wrap_dy(dy);
+  return dx * dx + dy * dy + dz * dz < reach * reach;
+}
+
+}  // namespace
+
+void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
+  const long n = (long)g.size(), threshold = parallel_threshold();
+  // Grains are sorted by cell, so a cell's grains are a contiguous run.
+  cell_start_.assign(grid.count() + 1, 0);
+  for (long k = 0; k < n; ++k) ++cell_start_[grid.cell(g.pos.x[k], g.pos.y[k]) + 1];
+  for (int c = 0; c < grid.count(); ++c) cell_start_[c + 1] += cell_start_[c];
+  in_cell_.resize(n);
+  for (long k = 0; k < n; ++k) in_cell_[k] = (uint32_t)k;
+
+  auto scan = [&](long k, auto&& emit) {
+    const double xk = g.pos.x[k], yk = g.pos.y[k], zk = g.pos.z[k], rk = g.radius[k] + skin;
+    for_each_nearby(grid, cell_start_, in_cell_, xk, yk, [&](uint32_t m) {
+      if ((long)m != k && within(grid, xk - g.pos.x[m], yk - g.pos.y[m], zk - g.pos.z[m], rk + g.radius[m])) emit(m);
+    });
+  };
+
+  count_.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    uint32_t c = 0;
+    scan(k, [&](uint32_t) { ++c; });
+    count_[k + 1] = c;
+  }
+  start.assign(n + 1, 0);
+  for (long k = 0; k < n; ++k) start[k + 1] = start[k] + count_[k + 1];
+  partner.resize(start[n]);
+  npair_.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    uint32_t e = start[k];
+    scan(k, [&](uint32_t m) { partner[e++] = m; });
+    std::sort(partner.begin() + start[k], partner.begin() + start[k + 1],
+              [&](uint32_t a, uint32_t b) { return g.id[a] < g.id[b]; });
+    uint32_t up = 0;
+    for (uint32_t q = start[k]; q < start[k + 1]; ++q) up += g.id[partner[q]] > g.id[k];
+    npair_[k + 1] = up;
+  }
+  std::vector<uint32_t>& pair_start = count_;  // reuse
+  pair_start[0] = 0;
+  for (long k = 0; k < n; ++k) pair_start[k + 1] = pair_start[k] + npair_[k + 1];
+  const uint32_t npairs = pair_start[n];
+  pair_i.resize(npairs);
+  pair_j.resize(npairs);
+  entry_pair.resize(start[n]);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    const uint32_t nlow_k = (start[k + 1] - start[k]) - npair_[k + 1];
+    for (uint32_t q = start[k]; q < start[k + 1]; ++q) {
+      const uint32_t m = partner[q];
+      if (g.id[m] > g.id[k]) {
+        const uint32_t p = pair_start[k] + (q - start[k] - nlow_k);
+        entry_pair[q] = p;
+        pair_i[p] = (uint32_t)k;
+        pair_j[p] = m;
+      } else {
+        // Our place in the partner's list, which is sorted by id.
+        auto first = partner.begin() + start[m], last = partner.begin() + start[m + 1];
+        auto it = std::lower_bound(first, last, g.id[k], [&](uint32_t a, int64_t id) { return g.id[a] < id; });
+        const uint32_t nlow_m = (start[m + 1] - start[m]) - npair_[m + 1];
+        entry_pair[q] = pair_start[m] + (uint32_t)(it - first) - nlow_m;
+      }
+    }
+  }
+}
+
+void NeighbourList::bin_fixed(const CellGrid& grid, FixedGrains& f) const {
+  const size_t nb = f.size();
+  f.cell_start.assign(grid.count() + 1, 0);
+  for (size_t b = 0; b < nb; ++b) ++f.cell_start[grid.cell(f.pos.x[b], f.pos.y[b]) + 1];
+  for (int c = 0; c < grid.count(); ++c) f.cell_start[c + 1] += f.cell_start[c];
+  std::vector<uint32_t> fill(f.cell_start.begin(), f.cell_start.end() - 1);
+  f.in_cell.resize(nb);
+  for (size_t b = 0; b < nb; ++b) f.in_cell[fill[grid.cell(f.pos.x[b], f.pos.y[b])]++] = (uint32_t)b;
+}
+
+void NeighbourList::build_fixed(const CellGrid& grid, const Grains& g, const FixedGrains& f, double skin) {
+  const long n = (long)g.size(), threshold = parallel_threshold();
+  auto scan = [&](long k, auto&& emit) {
+    const double xk = g.pos.x[k], yk = g.pos.y[k], zk = g.pos.z[k], reach = g.radius[k] + f.radius + skin;
+    for_each_nearby(grid, f.cell_start, f.in_cell, xk, yk, [&](uint32_t b) {
+      if (within(grid, xk - f.pos.x[b], yk - f.pos.y[b], zk - f.pos.z[b], reach)) emit(b);
+    });
+  };
+  fixed_start.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    uint32_t c = 0;
+    scan(k, [&](uint32_t) { ++c; });
+    fixed_start[k + 1] = c;
+  }
+  for (long k = 0; k < n; ++k) fixed_start[k + 1] += fixed_start[k];
+  fixed_bump.resize(fixed_start[n]);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    uint32_t e = fixed_start[k];
+    scan(k, [&](uint32_t b) { fixed_bump[e++] = b; });
+    std::sort(fixed_bump.begin() + fixed_start[k], fixed_bump.begin() + fixed_start[k + 1]);
+  }
+}
+
+}  // namespace silo

@@ -1,0 +1,161 @@
+#include "sample_writer.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "h5.hpp"
+
+namespace silo {
+
+SampleWriter::SampleWriter(const Simulation& sim, long snapshot_every)
+    : snapshot_every_(snapshot_every),
+      margin_(sim.scene().sample.exit_margin),
+      half_height_(sim.scene().sample.exit_half_height),
+      start_step_(sim.step_count()),
+      start_time_(sim.time()),
+      start_mass_(sim.outflow_mass()),
+      start_count_(sim.outflow_count()) {}
+
+void SampleWriter::record(const Simulation& sim) {
+  const Grains& g = sim.grains();
+  const double half_x = 0.5 * sim.scene().silo.aperture + margin_;
+  std::vector<Row> rows;
+  for (size_t k = 0; k < g.size(); ++k)
+    if (std::abs(g.pos.x[k]) <= half_x && std::abs(g.pos.y[k]) <= half_height_)
+      rows.push_back({g.id[k], g.pos.x[k], g.pos.y[k], g.pos.z[k], g.vel.x[k], g.vel.y[k], g.vel.z[k], 2 * g.radius[k]});
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.id < b.id; });
+  count_.push_back((int64_t)rows.size());
+  rows_.push_back(std::move(rows));
+  step_.push_back(sim.step_count());
+  time_.push_back(sim.time());
+  outflow_mass_.push_back(sim.outflow_mass());
+  outflow_count_.push_back(sim.outflow_count());
+  kinetic_.push_back(sim.kinetic_energy());
+  contacts_.push_back(sim.contact_count());
+  overlap_.push_back(sim.max_overlap());
+  if (snapshot_every_ > 0 && (long)rows_.size() % snapshot_every_ == 0) {
+    snap_step_.push_back(sim.step_count());
+    snap_time_.push_back(sim.time());
+    for (size_t id = 0; id < g.size(); ++id) {
+      const uint32_t k = sim.index_of((int64_t)id);
+      snap_pos_.insert(snap_pos_.end(), {g.pos.x[k], g.pos.y[k], g.pos.z[k]});
+      snap_vel_.insert(snap_vel_.end(), {g.vel.x[k], g.vel.y[k], g.vel.z[k]});
+    }
+  }
+}
+
+namespace {
+// H5MD time series: group/step, group/time, group/value.
+template <class T>
+void series(hid_t parent, const std::string& name, const std::vector<int64_t>& step, const std::vector<double>& time,
+            const std::vector<T>& value, std::vector<hsize_t> value_dims) {
+  auto g = h5::group(parent, name);
+  h5::write(g, "step", step, {(hsize_t)step.size()});
+  h5::write(g, "time", time, {(hsize_t)time.size()});
+  h5::write(g, "value", value, value_dims);
+}
+}  // namespace
+
+void SampleWriter::write(const std::string& path, const Simulation& sim) const {
+  const Scene& sc = sim.scene();
+  const hsize_t F = step_.size();
+  hsize_t C = 1;
+  for (auto c : count_) C = std::max<hsize_t>(C, (hsize_t)c);
+
+  h5::AtomicFile f(path);
+  {
+    auto h = h5::group(f, "h5md");
+    h5::attr(h, "version", std::vector<int64_t>{1, 1});
+    auto c = h5::group(h, "creator");
+    h5::attr(c, "name", std::string("silo"));
+    h5::attr(c, "version", std::string(SILO_VERSION));
+    auto a = h5::group(h, "author");
+    h5::attr(a, "name", std::string("silo"));
+  }
+  {
+    auto exit = h5::group(f, "particles/exit");
+    auto box = h5::group(exit, "box");
+    h5::attr(box, "dimension", (int64_t)3);
+    h5::attr(box, "boundary", std::vector<std::string>{"none", "periodic", "none"});
+    h5::write(box, "edges", std::vector<double>{sc.silo.width, sc.recirculation.height(), sc.silo.thickness}, {3});
+    const double nan = std::nan("");
+    std::vector<double> pos(F * C * 3, nan), vel(F * C * 3, nan), dia(F * C, nan);
+    std::vector<int64_t> ids(F * C, -1);
+    for (hsize_t fr = 0; fr < F; ++fr)
+      for (hsize_t r = 0; r < rows_[fr].size(); ++r) {
+        const Row& w = rows_[fr][r];
+        const hsize_t o = fr * C + r;
+        pos[3 * o] = w.x, pos[3 * o + 1] = w.y, pos[3 * o + 2] = w.z;
+        vel[3 * o] = w.vx, vel[3 * o + 1] = w.vy, vel[3 * o + 2] = w.vz;
+        dia[o] = w.d;
+        ids[o] = w.id;
+      }
+    series(exit, "position", step_, time_, pos, {F, C, 3});
+    series(exit, "velocity", step_, time_, vel, {F, C, 3});
+    series(exit, "diameter", step_, time_, dia, {F, C});
+    series(exit, "id", step_, time_, ids, {F, C});
+  }
+  if (!snap_step_.empty()) {
+    auto all = h5::group(f, "particles/all");
+    const hsize_t S = snap_step_.size(), N = sim.grain_count();
+    series(all, "position", snap_step_, snap_time_, snap_pos_, {S, N, 3});
+    series(all, "velocity", snap_step_, snap_time_, snap_vel_, {S, N, 3});
+    std::vector<double> d(N);
+    for (hsize_t id = 0; id < N; ++id) d[id] = 2 * sim.grains().radius[sim.index_of((int64_t)id)];
+    h5::write(all, "diameter", d, {N});
+  }
+  if (sim.effects().obstacle) {
+    auto ob = h5::group(f, "particles/obstacle");
+    const auto& b = sim.obstacle_grains();
+    std::vector<double> p;
+    for (size_t i = 0; i < b.size(); ++i) p.insert(p.end(), {b.pos.x[i], b.pos.y[i], b.pos.z[i]});
+    h5::write(ob, "position", p, {(hsize_t)b.size(), 3});
+    h5::write(ob, "diameter", std::vector<double>(b.size(), 2 * b.radius), {(hsize_t)b.size()});
+  }
+  {
+    auto obs = h5::group(f, "observables");
+    series(obs, "exit_count", step_, time_, count_, {F});
+    series(obs, "outflow_mass", step_, time_, outflow_mass_, {F});
+    {
+      auto om = h5::open_group(obs, "outflow_mass");
+      h5::attr(om, "start_step", (int64_t)start_step_);
+      h5::attr(om, "start_time", start_time_);
+      h5::attr(om, "start_value", start_mass_);
+    }
+    series(obs, "outflow_count", step_, time_, outflow_count_, {F});
+    {
+      auto oc = h5::open_group(obs, "outflow_count");
+      h5::attr(oc, "start_step", (int64_t)start_step_);
+      h5::attr(oc, "start_time", start_time_);
+      h5::attr(oc, "start_value", start_count_);
+    }
+    series(obs, "kinetic_energy", step_, time_, kinetic_, {F});
+    series(obs, "contacts", step_, time_, contacts_, {F});
+    series(obs, "max_overlap", step_, time_, overlap_, {F});
+  }
+  {
+    auto p = h5::group(f, "parameters");
+    const double nan = std::nan("");
+    h5::attr(p, "solver_version", std::string(SILO_VERSION));
+    h5::attr(p, "scene_name", sc.name);
+    h5::attr(p, "width", sc.silo.width);
+    h5::attr(p, "thickness", sc.silo.thickness);
+    h5::attr(p, "aperture", sc.silo.aperture);
+    h5::attr(p, "density", sc.grains.density);
+    h5::attr(p, "exit_y", sc.recirculation.exit_y);
+    h5::attr(p, "top_y", sc.recirculation.top_y);
+    h5::attr(p, "dt", sc.integration.dt);
+    h5::attr(p, "exit_margin", sc.sample.exit_margin);
+    h5::attr(p, "exit_half_height", sc.sample.exit_half_height);
+    h5::attr(p, "obstacle_h_o", sc.obstacle ? sc.obstacle->h_o : nan);
+    h5::attr(p, "obstacle_diameter", sc.obstacle ? sc.obstacle->diameter : nan);
+    h5::attr(p, "obstacle_centre_y", sc.obstacle ? sc.obstacle->centre_y() : nan);
+    h5::attr(p, "mu_front", sc.walls.front);
+    h5::attr(p, "mu_rear", sc.walls.rear);
+    h5::attr(p, "grain_count", (int64_t)sim.grain_count());
+    h5::write_string(p, "scene", sc.text);
+  }
+  f.commit();
+}
+
+}  // namespace silo

@@ -1,0 +1,35 @@
+// Sample sets in the H5MD 1.1 layout (docs/output-format.md).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "simulation.hpp"
+
+namespace silo {
+
+class SampleWriter {
+ public:
+  SampleWriter(const Simulation& sim, long snapshot_every);
+  // Record the current state as the next frame.
+  void record(const Simulation& sim);
+  void write(const std::string& path, const Simulation& sim) const;
+
+ private:
+  struct Row {
+    int64_t id;
+    double x, y, z, vx, vy, vz, d;
+  };
+  long snapshot_every_;
+  double margin_, half_height_;
+  long start_step_;
+  double start_time_, start_mass_;
+  int64_t start_count_;
+  std::vector<int64_t> step_, count_, outflow_count_, contacts_;
+  std::vector<double> time_, outflow_mass_, kinetic_, overlap_;
+  std::vector<std::vector<Row>> rows_;
+  std::vector<int64_t> snap_step_;
+  std::vector<double> snap_time_, snap_pos_, snap_vel_;
+};
+
+}  // namespace silo

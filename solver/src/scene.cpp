@@ -1,0 +1,309 @@
+#include "scene.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace silo {
+
+namespace {
+
+// A YAML map with strict key checking: every key read is remembered; leftovers are errors.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string path, const std::string& source)
+      : node_(node), path_(std::move(path)), source_(source) {
+    if (!node_.IsMap()) fail(path_.empty() ? "the scene" : path_, "expected a mapping of keys");
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InputError(source_ + ": " + key + ": " + what);
+  }
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+
+  bool has(const std::string& k) const { return bool(node_[k]); }
+
+  YAML::Node raw(const std::string& k) {
+    seen_.insert(k);
+    YAML::Node n = node_[k];
+    if (!n) fail(key(k), "missing key");
+    return n;
+  }
+
+  double number(const std::string& k) {
+    YAML::Node n = raw(k);
+    try {
+      double v = n.as<double>();
+      if (!std::isfinite(v)) fail(key(k), "expected a finite number");
+      return v;
+    } catch (const YAML::Exception&) {
+      fail(key(k), "expected a number, got '" + n.as<std::string>("?") + "'");
+    }
+  }
+  // A number with a lower bound (strict or not).
+  double positive(const std::string& k) {
+    double v = number(k);
+    if (!(v > 0)) fail(key(k), "expected a positive number, got " + fmt(v));
+    return v;
+  }
+  double non_negative(const std::string& k) {
+    double v = number(k);
+    if (v < 0) fail(key(k), "expected a number >= 0, got " + fmt(v));
+    return v;
+  }
+  long integer(const std::string& k, long min_value) {
+    YAML::Node n = raw(k);
+    long v;
+    try {
+      v = n.as<long>();
+    } catch (const YAML::Exception&) {
+      fail(key(k), "expected an integer, got '" + n.as<std::string>("?") + "'");
+    }
+    if (v < min_value) fail(key(k), "expected an integer >= " + std::to_string(min_value) + ", got " + std::to_string(v));
+    return v;
+  }
+  std::string word(const std::string& k, const std::set<std::string>& allowed) {
+    YAML::Node n = raw(k);
+    std::string v = n.as<std::string>("");
+    if (!allowed.count(v)) {
+      std::string list;
+      for (auto& a : allowed) list += (list.empty() ? "" : " | ") + a;
+      fail(key(k), "expected one of " + list + ", got '" + v + "'");
+    }
+    return v;
+  }
+  Section sub(const std::string& k) { return Section(raw(k), key(k), source_); }
+
+  void finish() const {
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      std::string k = it->first.as<std::string>();
+      if (!seen_.count(k)) fail(key(k), "unknown key");
+    }
+  }
+
+  static std::string fmt(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  }
+
+ private:
+  YAML::Node node_;
+  std::string path_;
+  const std::string& source_;
+  std::set<std::string> seen_;
+};
+
+}  // namespace
+
+double grain_mass(double diameter, double density) { return density * M_PI * diameter * diameter * diameter / 6.0; }
+
+double collision_time(double k_n, double gamma_n, double m_e) {
+  double w2 = k_n / m_e - 0.25 * gamma_n * gamma_n;
+  return w2 > 0 ? M_PI / std::sqrt(w2) : INFINITY;  // overdamped: no bounce
+}
+
+double restitution(double k_n, double gamma_n, double m_e) {
+  return std::exp(-0.5 * gamma_n * collision_time(k_n, gamma_n, m_e));
+}
+
+Scene Scene::from_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open scene file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return from_yaml(buf.str(), path);
+}
+
+Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ": not valid YAML: " + e.what());
+  }
+  Scene s;
+  s.text = yaml_text;
+  s.source = source;
+  Section top(root, "", s.source);
+  s.name = top.raw("name").as<std::string>("");
+
+  {
+    Section g = top.sub("grains");
+    s.grains.count = g.integer("count", 1);
+    s.grains.diameter_min = g.positive("diameter_min");
+    s.grains.diameter_max = g.positive("diameter_max");
+    if (s.grains.diameter_max < s.grains.diameter_min)
+      g.fail(g.key("diameter_max"), "must be >= diameter_min");
+    s.grains.density = g.positive("density");
+    s.grains.seed = (unsigned long long)g.integer("seed", 0);
+    g.finish();
+  }
+  {
+    Section w = top.sub("silo");
+    s.silo.width = w.positive("width");
+    s.silo.thickness = w.positive("thickness");
+    s.silo.aperture = w.positive("aperture");
+    if (s.silo.aperture >= s.silo.width)
+      w.fail(w.key("aperture"), "aperture " + Section::fmt(s.silo.aperture) + " is not narrower than the silo width " +
+                                    Section::fmt(s.silo.width));
+    if (s.silo.thickness < s.grains.diameter_max)
+      w.fail(w.key("thickness"), "thinner than the largest grain (" + Section::fmt(s.grains.diameter_max) + ")");
+    if (s.silo.width < 2 * s.grains.diameter_max) w.fail(w.key("width"), "narrower than two largest grains");
+    w.finish();
+  }
+  {
+    Section r = top.sub("recirculation");
+    s.recirculation.exit_y = r.number("exit_y");
+    s.recirculation.top_y = r.number("top_y");
+    if (s.recirculation.exit_y >= -s.grains.diameter_max)
+      r.fail(r.key("exit_y"), "must lie below the outlet by more than a grain diameter, got " +
+                                  Section::fmt(s.recirculation.exit_y));
+    if (s.recirculation.top_y <= 2 * s.grains.diameter_max)
+      r.fail(r.key("top_y"), "must lie above the base, got " + Section::fmt(s.recirculation.top_y));
+    r.finish();
+  }
+  {
+    Section w = top.sub("walls");
+    s.walls.front = w.non_negative("front");
+    s.walls.rear = w.non_negative("rear");
+    s.walls.side = w.non_negative("side");
+    s.walls.base = w.non_negative("base");
+    w.finish();
+  }
+  if (top.has("obstacle") && !(top.raw("obstacle").IsScalar() && top.raw("obstacle").as<std::string>() == "none")) {
+    Section o = top.sub("obstacle");
+    ObstacleSpec ob;
+    ob.diameter = o.positive("diameter");
+    ob.h_o = o.number("h_o");
+    ob.reference = o.word("h_o_reference", {"lowest_point", "centre"}) == "centre" ? HoReference::centre
+                                                                                   : HoReference::lowest_point;
+    ob.bump_diameter = o.positive("bump_diameter");
+    ob.mu = o.non_negative("mu");
+    o.finish();
+    double R = 0.5 * ob.diameter, yc = ob.centre_y();
+    if (ob.bump_diameter * 2 > ob.diameter) o.fail(o.key("bump_diameter"), "larger than the obstacle's radius");
+    if (yc - R < 0) o.fail(o.key("h_o"), "the obstacle cuts the base (lowest point at y = " + Section::fmt(yc - R) + ")");
+    if (R > 0.5 * s.silo.width) o.fail(o.key("diameter"), "the obstacle cuts the side walls");
+    if (yc + R > s.recirculation.top_y) o.fail(o.key("h_o"), "the obstacle reaches above recirculation.top_y");
+    if (ob.bump_diameter > s.silo.thickness) o.fail(o.key("bump_diameter"), "thicker than the silo");
+    s.obstacle = ob;
+  }
+  {
+    Section c = top.sub("contact");
+    s.contact.k_n = c.positive("k_n");
+    s.contact.gamma_n = c.non_negative("gamma_n");
+    s.contact.k_t = c.non_negative("k_t");
+    s.contact.gamma_t = c.non_negative("gamma_t");
+    s.contact.mu = c.non_negative("mu");
+    c.finish();
+  }
+  s.gravity = top.non_negative("gravity");
+  {
+    Section i = top.sub("integration");
+    s.integration.dt = i.positive("dt");
+    s.integration.min_steps_per_collision = i.positive("min_steps_per_collision");
+    s.integration.skin = i.positive("skin");
+    s.integration.max_overlap = i.positive("max_overlap");
+    i.finish();
+  }
+  {
+    Section f = top.sub("fill");
+    s.fill.kinetic_energy_per_grain = f.positive("kinetic_energy_per_grain");
+    s.fill.max_time = f.positive("max_time");
+    f.finish();
+  }
+  {
+    Section e = top.sub("equilibrate");
+    s.equilibrate.criterion = e.word("criterion", {"steady_flow", "fixed_time"}) == "fixed_time"
+                                  ? SteadyCriterion::fixed_time
+                                  : SteadyCriterion::steady_flow;
+    s.equilibrate.time = e.non_negative("time");
+    s.equilibrate.window = e.positive("window");
+    s.equilibrate.windows = (int)e.integer("windows", 2);
+    s.equilibrate.tolerance = e.positive("tolerance");
+    s.equilibrate.max_time = e.positive("max_time");
+    if (s.equilibrate.max_time < s.equilibrate.time) e.fail(e.key("max_time"), "shorter than equilibrate.time");
+    e.finish();
+  }
+  {
+    Section p = top.sub("sample");
+    s.sample.frames = p.integer("frames", 1);
+    s.sample.frame_interval = p.integer("frame_interval", 1);
+    s.sample.snapshot_every = p.integer("snapshot_every", 0);
+    Section r = p.sub("exit_region");
+    s.sample.exit_margin = r.non_negative("margin");
+    s.sample.exit_half_height = r.positive("half_height");
+    r.finish();
+    p.finish();
+  }
+  {
+    Section o = top.sub("output");
+    s.progress_seconds = o.positive("progress_seconds");
+    o.finish();
+  }
+  top.finish();
+  return s;
+}
+
+double Scene::stiffest_collision_time() const {
+  double m_min = grain_mass(grains.diameter_min, grains.density);
+  // Two smallest grains (m_e = m/2), or a smallest grain against a fixed surface (m_e = m).
+  return collision_time(contact.k_n, contact.gamma_n, 0.5 * m_min);
+}
+
+void Scene::check_time_step() const {
+  double tc = stiffest_collision_time();
+  double steps = tc / integration.dt;
+  if (steps < integration.min_steps_per_collision) {
+    std::ostringstream m;
+    m << source << ": integration.dt: a time step of " << integration.dt << " resolves the stiffest collision (t_c = "
+      << tc << ", two grains of diameter " << grains.diameter_min << ") in " << steps
+      << " steps, fewer than integration.min_steps_per_collision = " << integration.min_steps_per_collision;
+    throw InputError(m.str());
+  }
+}
+
+std::string Scene::physics_difference(const Scene& o, bool compare_obstacle) const {
+  std::ostringstream d;
+  auto cmp = [&](const char* key, double a, double b) {
+    if (d.tellp() == 0 && a != b) d << key << " is " << b << " in the state's scene, " << a << " here";
+  };
+  cmp("grains.count", (double)grains.count, (double)o.grains.count);
+  cmp("grains.diameter_min", grains.diameter_min, o.grains.diameter_min);
+  cmp("grains.diameter_max", grains.diameter_max, o.grains.diameter_max);
+  cmp("grains.density", grains.density, o.grains.density);
+  cmp("grains.seed", (double)grains.seed, (double)o.grains.seed);
+  cmp("silo.width", silo.width, o.silo.width);
+  cmp("silo.thickness", silo.thickness, o.silo.thickness);
+  cmp("silo.aperture", silo.aperture, o.silo.aperture);
+  cmp("recirculation.exit_y", recirculation.exit_y, o.recirculation.exit_y);
+  cmp("recirculation.top_y", recirculation.top_y, o.recirculation.top_y);
+  cmp("walls.front", walls.front, o.walls.front);
+  cmp("walls.rear", walls.rear, o.walls.rear);
+  cmp("walls.side", walls.side, o.walls.side);
+  cmp("walls.base", walls.base, o.walls.base);
+  cmp("contact.k_n", contact.k_n, o.contact.k_n);
+  cmp("contact.gamma_n", contact.gamma_n, o.contact.gamma_n);
+  cmp("contact.k_t", contact.k_t, o.contact.k_t);
+  cmp("contact.gamma_t", contact.gamma_t, o.contact.gamma_t);
+  cmp("contact.mu", contact.mu, o.contact.mu);
+  cmp("gravity", gravity, o.gravity);
+  if (compare_obstacle && d.tellp() == 0) {
+    if (obstacle.has_value() != o.obstacle.has_value()) {
+      d << "obstacle is " << (o.obstacle ? "present" : "absent") << " in the state's scene, "
+        << (obstacle ? "present" : "absent") << " here";
+    } else if (obstacle) {
+      cmp("obstacle.diameter", obstacle->diameter, o.obstacle->diameter);
+      cmp("obstacle centre height", obstacle->centre_y(), o.obstacle->centre_y());
+      cmp("obstacle.bump_diameter", obstacle->bump_diameter, o.obstacle->bump_diameter);
+      cmp("obstacle.mu", obstacle->mu, o.obstacle->mu);
+    }
+  }
+  return d.str();
+}
+
+}  // namespace silo

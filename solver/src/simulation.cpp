@@ -1,0 +1,271 @@
+#include "simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "obstacle.hpp"
+
+namespace silo {
+
+const std::array<const char*, wall_count> wall_names = {"front", "rear", "side_left", "side_right", "base"};
+
+std::string Effects::describe() const {
+  std::ostringstream s;
+  auto onoff = [](bool b) { return b ? "frictional" : "frictionless (normal-only, no history)"; };
+  s << "grain-grain " << onoff(grain_friction) << "; obstacle "
+    << (obstacle ? onoff(obstacle_friction) : "absent (no obstacle grains in the neighbour search)")
+    << "; walls:";
+  for (int w = 0; w < wall_count; ++w) s << " " << wall_names[w] << " " << (wall_friction[w] ? "frictional" : "frictionless");
+  s << "; rotation " << (rotation ? "integrated" : "not integrated (no friction anywhere)");
+  return s.str();
+}
+
+Simulation::Simulation(const Scene& scene, double top_y) : scene_(scene) {
+  scene_.check_time_step();
+  const auto& w = scene_.walls;
+  effects_.grain_friction = scene_.contact.mu > 0;
+  effects_.obstacle = scene_.obstacle.has_value();
+  effects_.obstacle_friction = effects_.obstacle && scene_.obstacle->mu > 0;
+  effects_.wall_friction = {w.front > 0, w.rear > 0, w.side > 0, w.side > 0, w.base > 0};
+  effects_.rotation = effects_.grain_friction || effects_.obstacle_friction ||
+                      std::any_of(effects_.wall_friction.begin(), effects_.wall_friction.end(), [](bool b) { return b; });
+  const double cutoff = scene_.grains.diameter_max + scene_.integration.skin;
+  const double half_w = 0.5 * scene_.silo.width;
+  grid_ = CellGrid(-half_w, half_w, scene_.recirculation.exit_y, top_y, cutoff);
+  if (effects_.obstacle) {
+    bumps_ = make_obstacle(*scene_.obstacle, scene_.silo.thickness);
+    nl_.bin_fixed(grid_, bumps_);
+  }
+  assemble();
+}
+
+void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>& pairs,
+                            const std::array<std::vector<Vec3>, wall_count>& wall_shear) {
+  const size_t n = s.position.size();
+  if (s.velocity.size() != n || s.omega.size() != n || s.diameter.size() != n)
+    throw InputError("grain arrays of unequal length");
+  g_ = Grains();
+  g_.id.resize(n);
+  g_.pos.resize(n);
+  g_.vel.resize(n);
+  g_.omega.resize(n);
+  g_.force.resize(n);
+  g_.torque.resize(n);
+  g_.radius.resize(n);
+  g_.mass.resize(n);
+  g_.inv_mass.resize(n);
+  g_.inv_inertia.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    g_.id[i] = (int64_t)i;
+    g_.pos.set(i, s.position[i]);
+    g_.vel.set(i, s.velocity[i]);
+    g_.omega.set(i, s.omega[i]);
+    g_.radius[i] = 0.5 * s.diameter[i];
+    g_.mass[i] = grain_mass(s.diameter[i], scene_.grains.density);
+    g_.inv_mass[i] = 1.0 / g_.mass[i];
+    g_.inv_inertia[i] = 1.0 / (0.4 * g_.mass[i] * g_.radius[i] * g_.radius[i]);  // solid sphere, (2/5) m r^2
+  }
+  index_of_id_.resize(n);
+  for (size_t i = 0; i < n; ++i) index_of_id_[i] = (uint32_t)i;
+  parallel_ = (long)n >= parallel_threshold();
+  for (int w = 0; w < wall_count; ++w) {
+    if (!effects_.wall_friction[w]) {
+      wall_shear_[w] = VecArray();
+      continue;
+    }
+    wall_shear_[w].resize(n);
+    if (!wall_shear[w].empty())
+      for (size_t i = 0; i < n; ++i) wall_shear_[w].set(i, wall_shear[w][i]);
+  }
+  pending_ = pairs;
+  std::sort(pending_.begin(), pending_.end(),
+            [](const PairHistory& a, const PairHistory& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
+  pair_shear_ = VecArray();
+  fixed_shear_ = VecArray();
+  nl_.pair_i.clear();
+  nl_.fixed_start.clear();
+  need_rebuild_ = true;
+  rebuild();
+  if (!s.force.empty()) {
+    // Continuing a run: the forces of the last step are part of the state (velocity Verlet).
+    for (size_t i = 0; i < n; ++i) {
+      uint32_t k = index_of_id_[i];
+      g_.force.set(k, s.force[i]);
+      g_.torque.set(k, s.torque[i]);
+    }
+  } else {
+    compute_forces();
+  }
+}
+
+Simulation::GrainState Simulation::grains_by_id() const {
+  GrainState s;
+  const size_t n = g_.size();
+  for (size_t id = 0; id < n; ++id) {
+    uint32_t k = index_of_id_[id];
+    s.position.push_back(g_.pos.get(k));
+    s.velocity.push_back(g_.vel.get(k));
+    s.omega.push_back(g_.omega.get(k));
+    s.force.push_back(g_.force.get(k));
+    s.torque.push_back(g_.torque.get(k));
+    s.diameter.push_back(2 * g_.radius[k]);
+  }
+  return s;
+}
+
+std::vector<PairHistory> Simulation::pair_histories() const {
+  std::vector<PairHistory> out;
+  if (!pending_.empty()) return pending_;
+  auto nonzero = [](const VecArray& a, size_t p) { return a.x[p] != 0 || a.y[p] != 0 || a.z[p] != 0; };
+  if (!pair_shear_.empty())
+    for (size_t p = 0; p < nl_.pair_i.size(); ++p)
+      if (nonzero(pair_shear_, p)) out.push_back({g_.id[nl_.pair_i[p]], g_.id[nl_.pair_j[p]], pair_shear_.get(p)});
+  if (!fixed_shear_.empty()) {
+    const int64_t n = (int64_t)g_.size();
+    for (size_t k = 0; k < g_.size(); ++k)
+      for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e)
+        if (nonzero(fixed_shear_, e)) out.push_back({g_.id[k], n + nl_.fixed_bump[e], fixed_shear_.get(e)});
+  }
+  std::sort(out.begin(), out.end(),
+            [](const PairHistory& a, const PairHistory& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
+  return out;
+}
+
+std::array<std::vector<Vec3>, wall_count> Simulation::wall_histories() const {
+  std::array<std::vector<Vec3>, wall_count> out;
+  for (int w = 0; w < wall_count; ++w) {
+    if (wall_shear_[w].empty()) continue;
+    for (size_t id = 0; id < g_.size(); ++id) out[w].push_back(wall_shear_[w].get(index_of_id_[id]));
+  }
+  return out;
+}
+
+void Simulation::rebuild() {
+  // Keep the histories of the old lists, keyed by id pair, to hand to the new ones.
+  std::vector<PairHistory> keep = pair_histories();
+  pending_.clear();
+
+  std::vector<uint32_t> order;
+  nl_.sort_order(grid_, g_, index_of_id_, order);
+  std::vector<double> sd;
+  std::vector<int64_t> si;
+  permute(g_.id, order, si);
+  for (VecArray* v : {&g_.pos, &g_.vel, &g_.omega, &g_.force, &g_.torque}) permute(*v, order, sd);
+  for (auto* v : {&g_.radius, &g_.mass, &g_.inv_mass, &g_.inv_inertia}) permute(*v, order, sd);
+  for (auto& w : wall_shear_) permute(w, order, sd);
+  for (size_t k = 0; k < g_.size(); ++k) index_of_id_[g_.id[k]] = (uint32_t)k;
+
+  const double skin = scene_.integration.skin;
+  nl_.build(grid_, g_, skin);
+  auto find = [&](int64_t lo, int64_t hi) -> const PairHistory* {
+    auto it = std::lower_bound(keep.begin(), keep.end(), std::make_pair(lo, hi),
+                               [](const PairHistory& a, const std::pair<int64_t, int64_t>& k) {
+                                 return a.lo != k.first ? a.lo < k.first : a.hi < k.second;
+                               });
+    return (it != keep.end() && it->lo == lo && it->hi == hi) ? &*it : nullptr;
+  };
+  const size_t np = nl_.pair_i.size();
+  pair_force_.resize(np);
+  pair_nxft_.resize(np);
+  if (effects_.grain_friction) {
+    pair_shear_.resize(np);
+    if (!keep.empty())
+      for (size_t p = 0; p < np; ++p)
+        if (auto* h = find(g_.id[nl_.pair_i[p]], g_.id[nl_.pair_j[p]])) pair_shear_.set(p, h->shear);
+  }
+  if (effects_.obstacle) {
+    nl_.build_fixed(grid_, g_, bumps_, skin);
+    if (effects_.obstacle_friction) {
+      fixed_shear_.resize(nl_.fixed_bump.size());
+      const int64_t n = (int64_t)g_.size();
+      if (!keep.empty())
+        for (size_t k = 0; k < g_.size(); ++k)
+          for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e)
+            if (auto* h = find(g_.id[k], n + nl_.fixed_bump[e])) fixed_shear_.set(e, h->shear);
+    }
+  }
+  reference_ = g_.pos;
+  need_rebuild_ = false;
+  ++rebuilds_;
+}
+
+void Simulation::compute_forces() {
+  contacts_ = 0;
+  max_overlap_ = 0;
+  for (Pass p : force_passes_) (this->*p)();
+}
+
+void Simulation::step(long n) {
+  const double half_skin = 0.5 * scene_.integration.skin;
+  for (long s = 0; s < n; ++s) {
+    if (!(this->*kick_drift_)()) report_bad_grain();
+    ++step_;
+    if (need_rebuild_ || max_displacement2_ > half_skin * half_skin) rebuild();
+    compute_forces();
+    (this->*kick_)();
+    check_stability();
+  }
+}
+
+double Simulation::kinetic_energy() const {
+  // Summed in id order, so it does not depend on the memory layout.
+  double e = 0;
+  for (size_t id = 0; id < g_.size(); ++id) {
+    const uint32_t k = index_of_id_[id];
+    e += 0.5 * g_.mass[k] * g_.vel.get(k).squaredNorm();
+    if (effects_.rotation) e += 0.5 * g_.omega.get(k).squaredNorm() / g_.inv_inertia[k];
+  }
+  return e;
+}
+
+namespace {
+std::string where(const Grains& g, size_t k) {
+  std::ostringstream s;
+  s << "grain " << g.id[k] << " (d = " << 2 * g.radius[k] << ") at (" << g.pos.x[k] << ", " << g.pos.y[k] << ", "
+    << g.pos.z[k] << ") moving (" << g.vel.x[k] << ", " << g.vel.y[k] << ", " << g.vel.z[k] << ")";
+  return s.str();
+}
+}  // namespace
+
+void Simulation::report_bad_grain() const {
+  for (size_t k = 0; k < g_.size(); ++k) {
+    const double sum = g_.pos.x[k] + g_.pos.y[k] + g_.pos.z[k] + g_.vel.x[k] + g_.vel.y[k] + g_.vel.z[k];
+    if (!std::isfinite(sum))
+      throw RunError("non-finite position or velocity at step " + std::to_string(step_ + 1) + ": " + where(g_, k));
+  }
+  throw RunError("non-finite value at step " + std::to_string(step_ + 1));
+}
+
+void Simulation::check_stability() const {
+  const double bound = scene_.integration.max_overlap;
+  if (max_overlap_ <= bound) return;
+  // Find the worst contact to name it (rare path: only on failure).
+  std::ostringstream m;
+  m << "overlap " << max_overlap_ << " exceeds integration.max_overlap = " << bound << " at step " << step_ << ": ";
+  double worst = 0;
+  std::string what;
+  for (size_t p = 0; p < nl_.pair_i.size(); ++p) {
+    const uint32_t i = nl_.pair_i[p], j = nl_.pair_j[p];
+    Vec3 r = g_.pos.get(i) - g_.pos.get(j);
+    r.y() = grid_.wrap_dy(r.y());
+    const double ov = g_.radius[i] + g_.radius[j] - r.norm();
+    if (ov > worst) worst = ov, what = "contact between " + where(g_, i) + " and " + where(g_, j);
+  }
+  for (size_t k = 0; k < g_.size() && effects_.obstacle; ++k)
+    for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e) {
+      const uint32_t b = nl_.fixed_bump[e];
+      Vec3 r = g_.pos.get(k) - bumps_.pos.get(b);
+      const double ov = g_.radius[k] + bumps_.radius - r.norm();
+      if (ov > worst) worst = ov, what = "contact between " + where(g_, k) + " and obstacle bump " + std::to_string(b);
+    }
+  if (what.empty() || worst < max_overlap_ * (1 - 1e-9)) what = "a wall contact";
+  for (size_t k = 0; k < g_.size() && what == "a wall contact"; ++k) {
+    const double R = g_.radius[k], t = scene_.silo.thickness, hw = 0.5 * scene_.silo.width;
+    const double ov = std::max({R - g_.pos.z[k], g_.pos.z[k] + R - t, g_.pos.x[k] + R - hw, R - hw - g_.pos.x[k]});
+    if (ov >= max_overlap_ * (1 - 1e-9)) what = "wall contact of " + where(g_, k);
+  }
+  throw RunError(m.str() + what);
+}
+
+}  // namespace silo

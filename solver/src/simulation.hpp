@@ -1,0 +1,131 @@
+// The assembled silo: grains, the interactions the scene calls for, the neighbour list and the
+// velocity-Verlet integrator. Which effects exist is decided once, here, from the scene.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "grains.hpp"
+#include "neighbour.hpp"
+#include "scene.hpp"
+
+namespace silo {
+
+// Frictional walls keep one tangential history per grain; frictionless walls keep none.
+enum Wall { front = 0, rear, side_left, side_right, base, wall_count };
+extern const std::array<const char*, wall_count> wall_names;
+
+struct Effects {
+  bool grain_friction, obstacle, obstacle_friction, rotation;
+  std::array<bool, wall_count> wall_friction;
+  std::string describe() const;
+};
+
+// A stored tangential history, keyed by the pair of ids (lower, higher). Obstacle bumps have ids
+// grain_count + bump index.
+struct PairHistory {
+  int64_t lo, hi;
+  Vec3 shear;
+};
+
+class Simulation {
+ public:
+  // `top_y` overrides the top of the periodic box (the fill uses a taller box than the flow).
+  explicit Simulation(const Scene& scene, double top_y);
+  explicit Simulation(const Scene& scene) : Simulation(scene, scene.recirculation.top_y) {}
+
+  const Scene& scene() const { return scene_; }
+  const Effects& effects() const { return effects_; }
+
+  // Replace all grains; arrays in id order (ids 0..N-1). Forces are computed unless given.
+  struct GrainState {
+    std::vector<Vec3> position, velocity, omega, force, torque;
+    std::vector<double> diameter;
+  };
+  void set_grains(const GrainState& s, const std::vector<PairHistory>& pairs = {},
+                  const std::array<std::vector<Vec3>, wall_count>& wall_shear = {});
+  GrainState grains_by_id() const;
+  std::vector<PairHistory> pair_histories() const;
+  std::array<std::vector<Vec3>, wall_count> wall_histories() const;
+
+  void set_outlet_open(bool open) { outlet_open_ = open; }
+  bool outlet_open() const { return outlet_open_; }
+
+  // Advance n steps. Throws RunError on a non-finite value or an overlap above the bound.
+  void step(long n = 1);
+
+  long step_count() const { return step_; }
+  void set_step_count(long s) { step_ = s; }
+  double time() const { return step_ * scene_.integration.dt; }
+  size_t grain_count() const { return g_.size(); }
+  const FixedGrains& obstacle_grains() const { return bumps_; }
+
+  // Net mass and number of grains that crossed the outlet plane downward (cumulative).
+  double outflow_mass() const { return outflow_fixed_ * mass_quantum; }
+  int64_t outflow_count() const { return outflow_count_; }
+  void set_outflow(int64_t fixed, int64_t count) { outflow_fixed_ = fixed, outflow_count_ = count; }
+  int64_t outflow_fixed() const { return outflow_fixed_; }
+
+  // Global observables of the last force evaluation / current state (order-independent).
+  double kinetic_energy() const;
+  long contact_count() const { return contacts_; }
+  double max_overlap() const { return max_overlap_; }
+  long neighbour_rebuilds() const { return rebuilds_; }
+
+  // Read access for output (memory order; use id() to name a grain).
+  const Grains& grains() const { return g_; }
+  uint32_t index_of(int64_t id) const { return index_of_id_[id]; }
+
+  // Fixed-point unit of the outflow counter: integer sums are exact, so the counter does not
+  // depend on the order in which threads add crossings.
+  static constexpr double mass_quantum = 1.0 / 1099511627776.0;  // 2^-40
+
+ private:
+  void rebuild();
+  void compute_forces();
+  // Force passes (forces.cpp); assemble() picks, once, the instantiations this scene needs.
+  void assemble();
+  template <bool Friction> void pair_pass();
+  template <bool PairTorque, bool Rotation> void gather_pass();
+  template <bool Friction> void obstacle_pass();
+  template <Wall W, bool Friction> void wall_pass();
+  template <bool Rotation> bool kick_drift();
+  template <bool Rotation> void kick();
+  using Pass = void (Simulation::*)();
+  template <Wall W> static Pass wall_pass_for(bool friction);
+  std::vector<Pass> force_passes_;
+  bool (Simulation::*kick_drift_)() = nullptr;
+  Pass kick_ = nullptr;
+  double max_displacement2_ = 0;
+
+  void check_stability() const;
+  [[noreturn]] void report_bad_grain() const;
+
+  Scene scene_;
+  Effects effects_;
+  CellGrid grid_;
+  Grains g_;
+  std::vector<uint32_t> index_of_id_;
+  FixedGrains bumps_;
+  NeighbourList nl_;
+
+  // Contact histories, aligned with the neighbour list's pairs and fixed candidates.
+  VecArray pair_shear_, fixed_shear_;
+  // Per-pair results of the pair pass, gathered per grain in id order.
+  VecArray pair_force_, pair_nxft_;
+  std::array<VecArray, wall_count> wall_shear_;
+  std::vector<PairHistory> pending_;  // histories to attach at the next rebuild
+  VecArray reference_;                // positions at the last rebuild
+
+  bool outlet_open_ = false;
+  long step_ = 0, rebuilds_ = 0;
+  int64_t outflow_fixed_ = 0, outflow_count_ = 0;
+  long contacts_ = 0;
+  double max_overlap_ = 0;
+  bool need_rebuild_ = true;
+  bool parallel_ = false;  // grain_count() >= parallel_threshold
+};
+
+}  // namespace silo

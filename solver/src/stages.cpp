@@ -1,0 +1,310 @@
+#include "stages.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "obstacle.hpp"
+#include "progress.hpp"
+#include "sample_writer.hpp"
+#include "state_io.hpp"
+
+namespace silo {
+
+namespace {
+
+void log(const std::string& s) {
+  std::fprintf(stderr, "%s\n", s.c_str());
+  std::fflush(stderr);
+}
+
+long steps_for(double time, double dt) { return std::max(1L, std::lround(time / dt)); }
+
+// Free lattice sites, a hexagonal lattice of spacing s from height y_from up, clear of the obstacle.
+std::vector<std::pair<double, double>> lattice_sites(const Scene& sc, double y_from, size_t count, double& top) {
+  const double s = 1.02 * sc.grains.diameter_max, dy = s * std::sqrt(3.0) / 2, hw = 0.5 * sc.silo.width;
+  std::vector<std::pair<double, double>> sites;
+  for (long row = 0; sites.size() < count; ++row) {
+    const double y = y_from + 0.5 * s + row * dy;
+    for (double x = -hw + 0.5 * s + (row % 2) * 0.5 * s; x <= hw - 0.5 * s && sites.size() < count; x += s)
+      if (!sc.obstacle || !touches_obstacle(*sc.obstacle, x, y, 0.5 * s)) sites.push_back({x, y});
+    top = y + 0.5 * s;
+    if (row > 10000000) throw InputError(sc.source + ": grains.count: cannot place the grains");
+  }
+  return sites;
+}
+
+// Place a grain of radius r near a lattice site of spacing s, jittered without touching neighbours or walls.
+Vec3 place(const Scene& sc, std::pair<double, double> site, double r, Rng& rng) {
+  const double s = 1.02 * sc.grains.diameter_max, hw = 0.5 * sc.silo.width, t = sc.silo.thickness;
+  const double slack = 0.9 * (0.5 * s - r);
+  double x = site.first + rng.uniform(-slack, slack);
+  x = std::min(std::max(x, -hw + r), hw - r);
+  const double z = t - 2 * r > 0 ? rng.uniform(r, t - r) : 0.5 * t;
+  return {x, site.second, z};
+}
+
+// Height of the free surface: the median over 1-d-wide columns of the highest grain top.
+double free_surface(const Scene& sc, const Simulation::GrainState& g) {
+  const int cols = std::max(1, (int)std::floor(sc.silo.width));
+  std::vector<double> top(cols, -INFINITY);
+  for (size_t i = 0; i < g.position.size(); ++i) {
+    int c = (int)std::floor((g.position[i].x() + 0.5 * sc.silo.width) / sc.silo.width * cols);
+    c = std::min(std::max(c, 0), cols - 1);
+    top[c] = std::max(top[c], g.position[i].y() + 0.5 * g.diameter[i]);
+  }
+  std::sort(top.begin(), top.end());
+  return top[cols / 2];
+}
+
+double highest_top(const Simulation::GrainState& g) {
+  double m = -INFINITY;
+  for (size_t i = 0; i < g.position.size(); ++i) m = std::max(m, g.position[i].y() + 0.5 * g.diameter[i]);
+  return m;
+}
+
+void check_below_top(const Scene& sc, const Simulation::GrainState& g, const std::string& what) {
+  const double h = highest_top(g), limit = sc.recirculation.top_y - sc.grains.diameter_max;
+  if (h > limit) {
+    std::ostringstream m;
+    m << sc.source << ": recirculation.top_y: " << what << " reaches y = " << h
+      << ", too close to the top of the periodic box (" << sc.recirculation.top_y
+      << "); raise recirculation.top_y above " << h + sc.grains.diameter_max;
+    throw InputError(m.str());
+  }
+}
+
+State load_for(const Scene& scene, const std::string& path, bool allow_obstacle_change) {
+  State st = read_state(path);
+  const std::string diff = scene.physics_difference(st.scene, !allow_obstacle_change);
+  if (!diff.empty()) throw InputError(path + ": state file from another scene (" + scene.source + "): " + diff);
+  return st;
+}
+
+}  // namespace
+
+FillReport run_fill(const Scene& sc, const std::string& out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Rng rng(sc.grains.seed);
+  const size_t n = (size_t)sc.grains.count;
+  Simulation::GrainState g;
+  for (size_t i = 0; i < n; ++i) g.diameter.push_back(rng.uniform(sc.grains.diameter_min, sc.grains.diameter_max));
+  double lattice_top = 0;
+  const auto sites = lattice_sites(sc, 0.0, n, lattice_top);
+  for (size_t i = 0; i < n; ++i) {
+    g.position.push_back(place(sc, sites[i], 0.5 * g.diameter[i], rng));
+    g.velocity.push_back(Vec3::Zero());
+    g.omega.push_back(Vec3::Zero());
+  }
+  // The loose lattice may stand taller than the flow's periodic box; the outlet is closed, so the
+  // fill runs in a box tall enough to hold it.
+  const double top = std::max(sc.recirculation.top_y, lattice_top + sc.grains.diameter_max);
+  Simulation sim(sc, top);
+  log("[fill] " + std::to_string(n) + " grains on a lattice up to y = " + std::to_string(lattice_top) +
+      "; effects: " + sim.effects().describe());
+  sim.set_outlet_open(false);
+  sim.set_grains(g);
+
+  const double dt = sc.integration.dt, threshold = sc.fill.kinetic_energy_per_grain;
+  const long chunk = steps_for(0.05, dt), max_steps = steps_for(sc.fill.max_time, dt);
+  Progress progress("fill", max_steps, sc.progress_seconds, true);
+  double peak = 0;
+  int quiet = 0;
+  long done = 0;
+  while (true) {
+    sim.step(chunk);
+    done += chunk;
+    const double e = sim.kinetic_energy() / n;
+    peak = std::max(peak, e);
+    // At rest: the packing has moved (its kinetic energy rose well above the threshold) and then
+    // stayed below the threshold for two checks in a row.
+    quiet = (peak > 10 * threshold && e < threshold) ? quiet + 1 : 0;
+    progress.update(done, sim);
+    if (quiet >= 2) break;
+    if (done >= max_steps) {
+      std::ostringstream m;
+      m << sc.source << ": fill.max_time: the packing is not at rest after " << sim.time()
+        << " time units (kinetic energy per grain " << e << " > fill.kinetic_energy_per_grain = " << threshold << ")";
+      throw RunError(m.str());
+    }
+  }
+  progress.update(done, sim, true);
+  FillReport r;
+  const auto state = sim.grains_by_id();
+  check_below_top(sc, state, "the settled fill");
+  r.fill_height = free_surface(sc, state);
+  r.max_height = highest_top(state);
+  r.max_overlap = sim.max_overlap();
+  r.simulated_time = sim.time();
+  r.grains = (long)n;
+  r.steps = sim.step_count();
+  // The state belongs to the flow's box: rebuild the simulation there before writing it.
+  Simulation flow(sc);
+  flow.set_outlet_open(false);
+  flow.set_grains(state, sim.pair_histories(), sim.wall_histories());
+  flow.set_step_count(sim.step_count());
+  write_state(out, flow, "fill", rng);
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ostringstream m;
+  m << "[fill] at rest: " << n << " grains, fill height " << r.fill_height << " (free surface, median of columns), "
+    << "highest grain top " << r.max_height << ", max overlap " << r.max_overlap << ", " << r.simulated_time
+    << " time units, " << format_duration(r.wall_seconds) << " wall";
+  log(m.str());
+  return r;
+}
+
+void run_equilibrate(const Scene& sc, const std::string& state_in, const std::string& out) {
+  State st = load_for(sc, state_in, true);
+  const bool carve = !sc.physics_difference(st.scene, true).empty();
+  const size_t n = st.grains.position.size();
+  Simulation::GrainState g = st.grains;
+  std::vector<PairHistory> pairs = st.pairs;
+  auto walls = st.wall_shear;
+  g.force.clear();  // the outlet opens (and maybe an obstacle appears): forces are computed afresh
+  g.torque.clear();
+  if (carve) {
+    // Grains inside the new obstacle move, at rest, onto free sites above the free surface, so the
+    // grain count is kept; their histories (and any with the old obstacle's bumps) are dropped.
+    std::vector<size_t> moved;
+    std::vector<bool> is_moved(n, false);
+    for (size_t i = 0; i < n; ++i)
+      if (sc.obstacle && touches_obstacle(*sc.obstacle, g.position[i].x(), g.position[i].y(), 0.5 * g.diameter[i]))
+        moved.push_back(i), is_moved[i] = true;
+    double top = -INFINITY;
+    for (size_t i = 0; i < n; ++i)
+      if (!is_moved[i]) top = std::max(top, g.position[i].y() + 0.5 * g.diameter[i]);
+    double lattice_top = 0;
+    const auto sites = lattice_sites(sc, top, moved.size(), lattice_top);
+    for (size_t k = 0; k < moved.size(); ++k) {
+      const size_t i = moved[k];
+      g.position[i] = place(sc, sites[k], 0.5 * g.diameter[i], st.rng);
+      g.velocity[i].setZero();
+      g.omega[i].setZero();
+      for (auto& w : walls)
+        if (!w.empty()) w[i].setZero();
+    }
+    pairs.erase(std::remove_if(pairs.begin(), pairs.end(),
+                               [&](const PairHistory& p) {
+                                 return p.hi >= (int64_t)n || is_moved[p.lo] || is_moved[p.hi];
+                               }),
+                pairs.end());
+    check_below_top(sc, g, "the fill with the grains moved out of the obstacle");
+    log("[equilibrate] obstacle carved in: " + std::to_string(moved.size()) + " grains moved above the free surface");
+  }
+  Simulation sim(sc);
+  sim.set_outlet_open(true);
+  sim.set_grains(g, pairs, walls);
+  sim.set_step_count(st.step);
+  sim.set_outflow(st.outflow_fixed, st.outflow_count);
+  log("[equilibrate] " + std::to_string(n) + " grains; effects: " + sim.effects().describe());
+
+  const auto& eq = sc.equilibrate;
+  const double dt = sc.integration.dt;
+  if (eq.criterion == SteadyCriterion::fixed_time) {
+    const long total = steps_for(eq.time, dt), chunk = std::min(total, steps_for(0.05, dt));
+    Progress progress("equilibrate", total, sc.progress_seconds);
+    for (long done = 0; done < total;) {
+      const long k = std::min(chunk, total - done);
+      sim.step(k);
+      done += k;
+      progress.update(done, sim, done == total);
+    }
+  } else {
+    const long window = steps_for(eq.window, dt), max_steps = steps_for(eq.max_time, dt);
+    const long min_steps = steps_for(eq.time, dt);
+    Progress progress("equilibrate", max_steps, sc.progress_seconds, true);
+    std::vector<double> rates;
+    long done = 0;
+    while (true) {
+      const double m0 = sim.outflow_mass();
+      for (long k = 0; k < window;) {
+        const long c = std::min(window - k, steps_for(0.05, dt));
+        sim.step(c);
+        k += c;
+        done += c;
+        progress.update(done, sim);
+      }
+      rates.push_back((sim.outflow_mass() - m0) / (window * dt));
+      if (done >= min_steps && (int)rates.size() >= eq.windows) {
+        auto first = rates.end() - eq.windows;
+        const double lo = *std::min_element(first, rates.end()), hi = *std::max_element(first, rates.end());
+        double mean = 0;
+        for (auto it = first; it != rates.end(); ++it) mean += *it / eq.windows;
+        std::ostringstream m;
+        m << "[equilibrate] t = " << sim.time() << ": last " << eq.windows << " window flow rates from " << lo
+          << " to " << hi << " (spread " << (mean > 0 ? (hi - lo) / mean : INFINITY) << ", tolerance "
+          << eq.tolerance << ")";
+        log(m.str());
+        if (mean > 0 && (hi - lo) <= eq.tolerance * mean) break;
+      }
+      if (done >= max_steps) {
+        std::ostringstream m;
+        m << sc.source << ": equilibrate.max_time: the flow rate is not steady after " << eq.max_time
+          << " time units (last window rates:";
+        for (size_t k = rates.size() > 5 ? rates.size() - 5 : 0; k < rates.size(); ++k) m << " " << rates[k];
+        m << ")";
+        throw RunError(m.str());
+      }
+    }
+    progress.update(done, sim, true);
+  }
+  write_state(out, sim, "equilibrate", st.rng);
+}
+
+void run_sample(const Scene& sc, const std::string& state_in, const std::string& out, const std::string& frames_out) {
+  State st = load_for(sc, state_in, false);
+  if (st.stage == "fill") throw InputError(state_in + ": a fill state (outlet closed): run equilibrate first");
+  Simulation sim = resume(sc, st, state_in);
+  const auto& sp = sc.sample;
+  SampleWriter writer(sim, sp.snapshot_every);
+  const long total = sp.frames * sp.frame_interval;
+  Progress progress("sample", total, sc.progress_seconds);
+  for (long f = 0; f < sp.frames; ++f) {
+    sim.step(sp.frame_interval);
+    writer.record(sim);
+    progress.update((f + 1) * sp.frame_interval, sim, f + 1 == sp.frames);
+  }
+  writer.write(frames_out, sim);
+  write_state(out, sim, "sample", st.rng);
+}
+
+double run_steps(const Scene& sc, const std::string& state_in, const std::string& out, long steps) {
+  State st = load_for(sc, state_in, false);
+  Simulation sim = resume(sc, st, state_in);
+  Progress progress("run", steps, sc.progress_seconds);
+  const auto t0 = std::chrono::steady_clock::now();
+  const long chunk = std::max(1L, std::min(steps, 1000L));
+  for (long done = 0; done < steps;) {
+    const long k = std::min(chunk, steps - done);
+    sim.step(k);
+    done += k;
+    progress.update(done, sim);
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!out.empty()) write_state(out, sim, st.stage, st.rng);
+  return secs;
+}
+
+std::string state_info_json(const std::string& path) {
+  State st = read_state(path);
+  Simulation sim(st.scene);
+  sim.set_outlet_open(st.outlet_open);
+  Simulation::GrainState g = st.grains;
+  g.force.clear();
+  g.torque.clear();
+  sim.set_grains(g, st.pairs, st.wall_shear);  // computes forces, hence contacts and overlaps
+  std::ostringstream j;
+  j.precision(10);
+  j << "{\"grains\": " << g.position.size() << ", \"stage\": \"" << st.stage << "\", \"step\": " << st.step
+    << ", \"time\": " << st.step * st.scene.integration.dt << ", \"outlet_open\": " << (st.outlet_open ? "true" : "false")
+    << ", \"fill_height\": " << free_surface(st.scene, g) << ", \"highest_grain_top\": " << highest_top(g)
+    << ", \"max_overlap\": " << sim.max_overlap() << ", \"contacts\": " << sim.contact_count()
+    << ", \"kinetic_energy\": " << sim.kinetic_energy()
+    << ", \"outflow_mass\": " << st.outflow_fixed * Simulation::mass_quantum << ", \"outflow_count\": " << st.outflow_count
+    << ", \"scene\": \"" << st.scene.name << "\"}";
+  return j.str();
+}
+
+}  // namespace silo

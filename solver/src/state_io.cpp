@@ -1,0 +1,121 @@
+#include "state_io.hpp"
+
+#include "h5.hpp"
+
+namespace silo {
+
+namespace {
+std::vector<double> flatten(const std::vector<Vec3>& v) {
+  std::vector<double> out;
+  out.reserve(3 * v.size());
+  for (auto& x : v) out.insert(out.end(), {x.x(), x.y(), x.z()});
+  return out;
+}
+std::vector<Vec3> unflatten(const std::vector<double>& v) {
+  std::vector<Vec3> out(v.size() / 3);
+  for (size_t i = 0; i < out.size(); ++i) out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+  return out;
+}
+}  // namespace
+
+void write_state(const std::string& path, const Simulation& sim, const std::string& stage, const Rng& rng) {
+  h5::AtomicFile f(path);
+  h5::attr(f, "format", std::string("silo-state"));
+  h5::attr(f, "format_version", state_format_version);
+  h5::attr(f, "stage", stage);
+  h5::attr(f, "step", (int64_t)sim.step_count());
+  h5::attr(f, "time", sim.time());
+  h5::attr(f, "solver_version", std::string(SILO_VERSION));
+  h5::attr(f, "outlet_open", (int64_t)sim.outlet_open());
+  h5::write_string(f, "scene", sim.scene().text);
+
+  const auto s = sim.grains_by_id();
+  const hsize_t n = s.position.size();
+  std::vector<int64_t> ids(n);
+  for (hsize_t i = 0; i < n; ++i) ids[i] = (int64_t)i;
+  h5::write(f, "grains/id", ids, {n});
+  h5::write(f, "grains/position", flatten(s.position), {n, 3});
+  h5::write(f, "grains/velocity", flatten(s.velocity), {n, 3});
+  h5::write(f, "grains/omega", flatten(s.omega), {n, 3});
+  h5::write(f, "grains/force", flatten(s.force), {n, 3});
+  h5::write(f, "grains/torque", flatten(s.torque), {n, 3});
+  h5::write(f, "grains/diameter", s.diameter, {n});
+
+  const auto pairs = sim.pair_histories();
+  std::vector<int64_t> keys;
+  std::vector<Vec3> shear;
+  for (auto& p : pairs) keys.push_back(p.lo), keys.push_back(p.hi), shear.push_back(p.shear);
+  h5::write(f, "contacts/pairs", keys, {(hsize_t)pairs.size(), 2});
+  h5::write(f, "contacts/shear", flatten(shear), {(hsize_t)pairs.size(), 3});
+  const auto walls = sim.wall_histories();
+  for (int w = 0; w < wall_count; ++w)
+    if (!walls[w].empty()) h5::write(f, std::string("walls/") + wall_names[w] + "/shear", flatten(walls[w]), {n, 3});
+
+  auto counters = h5::group(f, "counters");
+  h5::attr(counters, "outflow_mass", sim.outflow_mass());
+  h5::attr(counters, "outflow_mass_fixed", sim.outflow_fixed());
+  h5::attr(counters, "outflow_count", sim.outflow_count());
+  const auto& r = rng.state();
+  h5::write(f, "rng", std::vector<uint64_t>(r.begin(), r.end()), {4});
+  f.commit();
+}
+
+State read_state(const std::string& path) {
+  auto f = h5::open_file(path);
+  if (!h5::has_attr(f, "format") || h5::attr_string(f, "format") != "silo-state")
+    throw InputError(path + ": not a silo state file (no format = silo-state attribute)");
+  const int64_t v = h5::attr_int(f, "format_version");
+  if (v != state_format_version)
+    throw InputError(path + ": state format version " + std::to_string(v) + ", this solver reads version " +
+                     std::to_string(state_format_version));
+  State st;
+  st.scene = Scene::from_yaml(h5::read_string(f, "scene"), path + " (stored scene)");
+  st.stage = h5::attr_string(f, "stage");
+  st.step = (long)h5::attr_int(f, "step");
+  st.outlet_open = h5::attr_int(f, "outlet_open") != 0;
+  st.grains.position = unflatten(h5::read_doubles(f, "grains/position"));
+  st.grains.velocity = unflatten(h5::read_doubles(f, "grains/velocity"));
+  st.grains.omega = unflatten(h5::read_doubles(f, "grains/omega"));
+  st.grains.force = unflatten(h5::read_doubles(f, "grains/force"));
+  st.grains.torque = unflatten(h5::read_doubles(f, "grains/torque"));
+  st.grains.diameter = h5::read_doubles(f, "grains/diameter");
+  const size_t n = st.grains.position.size();
+  if (st.grains.velocity.size() != n || st.grains.omega.size() != n || st.grains.force.size() != n ||
+      st.grains.torque.size() != n || st.grains.diameter.size() != n)
+    throw InputError(path + ": grain datasets of unequal length");
+  if ((long)n != st.scene.grains.count)
+    throw InputError(path + ": holds " + std::to_string(n) + " grains, its scene says " +
+                     std::to_string(st.scene.grains.count));
+  const auto keys = h5::read_ints(f, "contacts/pairs");
+  const auto shear = unflatten(h5::read_doubles(f, "contacts/shear"));
+  if (keys.size() != 2 * shear.size()) throw InputError(path + ": contacts/pairs and contacts/shear disagree");
+  for (size_t p = 0; p < shear.size(); ++p) st.pairs.push_back({keys[2 * p], keys[2 * p + 1], shear[p]});
+  for (int w = 0; w < wall_count; ++w) {
+    std::string name = std::string("walls/") + wall_names[w] + "/shear";
+    if (h5::exists(f, name)) {
+      st.wall_shear[w] = unflatten(h5::read_doubles(f, name));
+      if (st.wall_shear[w].size() != n) throw InputError(path + ": " + name + " has the wrong length");
+    }
+  }
+  auto counters = h5::open_group(f, "counters");
+  st.outflow_fixed = h5::attr_int(counters, "outflow_mass_fixed");
+  st.outflow_count = h5::attr_int(counters, "outflow_count");
+  const auto r = h5::read_uints(f, "rng");
+  if (r.size() != 4) throw InputError(path + ": rng must hold 4 integers");
+  st.rng.set_state({r[0], r[1], r[2], r[3]});
+  return st;
+}
+
+Simulation resume(const Scene& scene, const State& st, const std::string& state_path) {
+  const std::string diff = scene.physics_difference(st.scene, true);
+  if (!diff.empty())
+    throw InputError(state_path + ": state file from another scene (" + scene.source + "): " + diff);
+  Simulation sim(scene);
+  sim.set_outlet_open(st.outlet_open);
+  sim.set_grains(st.grains, st.pairs, st.wall_shear);
+  sim.set_step_count(st.step);
+  sim.set_outflow(st.outflow_fixed, st.outflow_count);
+  return sim;
+}
+
+}  // namespace silo

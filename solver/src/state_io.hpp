@@ -1,0 +1,33 @@
+// State files (docs/output-format.md): everything needed to continue a run exactly.
+#pragma once
+
+#include <string>
+
+#include "rng.hpp"
+#include "simulation.hpp"
+
+namespace silo {
+
+inline constexpr int64_t state_format_version = 1;
+
+struct State {
+  Scene scene;  // the scene the state was made with
+  std::string stage;
+  long step = 0;
+  bool outlet_open = false;
+  int64_t outflow_fixed = 0, outflow_count = 0;
+  Simulation::GrainState grains;
+  std::vector<PairHistory> pairs;
+  std::array<std::vector<Vec3>, wall_count> wall_shear;
+  Rng rng;
+};
+
+void write_state(const std::string& path, const Simulation& sim, const std::string& stage, const Rng& rng);
+// Throws InputError for a missing, truncated or foreign file, or another format version.
+State read_state(const std::string& path);
+
+// Rebuild a simulation from a state, for `scene` (which must not differ physically). Forces are
+// taken from the state so that the continuation is bitwise that of one long run.
+Simulation resume(const Scene& scene, const State& st, const std::string& state_path);
+
+}  // namespace silo

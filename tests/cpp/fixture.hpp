@@ -1,0 +1,98 @@
+// Scenes for tests: a complete scene text with the paper's contact law, edited key by key.
+#pragma once
+
+#include <map>
+#include <regex>
+#include <string>
+
+#include "scene.hpp"
+#include "simulation.hpp"
+
+namespace silo::test {
+
+// A small closed-box scene (no obstacle unless added): W = 10, t = 1.2, D = 4, periodic box -7..30.
+inline std::string base_scene_text() {
+  return R"(name: test
+grains:
+  count: 1
+  diameter_min: 0.9
+  diameter_max: 1.1
+  density: 1.0
+  seed: 7
+silo:
+  width: 10
+  thickness: 1.2
+  aperture: 4
+recirculation:
+  exit_y: -7
+  top_y: 30
+walls:
+  front: 0.0
+  rear: 0.0
+  side: 0.4
+  base: 0.4
+contact:
+  k_n: 1.0e6
+  gamma_n: 200
+  k_t: 285714.2857142857
+  gamma_t: 200
+  mu: 0.4
+gravity: 1.0
+integration:
+  dt: 1.0e-4
+  min_steps_per_collision: 10
+  skin: 0.2
+  max_overlap: 0.05
+fill:
+  kinetic_energy_per_grain: 1.0e-5
+  max_time: 200
+equilibrate:
+  criterion: fixed_time
+  time: 1
+  window: 1
+  windows: 3
+  tolerance: 0.1
+  max_time: 10
+sample:
+  frames: 10
+  frame_interval: 10
+  snapshot_every: 0
+  exit_region:
+    margin: 1.0
+    half_height: 1.0
+output:
+  progress_seconds: 1000
+)";
+}
+
+// Replace the value of `key` (a unique "  key: value" or "key: value" line) in a scene text.
+inline std::string with(std::string text, const std::string& key, const std::string& value) {
+  std::regex line("(^|\\n)( *)" + key + ":[^\\n]*");
+  if (!std::regex_search(text, line)) throw std::runtime_error("fixture: no key " + key);
+  return std::regex_replace(text, line, "$1$2" + key + ": " + value, std::regex_constants::format_first_only);
+}
+
+inline std::string obstacle_block(double diameter, double h_o, double mu = 0.4) {
+  return "obstacle:\n  diameter: " + std::to_string(diameter) + "\n  h_o: " + std::to_string(h_o) +
+         "\n  h_o_reference: lowest_point\n  bump_diameter: 0.3\n  mu: " + std::to_string(mu) + "\n";
+}
+
+inline Scene scene_from(const std::string& text) { return Scene::from_yaml(text, "test-scene"); }
+
+// One grain per entry.
+struct GrainInit {
+  Vec3 x, v, w;
+  double d;
+};
+inline Simulation::GrainState grains(const std::vector<GrainInit>& list) {
+  Simulation::GrainState s;
+  for (auto& g : list) {
+    s.position.push_back(g.x);
+    s.velocity.push_back(g.v);
+    s.omega.push_back(g.w);
+    s.diameter.push_back(g.d);
+  }
+  return s;
+}
+
+}  // namespace silo::test

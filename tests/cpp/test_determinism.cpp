@@ -1,0 +1,109 @@
+// Same scene and seed give bitwise the same output whatever the thread count, and stopping after a
+// stage and continuing from its state gives bitwise the same result as one long run.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "fixture.hpp"
+#include "neighbour.hpp"
+#include "stages.hpp"
+#include "state_io.hpp"
+
+using namespace silo;
+using namespace silo::test;
+
+namespace {
+
+struct TempDir {
+  std::filesystem::path path;
+  TempDir() {
+    path = std::filesystem::temp_directory_path() / ("silo-det-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() { std::filesystem::remove_all(path); }
+  std::string operator/(const std::string& f) const { return (path / f).string(); }
+};
+
+// A small flowing silo with an obstacle and friction everywhere (every history store in use).
+std::string flowing_scene(const TempDir& dir) {
+  std::string t = base_scene_text();
+  t = with(t, "count", "150");
+  t = with(t, "top_y", "25");
+  t = with(t, "front", "0.4");  // frictional front wall: wall histories too
+  t = with(t, "frames", "20");
+  t += obstacle_block(3.0, 2.0);
+  const std::string path = dir / "scene.yaml";
+  std::ofstream(path) << t;
+  return path;
+}
+
+void expect_same_state(const std::string& a, const std::string& b) {
+  const State x = read_state(a), y = read_state(b);
+  ASSERT_EQ(x.step, y.step);
+  ASSERT_EQ(x.outflow_fixed, y.outflow_fixed);
+  ASSERT_EQ(x.outflow_count, y.outflow_count);
+  ASSERT_EQ(x.grains.position.size(), y.grains.position.size());
+  for (size_t i = 0; i < x.grains.position.size(); ++i) {
+    // Bitwise: exact equality of every component.
+    ASSERT_EQ(x.grains.position[i], y.grains.position[i]) << "grain " << i;
+    ASSERT_EQ(x.grains.velocity[i], y.grains.velocity[i]) << "grain " << i;
+    ASSERT_EQ(x.grains.omega[i], y.grains.omega[i]) << "grain " << i;
+    ASSERT_EQ(x.grains.force[i], y.grains.force[i]) << "grain " << i;
+  }
+  ASSERT_EQ(x.pairs.size(), y.pairs.size());
+  for (size_t p = 0; p < x.pairs.size(); ++p) {
+    ASSERT_EQ(x.pairs[p].lo, y.pairs[p].lo);
+    ASSERT_EQ(x.pairs[p].hi, y.pairs[p].hi);
+    ASSERT_EQ(x.pairs[p].shear, y.pairs[p].shear);
+  }
+  for (int w = 0; w < wall_count; ++w) ASSERT_EQ(x.wall_shear[w], y.wall_shear[w]) << wall_names[w];
+}
+
+class Determinism : public ::testing::Test {
+ protected:
+  // One fill and one equilibrated state for all the tests of this suite.
+  static void SetUpTestSuite() {
+    dir = new TempDir();
+    scene_path = flowing_scene(*dir);
+    scene = Scene::from_file(scene_path);
+    run_fill(scene, *dir / "fill.h5");
+    run_equilibrate(scene, *dir / "fill.h5", *dir / "eq.h5");
+  }
+  static void TearDownTestSuite() { delete dir; }
+  void TearDown() override {
+    set_parallel_threshold(2000);
+    omp_set_num_threads(2);
+  }
+  static inline TempDir* dir = nullptr;
+  static inline std::string scene_path;
+  static inline Scene scene;
+};
+
+}  // namespace
+
+TEST_F(Determinism, OneAndTwoThreadsGiveBitwiseEqualResults) {
+  set_parallel_threshold(1);  // threads even on this small silo, or the test proves nothing
+  omp_set_num_threads(1);
+  run_sample(scene, *dir / "eq.h5", *dir / "s1.h5", *dir / "f1.h5");
+  omp_set_num_threads(2);
+  run_sample(scene, *dir / "eq.h5", *dir / "s2.h5", *dir / "f2.h5");
+  const State st = read_state(*dir / "s1.h5");
+  ASSERT_GT(st.outflow_count, 0) << "the test silo must be flowing to be a test";
+  expect_same_state(*dir / "s1.h5", *dir / "s2.h5");
+}
+
+TEST_F(Determinism, StopAndContinueEqualsOneLongRun) {
+  Scene longer = scene;
+  longer.sample.frames = 2 * scene.sample.frames;
+  run_sample(longer, *dir / "eq.h5", *dir / "long.h5", *dir / "flong.h5");
+  run_sample(scene, *dir / "eq.h5", *dir / "a.h5", *dir / "fa.h5");
+  run_sample(scene, *dir / "a.h5", *dir / "b.h5", *dir / "fb.h5");
+  expect_same_state(*dir / "long.h5", *dir / "b.h5");
+}
+
+TEST_F(Determinism, SameSeedSameFill) {
+  run_fill(scene, *dir / "fill2.h5");
+  expect_same_state(*dir / "fill.h5", *dir / "fill2.h5");
+}
