@@ -13,3 +13,13 @@ silo_test(test_physics physics)
 silo_test(test_stability stability)
 silo_test(test_determinism stability)
 silo_test(test_input physics)
+
+# The analysis package (pytest, under Debian's interpreter, which has numpy, pandas, h5py, ...).
+add_test(NAME python_analysis COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/tests/python
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(python_analysis PROPERTIES LABELS python TIMEOUT 900)
+
+# The whole DAG on the CI config, in a temporary folder.
+add_test(NAME pipeline_ci COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/pipeline/run_ci.py --cores 2
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(pipeline_ci PROPERTIES LABELS pipeline TIMEOUT 1800)

@@ -27,7 +27,7 @@ struct ContactForce {
 // Eqs. (1) and (2) for a contact of overlap delta > 0, normal n, relative velocity v_rel of grain i's
 // contact point with respect to the other body's, effective mass m_e.
 template <bool Friction>
-inline ContactForce spring_dashpot(const SpringDashpot& p, double delta, const Vec3& n, const Vec3& v_rel,
+[[gnu::always_inline]] inline ContactForce spring_dashpot(const SpringDashpot& p, double delta, const Vec3& n, const Vec3& v_rel,
                                    double m_e, Vec3& shear, double dt) {
   const double v_n = v_rel.dot(n);
   // Eq. (1): F_n = k_n delta_n n - m_e gamma_n v_n
@@ -64,7 +64,7 @@ inline Vec3 contact_velocity(const Vec3& v_i, const Vec3& w_i, double R_i, const
 
 // Grain-grain. r_ij = x_i - x_j (after the periodic minimum image). Returns false if not touching.
 template <bool Friction>
-inline bool grain_grain(const SpringDashpot& p, const Vec3& r_ij, double R_i, double R_j, const Vec3& v_i,
+[[gnu::always_inline]] inline bool grain_grain(const SpringDashpot& p, const Vec3& r_ij, double R_i, double R_j, const Vec3& v_i,
                         const Vec3& w_i, const Vec3& v_j, const Vec3& w_j, double m_e, Vec3& shear, double dt,
                         ContactForce& out, double& overlap) {
   const double r2 = r_ij.squaredNorm(), reach = R_i + R_j;
@@ -80,7 +80,7 @@ inline bool grain_grain(const SpringDashpot& p, const Vec3& r_ij, double R_i, do
 
 // Grain against a fixed plane through `point` with unit normal `normal` pointing into the grain's side.
 template <bool Friction>
-inline bool grain_plane(const SpringDashpot& p, const Vec3& x, double R, const Vec3& v, const Vec3& w, double m,
+[[gnu::always_inline]] inline bool grain_plane(const SpringDashpot& p, const Vec3& x, double R, const Vec3& v, const Vec3& w, double m,
                         const Vec3& point, const Vec3& normal, Vec3& shear, double dt, ContactForce& out,
                         double& overlap) {
   const double gap = (x - point).dot(normal);
@@ -93,7 +93,7 @@ inline bool grain_plane(const SpringDashpot& p, const Vec3& x, double R, const V
 // Grain against a fixed straight edge (a line through `point` along the unit vector `axis`), e.g. an
 // aperture edge; the normal runs from the nearest point of the line to the grain's centre.
 template <bool Friction>
-inline bool grain_edge(const SpringDashpot& p, const Vec3& x, double R, const Vec3& v, const Vec3& w, double m,
+[[gnu::always_inline]] inline bool grain_edge(const SpringDashpot& p, const Vec3& x, double R, const Vec3& v, const Vec3& w, double m,
                        const Vec3& point, const Vec3& axis, Vec3& shear, double dt, ContactForce& out,
                        double& overlap) {
   Vec3 r = x - point;

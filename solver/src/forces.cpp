@@ -238,6 +238,10 @@ Simulation::Pass Simulation::wall_pass_for(bool friction) {
 void Simulation::assemble() {
   const Effects& e = effects_;
   force_passes_.clear();
+  pass_names_ = {e.grain_friction ? "grain-grain (frictional)" : "grain-grain (frictionless)", "gather"};
+  if (e.obstacle) pass_names_.push_back(e.obstacle_friction ? "obstacle (frictional)" : "obstacle (frictionless)");
+  for (int w = 0; w < wall_count; ++w)
+    pass_names_.push_back(std::string("wall ") + wall_names[w] + (e.wall_friction[w] ? " (frictional)" : " (frictionless)"));
   force_passes_.push_back(e.grain_friction ? &Simulation::pair_pass<true> : &Simulation::pair_pass<false>);
   force_passes_.push_back(e.grain_friction ? &Simulation::gather_pass<true, true>
                           : e.rotation     ? &Simulation::gather_pass<false, true>
@@ -249,6 +253,7 @@ void Simulation::assemble() {
   force_passes_.push_back(wall_pass_for<side_left>(e.wall_friction[side_left]));
   force_passes_.push_back(wall_pass_for<side_right>(e.wall_friction[side_right]));
   force_passes_.push_back(wall_pass_for<base>(e.wall_friction[base]));
+  pass_seconds_.assign(force_passes_.size(), 0.0);
   kick_drift_ = e.rotation ? &Simulation::kick_drift<true> : &Simulation::kick_drift<false>;
   kick_ = e.rotation ? &Simulation::kick<true> : &Simulation::kick<false>;
 }

@@ -1,5 +1,7 @@
 #include "simulation.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -193,17 +195,38 @@ void Simulation::rebuild() {
 void Simulation::compute_forces() {
   contacts_ = 0;
   max_overlap_ = 0;
-  for (Pass p : force_passes_) (this->*p)();
+  for (size_t k = 0; k < force_passes_.size(); ++k) {
+    const double t0 = omp_get_wtime();
+    (this->*force_passes_[k])();
+    pass_seconds_[k] += omp_get_wtime() - t0;
+  }
+}
+
+std::vector<Simulation::Timing> Simulation::timings() const {
+  std::vector<Timing> out;
+  for (size_t k = 0; k < force_passes_.size(); ++k) out.push_back({pass_names_[k], pass_seconds_[k]});
+  out.push_back({"integration", integrate_seconds_});
+  out.push_back({"neighbour rebuild", rebuild_seconds_});
+  return out;
 }
 
 void Simulation::step(long n) {
   const double half_skin = 0.5 * scene_.integration.skin;
   for (long s = 0; s < n; ++s) {
+    double t0 = omp_get_wtime();
     if (!(this->*kick_drift_)()) report_bad_grain();
     ++step_;
-    if (need_rebuild_ || max_displacement2_ > half_skin * half_skin) rebuild();
+    double t1 = omp_get_wtime();
+    integrate_seconds_ += t1 - t0;
+    if (need_rebuild_ || max_displacement2_ > half_skin * half_skin) {
+      rebuild();
+      t0 = omp_get_wtime();
+      rebuild_seconds_ += t0 - t1;
+    }
     compute_forces();
+    t0 = omp_get_wtime();
     (this->*kick_)();
+    integrate_seconds_ += omp_get_wtime() - t0;
     check_stability();
   }
 }

@@ -73,6 +73,12 @@ class Simulation {
   long contact_count() const { return contacts_; }
   double max_overlap() const { return max_overlap_; }
   long neighbour_rebuilds() const { return rebuilds_; }
+  // Wall-clock seconds spent in each part of the step since construction: where the time goes.
+  struct Timing {
+    std::string part;
+    double seconds;
+  };
+  std::vector<Timing> timings() const;
 
   // Read access for output (memory order; use id() to name a grain).
   const Grains& grains() const { return g_; }
@@ -96,6 +102,9 @@ class Simulation {
   using Pass = void (Simulation::*)();
   template <Wall W> static Pass wall_pass_for(bool friction);
   std::vector<Pass> force_passes_;
+  std::vector<std::string> pass_names_;
+  std::vector<double> pass_seconds_;  // per force pass, then integration, then neighbour rebuilds
+  double integrate_seconds_ = 0, rebuild_seconds_ = 0;
   bool (Simulation::*kick_drift_)() = nullptr;
   Pass kick_ = nullptr;
   double max_displacement2_ = 0;

@@ -283,6 +283,11 @@ double run_steps(const Scene& sc, const std::string& state_in, const std::string
     progress.update(done, sim);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ostringstream m;
+  m << "[run] where the time goes (" << steps << " steps, " << sim.neighbour_rebuilds() << " neighbour builds):";
+  for (const auto& t : sim.timings())
+    m << "\n  " << t.part << ": " << 1e9 * t.seconds / (double(steps) * sim.grain_count()) << " ns per particle-step";
+  log(m.str());
   if (!out.empty()) write_state(out, sim, st.stage, st.rng);
   return secs;
 }

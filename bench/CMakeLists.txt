@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+# Micro-benchmarks of the contact law and of the cost of each effect (a switched-off effect costs nothing).
+add_executable(bench_effects effects.cpp)
+target_link_libraries(bench_effects PRIVATE silo_core benchmark::benchmark)
+target_include_directories(bench_effects PRIVATE ${CMAKE_SOURCE_DIR}/tests/cpp)
