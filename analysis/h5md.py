@@ -1,0 +1,152 @@
+"""Readers for the files of build/bin/silo (layouts in docs/output-format.md).
+
+A sample set is read lazily: `SampleSet.exit_chunks()` yields the exit-region grains of a block of
+frames at a time, flattened to the valid rows, so that a 10 000-frame set never sits in memory whole.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterator
+
+import h5py
+import numpy as np
+
+
+def _attr(value):
+    """h5py returns numpy scalars and bytes; turn them into plain Python values."""
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.ndarray):
+        return [_attr(v) for v in value.tolist()]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def grain_mass(diameter, density):
+    """Mass of a sphere of the given diameter(s): rho * pi * d^3 / 6."""
+    return density * math.pi * np.asarray(diameter, dtype=float) ** 3 / 6.0
+
+
+@dataclass
+class ExitChunk:
+    """Valid exit-region rows of a block of frames, flattened (one entry per grain and frame)."""
+
+    frames: int            # number of frames in the block
+    position: np.ndarray   # [G, 3]
+    velocity: np.ndarray   # [G, 3]
+    diameter: np.ndarray   # [G]
+    frame: np.ndarray      # [G] frame index within the set
+
+
+class SampleSet:
+    """One sample set (H5MD), as written by `silo sample --frames-out`."""
+
+    def __init__(self, path):
+        self.path = str(path)
+        with h5py.File(self.path, "r") as f:
+            self.parameters = {k: _attr(v) for k, v in f["parameters"].attrs.items()}
+            obs = f["observables"]
+            self.observables = {name: np.asarray(obs[name]["value"]) for name in obs}
+            self.times = np.asarray(obs["outflow_mass"]["time"], dtype=float)
+            self.steps = np.asarray(obs["outflow_mass"]["step"], dtype=np.int64)
+            om = obs["outflow_mass"].attrs
+            self.start_step = int(om["start_step"])
+            self.start_time = float(om["start_time"])
+            self.start_outflow_mass = float(om["start_value"])
+            self.frames = int(f["particles/exit/position/value"].shape[0])
+            self.has_snapshots = "particles/all" in f
+            self.has_obstacle = "particles/obstacle" in f
+
+    # -- scalars -------------------------------------------------------------------------------
+    @property
+    def density(self) -> float:
+        return float(self.parameters["density"])
+
+    @property
+    def end_time(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def end_step(self) -> int:
+        return int(self.steps[-1])
+
+    def flow_rate(self) -> float:
+        """Mass crossing y = 0 downward per unit time over the set (docs/output-format.md)."""
+        mass = self.observables["outflow_mass"]
+        return float((mass[-1] - self.start_outflow_mass) / (self.end_time - self.start_time))
+
+    # -- exit-region grains --------------------------------------------------------------------
+    def exit_chunks(self, chunk_frames: int = 2000) -> Iterator[ExitChunk]:
+        with h5py.File(self.path, "r") as f:
+            g = f["particles/exit"]
+            pos, vel, dia = g["position/value"], g["velocity/value"], g["diameter/value"]
+            ids = g["id/value"]
+            for start in range(0, self.frames, chunk_frames):
+                stop = min(start + chunk_frames, self.frames)
+                valid = np.asarray(ids[start:stop]) >= 0          # [F, C]; fill value -1 = no grain
+                frame = np.broadcast_to(np.arange(start, stop)[:, None], valid.shape)[valid]
+                yield ExitChunk(
+                    frames=stop - start,
+                    position=np.asarray(pos[start:stop])[valid],
+                    velocity=np.asarray(vel[start:stop])[valid],
+                    diameter=np.asarray(dia[start:stop])[valid],
+                    frame=frame,
+                )
+
+    # -- full snapshots and obstacle -----------------------------------------------------------
+    def snapshot_count(self) -> int:
+        if not self.has_snapshots:
+            return 0
+        with h5py.File(self.path, "r") as f:
+            return int(f["particles/all/position/value"].shape[0])
+
+    def snapshot(self, index: int = -1) -> dict:
+        """Every grain at full-snapshot `index`: position, velocity [N, 3], diameter [N], time, step."""
+        if not self.has_snapshots:
+            raise ValueError(f"{self.path} has no full snapshots (sample.snapshot_every = 0)")
+        with h5py.File(self.path, "r") as f:
+            g = f["particles/all"]
+            n = g["position/value"].shape[0]
+            i = index % n
+            return {
+                "position": np.asarray(g["position/value"][i]),
+                "velocity": np.asarray(g["velocity/value"][i]),
+                "diameter": np.asarray(_read_diameter(g["diameter"], i)),
+                "time": float(g["position/time"][i]),
+                "step": int(g["position/step"][i]),
+            }
+
+    def obstacle(self) -> dict | None:
+        """Fixed obstacle grains (positions [M, 3], diameters [M]) and the envelope, or None."""
+        if not self.has_obstacle:
+            return None
+        with h5py.File(self.path, "r") as f:
+            g = f["particles/obstacle"]
+            return {
+                "position": np.asarray(_read_value(g["position"])),
+                "diameter": np.asarray(_read_value(g["diameter"])),
+                "centre_y": float(self.parameters["obstacle_centre_y"]),
+                "envelope_diameter": float(self.parameters["obstacle_diameter"]),
+            }
+
+
+def _read_value(node):
+    """A fixed H5MD element may be a plain dataset or a group with a `value` dataset."""
+    return node["value"][()] if isinstance(node, h5py.Group) else node[()]
+
+
+def _read_diameter(node, index):
+    """particles/all/diameter is time-independent ([N]); accept a time series ([S, N]) too."""
+    value = _read_value(node)
+    return value[index] if value.ndim == 2 else value
+
+
+def read_state_info(path) -> dict:
+    """Root attributes and grain count of a state file (docs/output-format.md)."""
+    with h5py.File(path, "r") as f:
+        info = {k: _attr(v) for k, v in f.attrs.items()}
+        info["grains"] = int(f["grains/id"].shape[0])
+        info["outflow_mass"] = float(f["counters"].attrs["outflow_mass"])
+    return info

@@ -1,0 +1,48 @@
+"""The pipeline's tidy CSV tables: reading them with stable types, and combining the per-set tables
+into per-run tables (mean and standard error over the sets, ratios to the no-obstacle run)."""
+import numpy as np
+import pandas as pd
+
+from .stats import SEM_NOTE, combine_sets, ratio, trend_slope
+
+DTYPES = {"walls": str, "h_o_label": str}  # h_o_label stays a string: '5', 'none'
+RUN_KEYS = ["walls", "h_o_label"]
+SCALARS = ["Q", "Q_profile", "v_c", "phi_c", "phi_mean"]
+RATIOS = ["Q", "v_c", "phi_c"]   # scaled by the same walls' no-obstacle run: Q/Q_n, v_c/v_cn, phi_c/phi_cn
+
+
+def read(path) -> pd.DataFrame:
+    return pd.read_csv(path, dtype=DTYPES)
+
+
+def h_o_column(labels) -> np.ndarray:
+    """Numeric h_o (NaN = no obstacle) from the labels."""
+    return np.array([np.nan if h == "none" else float(h) for h in labels])
+
+
+def combine_runs(sets: pd.DataFrame) -> pd.DataFrame:
+    """One row per run from the per-set scalars: <col>, <col>_sem, n_sets, the ratios with propagated
+    errors, and the drift of Q over the sets (least-squares slope per set)."""
+    sets = sets.sort_values(RUN_KEYS + ["set"])
+    runs = combine_sets(sets, RUN_KEYS, SCALARS)
+    runs.insert(2, "h_o", h_o_column(runs["h_o_label"]))
+    reference = runs[runs.h_o_label == "none"].set_index("walls")
+    missing = set(runs.walls) - set(reference.index)
+    if missing:
+        raise ValueError(f"no no-obstacle run for walls {sorted(missing)}")
+    ref = reference.loc[runs["walls"]]
+    for col in RATIOS:
+        runs[f"{col}_ratio"], runs[f"{col}_ratio_sem"] = ratio(
+            runs[col].to_numpy(), runs[f"{col}_sem"].to_numpy(), ref[col].to_numpy(), ref[f"{col}_sem"].to_numpy()
+        )
+    trend = {key: trend_slope(g["Q"].to_numpy()) for key, g in sets.groupby(RUN_KEYS, sort=False)}
+    runs["Q_slope"], runs["Q_slope_sem"] = np.array([trend[(w, h)] for w, h in zip(runs.walls, runs.h_o_label)]).T
+    runs["error"] = SEM_NOTE
+    return runs
+
+
+def combine_profiles(profiles_sets: pd.DataFrame) -> pd.DataFrame:
+    """One row per run and bin: v_y, phi, flux with their standard errors over the sets."""
+    profiles = combine_sets(profiles_sets, RUN_KEYS + ["x_over_R"], ["v_y", "phi", "flux"])
+    profiles.insert(2, "h_o", h_o_column(profiles["h_o_label"]))
+    return profiles

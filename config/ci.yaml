@@ -1,0 +1,54 @@
+# CI run: tiny silos through the whole DAG (fill, equilibrate, 10 sets, figures, claims, report, VTU)
+# in under three minutes on 2 cores once the solver is built. Physics as the paper's except the size:
+# W = 20, D = d_o = 6, 400 grains (a ~20 d fill), two placements and no obstacle. The numbers are
+# too noisy to decide the claims; the run checks that every stage works.
+run: ci
+
+solver: {threads: 1, build_type: Release, build_jobs: 2}
+
+systems:
+  smooth: {count: 400, front: 0.0, rear: 0.0}
+  rough: {count: 400, front: 0.4, rear: 0.4}
+
+h_o: [3, 6]
+
+scene:
+  grains: {diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 1}
+  silo: {width: 20, thickness: 1.2, aperture: 6}
+  # the loose fill lattice (~1.1 d spacing, 18 per row) needs ~25 d; re-entering grains fall from 32
+  recirculation: {exit_y: -7, top_y: 32}
+  walls: {side: 0.4, base: 0.4}
+  obstacle: {diameter: 6, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
+  contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
+  gravity: 1.0
+  integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
+  fill: {kinetic_energy_per_grain: 1.0e-4, max_time: 40}
+  equilibrate: {criterion: fixed_time, time: 3, window: 1, windows: 3, tolerance: 0.2, max_time: 20}
+  sample:
+    frames: 50
+    frame_interval: 200   # 1 time unit per set
+    snapshot_every: 0
+    exit_region: {margin: 2.0, half_height: 2.0}
+  output: {progress_seconds: 5}
+
+sampling: {sets: 10}
+
+snapshot:
+  frames: 3
+  frame_interval: 200
+  runs:
+    - {walls: smooth, h_o: 3}
+
+# bins at |x| <= 2: the edge bins of x_range 1 (|x| = 3) are often empty in a set this short
+coarse_graining: {kernel: heaviside, width: 1.0, spacing: 1.0, x_range: 0.7, gaussian_cutoff: 3.0}
+
+figures:
+  dpi: 100
+  fig1: {y_max: 25}
+
+claims:
+  n_sigma: 2.0
+  tolerance: 0.05
+  smooth_deficit: 0.10
+  smooth_deficit_tolerance: 0.05
+  unchanged_above: 3

@@ -1,0 +1,74 @@
+# Default run: the paper's silo, obstacle and grain counts with every figure, and statistics reduced so
+# that the whole DAG takes about an hour on a 2-core machine.
+#
+# Cost estimate. The solver was measured at 61 ns per grain-step on one core with no contacts (the
+# start of a fill), i.e. ~1.2 ms per step for 18 860 grains; a dense flowing packing costs more, so take
+# 1-1.5 ms per step. dt = 1e-4, so one time unit = 1e4 steps ~ 10-15 s of wall time:
+#   fill         2 runs (one per wall type), settling ~40-60 time units each    100 time units
+#   equilibrate  8 runs x 15 time units                                          120
+#   sample       8 runs x 10 sets x 4 time units (80 frames x 500 steps)         320
+#   snapshot     2 side runs x 20 frames x 200 steps                               1
+#   analysis     coarse graining, tables, figures, report                        ~ 2 min
+# ~ 540 time units = 5.4e6 steps ~ 5400-8100 CPU s, i.e. ~ 45-70 min with 2 jobs at a time
+# (snakemake -c2, solver.threads = 1). The fill is the least certain term: it lasts until the packing
+# is at rest, bounded by fill.max_time.
+run: default
+
+solver:
+  threads: 1          # --threads per solver job: independent runs in parallel use 2 cores better
+  build_type: Release
+  build_jobs: 2       # cmake --build -j
+
+systems:              # the two wall types of the paper (front/rear wall friction) and their grain counts
+  smooth: {count: 18860, front: 0.0, rear: 0.0}
+  rough: {count: 18560, front: 0.4, rear: 0.4}
+
+h_o: [5, 10, 20]      # obstacle placements (paper: 5..25); the no-obstacle reference is always run
+
+scene:                # everything of docs/scene.md except name, grains.count, walls.front/rear, obstacle.h_o
+  grains: {diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 1}
+  silo: {width: 50, thickness: 1.2, aperture: 10}
+  recirculation: {exit_y: -7, top_y: 400}
+  walls: {side: 0.4, base: 0.4}
+  obstacle: {diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
+  contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
+  gravity: 1.0
+  integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
+  fill: {kinetic_energy_per_grain: 1.0e-6, max_time: 200}
+  # fixed time: a predictable cost; 15 time units cover the exit transient and one fall of the
+  # re-entering grains from top_y onto the free surface (~10 time units)
+  equilibrate: {criterion: fixed_time, time: 15, window: 5, windows: 3, tolerance: 0.1, max_time: 200}
+  sample:
+    frames: 80            # per set (paper: 10 000)
+    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 4 time units
+    snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
+    exit_region: {margin: 2.0, half_height: 2.0}
+  output: {progress_seconds: 10}
+
+sampling:
+  sets: 10            # consecutive sample sets per run; error bars are the sem over them
+
+snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
+  frames: 20
+  frame_interval: 200
+  runs:
+    - {walls: smooth, h_o: 10}
+    - {walls: rough, h_o: 10}
+
+coarse_graining:
+  kernel: heaviside   # heaviside (the paper's) | gaussian
+  width: 1.0          # w in d (paper: w = d); gaussian: sigma = w / 2
+  spacing: 1.0        # distance between bin centres; one bin is centred on x = 0
+  x_range: 1.0        # bins with |x| <= x_range * R, R = D / 2
+  gaussian_cutoff: 3.0  # gaussian: truncated at this many sigma
+
+figures:
+  dpi: 200
+  fig1: {y_max: 60}   # the front view shows exit_y <= y <= y_max
+
+claims:               # thresholds of analysis/claims.py
+  n_sigma: 2.0        # a difference counts when it exceeds n combined standard errors
+  tolerance: 0.05     # "equal" = the n-sigma interval of the relative difference lies within this
+  smooth_deficit: 0.10            # claim 3: "about 10 % below" ...
+  smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
+  unchanged_above: 10             # claim 6: profiles unchanged for h_o above this

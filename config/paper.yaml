@@ -1,0 +1,72 @@
+# The paper's full protocol: its silo, grain counts and placements, and its statistics:
+# 10 sets x 10 000 frames per run, for h_o = 5, 10, 15, 20, 25 and no obstacle, both wall types (12 runs).
+#
+# Frame interval (the paper gives none): 200 steps = 0.02 time units. A grain leaves at v ~ 2-3 sqrt(gd),
+# so it crosses the w = d coarse-graining box in ~0.4 time units and is seen in ~20 frames: the Heaviside
+# average is then a smooth time average, not a lottery of which grains straddle the box edge at the
+# sampling instants. Each set covers 10 000 x 0.02 = 200 time units, ~ 40 exit transit times D / v, so the
+# ten set means are independent samples for the error bars.
+#
+# Cost on this machine (one core per run, ~1 ms per step for 18 860 grains): a set is 2e6 steps ~ 35 min,
+# a run (10 sets) ~ 5.8 h plus equilibration (<= max_time 200 = 2e6 steps ~ 35 min), so 12 runs + 2 fills
+# ~ 75 CPU hours, ~ 38 h with -c2. Frames: ~100 MB per set, ~ 12 GB for the 120 sets.
+run: paper
+
+solver:
+  threads: 1          # --threads per solver job: independent runs in parallel use 2 cores better
+  build_type: Release
+  build_jobs: 2       # cmake --build -j
+
+systems:              # the two wall types of the paper (front/rear wall friction) and their grain counts
+  smooth: {count: 18860, front: 0.0, rear: 0.0}
+  rough: {count: 18560, front: 0.4, rear: 0.4}
+
+h_o: [5, 10, 15, 20, 25]   # the paper: 5 d to 25 d, plus the no-obstacle reference
+
+scene:                # everything of docs/scene.md except name, grains.count, walls.front/rear, obstacle.h_o
+  grains: {diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 1}
+  silo: {width: 50, thickness: 1.2, aperture: 10}
+  recirculation: {exit_y: -7, top_y: 400}
+  walls: {side: 0.4, base: 0.4}
+  obstacle: {diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
+  contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
+  gravity: 1.0
+  integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
+  fill: {kinetic_energy_per_grain: 1.0e-6, max_time: 200}
+  # until steady: at least 20 time units, then the flow rate over the last 3 windows of 10 time units
+  # agrees within 5 %
+  equilibrate: {criterion: steady_flow, time: 20, window: 10, windows: 3, tolerance: 0.05, max_time: 200}
+  sample:
+    frames: 10000         # per set, as the paper
+    frame_interval: 200   # steps between frames (0.02 time units; see the top of this file)
+    snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
+    exit_region: {margin: 2.0, half_height: 2.0}
+  output: {progress_seconds: 10}
+
+sampling:
+  sets: 10            # consecutive sample sets per run; error bars are the sem over them
+
+snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
+  frames: 20
+  frame_interval: 200
+  runs:
+    - {walls: smooth, h_o: 10}
+    - {walls: rough, h_o: 10}
+
+coarse_graining:
+  kernel: heaviside   # heaviside (the paper's) | gaussian
+  width: 1.0          # w in d (paper: w = d); gaussian: sigma = w / 2
+  spacing: 1.0        # distance between bin centres; one bin is centred on x = 0
+  x_range: 1.0        # bins with |x| <= x_range * R, R = D / 2
+  gaussian_cutoff: 3.0  # gaussian: truncated at this many sigma
+
+figures:
+  dpi: 200
+  fig1: {y_max: 60}   # the front view shows exit_y <= y <= y_max
+
+claims:               # thresholds of analysis/claims.py
+  n_sigma: 2.0        # a difference counts when it exceeds n combined standard errors
+  tolerance: 0.05     # "equal" = the n-sigma interval of the relative difference lies within this
+  smooth_deficit: 0.10            # claim 3: "about 10 % below" ...
+  smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
+  unchanged_above: 10             # claim 6: profiles unchanged for h_o above this

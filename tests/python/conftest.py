@@ -1,0 +1,6 @@
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO))            # the analysis package
+sys.path.insert(0, str(Path(__file__).parent))  # synth

@@ -1,0 +1,57 @@
+# A small hand-written scene following docs/scene.md, for the LAMMPS export tests.
+name: small-smooth-ho5
+grains:
+  count: 600
+  diameter_min: 0.9
+  diameter_max: 1.1
+  density: 1.0
+  seed: 1
+silo:
+  width: 20
+  thickness: 1.2
+  aperture: 6
+recirculation:
+  exit_y: -7
+  top_y: 60
+walls:
+  front: 0.0
+  rear: 0.0
+  side: 0.4
+  base: 0.4
+obstacle:
+  diameter: 6
+  h_o: 4
+  h_o_reference: lowest_point
+  bump_diameter: 0.3
+  mu: 0.4
+contact:
+  k_n: 1.0e6
+  gamma_n: 200
+  k_t: 285714.2857142857
+  gamma_t: 200
+  mu: 0.4
+gravity: 1.0
+integration:
+  dt: 1.0e-4
+  min_steps_per_collision: 10
+  skin: 0.2
+  max_overlap: 0.05
+fill:
+  kinetic_energy_per_grain: 1.0e-4
+  max_time: 30
+equilibrate:
+  criterion: fixed_time
+  time: 2
+  window: 5
+  windows: 3
+  tolerance: 0.1
+  max_time: 200
+sample:
+  frames: 20
+  frame_interval: 100
+  snapshot_every: 0
+  exit_region:
+    margin: 2.0
+    half_height: 2.0
+output:
+  progress_seconds: 5

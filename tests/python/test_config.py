@@ -1,0 +1,115 @@
+"""Configs against the schema and the scene contract (docs/scene.md)."""
+import re
+import subprocess
+import sys
+
+import jsonschema
+import pytest
+import yaml
+
+from analysis.scene import build_scene, dump_scene
+from conftest import REPO
+
+CONFIGS = ["config.yaml", "ci.yaml", "paper.yaml"]
+SCHEMA = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text())
+
+
+def load(name):
+    return yaml.safe_load((REPO / "config" / name).read_text())
+
+
+def contract_scene():
+    """The example scene of docs/scene.md, which lists every key."""
+    text = (REPO / "docs/scene.md").read_text()
+    return yaml.safe_load(re.search(r"```yaml\n(.*?)```", text, re.S).group(1))
+
+
+def key_tree(d):
+    return {k: key_tree(v) if isinstance(v, dict) else None for k, v in d.items()}
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_configs_follow_the_schema(name):
+    jsonschema.Draft7Validator(SCHEMA).validate(load(name))
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_scenes_have_exactly_the_contract_keys(name):
+    cfg = load(name)
+    want = key_tree(contract_scene())
+    for walls in ("smooth", "rough"):
+        with_obstacle = build_scene(cfg, walls, str(cfg["h_o"][0]))
+        assert key_tree(with_obstacle) == want
+        assert yaml.safe_load(dump_scene(with_obstacle)) == with_obstacle
+        without = build_scene(cfg, walls, "none")
+        assert "obstacle" not in without
+        assert key_tree(without) == {k: v for k, v in want.items() if k != "obstacle"}
+
+
+def test_scenes_of_one_wall_type_differ_only_in_the_obstacle_and_name():
+    # silo equilibrate accepts a fill state whose scene differs from the given one only in the obstacle
+    # (and the free-text name)
+    cfg = load("config.yaml")
+    a, b = build_scene(cfg, "smooth", "none"), build_scene(cfg, "smooth", "10")
+    assert (a.pop("name"), b.pop("name")) == ("default-smooth-h_o=none", "default-smooth-h_o=10")
+    b.pop("obstacle")
+    assert a == b
+    assert build_scene(cfg, "rough", "none")["grains"]["count"] == 18560
+
+
+def broken(kind):
+    cfg = load("ci.yaml")
+    if kind == "missing":
+        del cfg["coarse_graining"]["width"]
+    elif kind == "negative":
+        cfg["coarse_graining"]["width"] = -1.0
+    elif kind == "kernel":
+        cfg["coarse_graining"]["kernel"] = "box"
+    elif kind == "unknown":
+        cfg["coarse_graining"]["widht"] = 1.0
+    return cfg
+
+
+EXPECTED = {"missing": "'width' is a required property", "negative": "-1.0", "kernel": "'box' is not one of",
+            "unknown": "'widht' was unexpected"}
+
+
+@pytest.mark.parametrize("kind", list(EXPECTED))
+def test_schema_rejects_bad_configs_naming_the_key(kind):
+    with pytest.raises(jsonschema.ValidationError) as e:
+        jsonschema.Draft7Validator(SCHEMA).validate(broken(kind))
+    assert EXPECTED[kind] in str(e.value)
+    assert "coarse_graining" in str(e.value)
+
+
+@pytest.mark.parametrize("kind", ["missing", "negative", "kernel"])
+def test_snakemake_stops_before_any_job_naming_the_key(tmp_path, kind):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(broken(kind)))
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(REPO / "Snakefile"), "--configfile",
+                        str(bad), "-d", str(tmp_path / "work")], capture_output=True, text=True, timeout=120)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0
+    assert "Error validating config file" in out and EXPECTED[kind] in out and "coarse_graining" in out
+    assert not (tmp_path / "work" / "results").exists()
+
+
+def test_ci_config_dry_run_plans_the_whole_dag(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-q", "-s", str(REPO / "Snakefile"),
+                        "--configfile", str(REPO / "config/ci.yaml"), "-d", str(tmp_path)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    for rule in ("fill", "equilibrate", "sample", "coarse_grain", "combine_sets", "claims", "report_md",
+                 "export_vtu", "figure_fig1", "figure_fig5"):
+        assert re.search(rf"^{rule}\s+\d+", r.stdout, re.M), rule
+
+
+def test_one_figure_makes_only_what_it_needs(tmp_path):
+    target = "results/ci/figures/fig3.pdf"
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-q", "-s", str(REPO / "Snakefile"),
+                        "--configfile", str(REPO / "config/ci.yaml"), "-d", str(tmp_path), target],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert re.search(r"^figure_fig3\s+1", r.stdout, re.M)
+    for rule in ("figure_fig1", "figure_fig2", "snapshot", "claims", "report_md", "export_vtu"):
+        assert not re.search(rf"^{rule}\s+\d+", r.stdout, re.M), rule

@@ -1,0 +1,38 @@
+# Coarse graining of each sample set at the exit plane, then the statistics over the ten sets.
+
+rule coarse_grain:
+    input:
+        frames=SET_FRAMES,
+        code=code("workflow/scripts/coarse_grain.py", "analysis/coarse.py", "analysis/h5md.py"),
+    output:
+        profile=SET_PROFILE,
+        scalars=SET_SCALARS,
+    log:
+        f"{LOGS}/coarse_grain/{RUN_DIR}/set={{k}}.log",
+    benchmark:
+        BENCHMARK["coarse_grain"]
+    params:
+        cg=" ".join(f"--{k.replace('_', '-')} {v}" for k, v in config["coarse_graining"].items()),
+    shell:
+        "{PYTHON} {input.code[0]} {input.frames} {output.profile} {output.scalars} --walls {wildcards.walls}"
+        " --h-o {wildcards.h_o} --set {wildcards.k} {params.cg} > {log} 2>&1"
+
+
+# Tidy tables (one observation per row) that the figures and claims read: a figure never touches the
+# raw frames, so restyling it redoes only that figure.
+rule combine_sets:
+    input:
+        profiles=per_set(SET_PROFILE),
+        scalars=per_set(SET_SCALARS),
+        code=code("analysis/tables.py", "analysis/stats.py"),
+    output:
+        sets=f"{TABLES}/sets.csv",
+        profiles_sets=f"{TABLES}/profiles_sets.csv",
+        runs=report(f"{TABLES}/runs.csv", caption="../report/runs.rst", category="Tables"),
+        profiles=report(f"{TABLES}/profiles.csv", caption="../report/profiles.rst", category="Tables"),
+    log:
+        f"{LOGS}/combine_sets.log",
+    benchmark:
+        BENCHMARK["combine_sets"]
+    script:
+        "../scripts/combine_sets.py"

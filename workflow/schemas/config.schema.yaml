@@ -1,0 +1,214 @@
+$schema: "http://json-schema.org/draft-07/schema#"
+description: >
+  Config of the reproduction pipeline. Every key is required and unknown keys are errors, like the
+  solver's scene files (docs/scene.md): a typo must stop Snakemake before any job, naming the key.
+type: object
+additionalProperties: false
+required: [run, solver, systems, h_o, scene, sampling, snapshot, coarse_graining, figures, claims]
+
+definitions:
+  nonneg: {type: number, minimum: 0}
+  positive: {type: number, exclusiveMinimum: 0}
+  posint: {type: integer, minimum: 1}
+  friction: {type: number, minimum: 0, maximum: 10}
+  system:
+    type: object
+    additionalProperties: false
+    required: [count, front, rear]
+    properties:
+      count: {$ref: "#/definitions/posint"}
+      front: {$ref: "#/definitions/friction"}
+      rear: {$ref: "#/definitions/friction"}
+
+properties:
+  validation:
+    type: object
+    description: optional; LAMMPS cross-validation settings (workflow/rules/validation.smk has the defaults)
+  accuracy_cost:
+    type: object
+    description: optional; accuracy-cost knobs (workflow/rules/accuracy.smk has the defaults)
+  run:
+    type: string
+    pattern: "^[A-Za-z0-9_.-]+$"
+    description: results/<run>/, logs/<run>/, benchmarks/<run>/
+  solver:
+    type: object
+    additionalProperties: false
+    required: [threads, build_type, build_jobs]
+    properties:
+      threads: {$ref: "#/definitions/posint"}
+      build_type: {enum: [Release, RelWithDebInfo, Debug]}
+      build_jobs: {$ref: "#/definitions/posint"}
+  systems:
+    type: object
+    additionalProperties: false
+    required: [smooth, rough]
+    properties:
+      smooth: {$ref: "#/definitions/system"}
+      rough: {$ref: "#/definitions/system"}
+  h_o:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {$ref: "#/definitions/positive"}
+    description: obstacle placements in d; the no-obstacle reference is always run
+  scene:
+    type: object
+    additionalProperties: false
+    required: [grains, silo, recirculation, walls, obstacle, contact, gravity, integration, fill,
+               equilibrate, sample, output]
+    properties:
+      grains:
+        type: object
+        additionalProperties: false
+        required: [diameter_min, diameter_max, density, seed]
+        properties:
+          diameter_min: {$ref: "#/definitions/positive"}
+          diameter_max: {$ref: "#/definitions/positive"}
+          density: {$ref: "#/definitions/positive"}
+          seed: {type: integer, minimum: 0}
+      silo:
+        type: object
+        additionalProperties: false
+        required: [width, thickness, aperture]
+        properties:
+          width: {$ref: "#/definitions/positive"}
+          thickness: {$ref: "#/definitions/positive"}
+          aperture: {$ref: "#/definitions/positive"}
+      recirculation:
+        type: object
+        additionalProperties: false
+        required: [exit_y, top_y]
+        properties:
+          exit_y: {type: number, exclusiveMaximum: 0}
+          top_y: {$ref: "#/definitions/positive"}
+      walls:
+        type: object
+        additionalProperties: false
+        required: [side, base]
+        properties:
+          side: {$ref: "#/definitions/friction"}
+          base: {$ref: "#/definitions/friction"}
+      obstacle:
+        type: object
+        additionalProperties: false
+        required: [diameter, h_o_reference, bump_diameter, mu]
+        properties:
+          diameter: {$ref: "#/definitions/positive"}
+          h_o_reference: {enum: [lowest_point, centre]}
+          bump_diameter: {$ref: "#/definitions/positive"}
+          mu: {$ref: "#/definitions/friction"}
+      contact:
+        type: object
+        additionalProperties: false
+        required: [k_n, gamma_n, k_t, gamma_t, mu]
+        properties:
+          k_n: {$ref: "#/definitions/positive"}
+          gamma_n: {$ref: "#/definitions/nonneg"}
+          k_t: {$ref: "#/definitions/nonneg"}
+          gamma_t: {$ref: "#/definitions/nonneg"}
+          mu: {$ref: "#/definitions/friction"}
+      gravity: {$ref: "#/definitions/positive"}
+      integration:
+        type: object
+        additionalProperties: false
+        required: [dt, min_steps_per_collision, skin, max_overlap]
+        properties:
+          dt: {$ref: "#/definitions/positive"}
+          min_steps_per_collision: {$ref: "#/definitions/positive"}
+          skin: {$ref: "#/definitions/positive"}
+          max_overlap: {$ref: "#/definitions/positive"}
+      fill:
+        type: object
+        additionalProperties: false
+        required: [kinetic_energy_per_grain, max_time]
+        properties:
+          kinetic_energy_per_grain: {$ref: "#/definitions/positive"}
+          max_time: {$ref: "#/definitions/positive"}
+      equilibrate:
+        type: object
+        additionalProperties: false
+        required: [criterion, time, window, windows, tolerance, max_time]
+        properties:
+          criterion: {enum: [steady_flow, fixed_time]}
+          time: {$ref: "#/definitions/nonneg"}
+          window: {$ref: "#/definitions/positive"}
+          windows: {type: integer, minimum: 2}
+          tolerance: {$ref: "#/definitions/positive"}
+          max_time: {$ref: "#/definitions/positive"}
+      sample:
+        type: object
+        additionalProperties: false
+        required: [frames, frame_interval, snapshot_every, exit_region]
+        properties:
+          frames: {$ref: "#/definitions/posint"}
+          frame_interval: {$ref: "#/definitions/posint"}
+          snapshot_every: {type: integer, minimum: 0}
+          exit_region:
+            type: object
+            additionalProperties: false
+            required: [margin, half_height]
+            properties:
+              margin: {$ref: "#/definitions/nonneg"}
+              half_height: {$ref: "#/definitions/positive"}
+      output:
+        type: object
+        additionalProperties: false
+        required: [progress_seconds]
+        properties:
+          progress_seconds: {$ref: "#/definitions/positive"}
+  sampling:
+    type: object
+    additionalProperties: false
+    required: [sets]
+    properties:
+      sets: {type: integer, minimum: 2, description: "at least 2 for a standard error"}
+  snapshot:
+    type: object
+    additionalProperties: false
+    required: [frames, frame_interval, runs]
+    properties:
+      frames: {$ref: "#/definitions/posint"}
+      frame_interval: {$ref: "#/definitions/posint"}
+      runs:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [walls, h_o]
+          properties:
+            walls: {enum: [smooth, rough]}
+            h_o: {oneOf: [{$ref: "#/definitions/positive"}, {const: none}]}
+  coarse_graining:
+    type: object
+    additionalProperties: false
+    required: [kernel, width, spacing, x_range, gaussian_cutoff]
+    properties:
+      kernel: {enum: [heaviside, gaussian]}
+      width: {$ref: "#/definitions/positive"}
+      spacing: {$ref: "#/definitions/positive"}
+      x_range: {$ref: "#/definitions/positive"}
+      gaussian_cutoff: {$ref: "#/definitions/positive"}
+  figures:
+    type: object
+    additionalProperties: false
+    required: [dpi, fig1]
+    properties:
+      dpi: {$ref: "#/definitions/posint"}
+      fig1:
+        type: object
+        additionalProperties: false
+        required: [y_max]
+        properties:
+          y_max: {$ref: "#/definitions/positive"}
+  claims:
+    type: object
+    additionalProperties: false
+    required: [n_sigma, tolerance, smooth_deficit, smooth_deficit_tolerance, unchanged_above]
+    properties:
+      n_sigma: {$ref: "#/definitions/positive"}
+      tolerance: {$ref: "#/definitions/positive"}
+      smooth_deficit: {$ref: "#/definitions/nonneg"}
+      smooth_deficit_tolerance: {$ref: "#/definitions/positive"}
+      unchanged_above: {$ref: "#/definitions/nonneg"}

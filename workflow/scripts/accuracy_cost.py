@@ -1,0 +1,124 @@
+"""Snakemake script of rule accuracy_cost (workflow/rules/accuracy.smk): error against CPU time.
+
+For every setting: Q, v_c, phi_c (mean and sem over the sets), their relative deviation from the
+reference with its combined error, and the CPU seconds the setting costs (sum of the cpu_time of
+the benchmark: files of fill, equilibrate and sample; for the analysis knobs, the reference's fill
+and equilibrate plus the share of its sampling the setting uses). One CSV, one figure.
+"""
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis.coarse import Kernel, bin_centres, check_support, exit_profile  # noqa: E402
+from analysis.h5md import SampleSet  # noqa: E402
+from analysis.stats import mean_sem  # noqa: E402
+
+sm = snakemake  # noqa: F821
+log = open(sm.log[0], "w")
+cfg, cg = sm.params.cfg, sm.params.cg
+
+
+def cpu_seconds(paths):
+    total = 0.0
+    for p in paths:
+        b = pd.read_csv(p, sep="\t")
+        col = "cpu_time" if "cpu_time" in b and np.isfinite(b["cpu_time"]).all() else "s"
+        total += float(b[col].iloc[-1])
+    return total
+
+
+class Subset:
+    """A view of a sample set: frames kept by a boolean mask over frame indices."""
+
+    def __init__(self, path, keep=None):
+        self.s = SampleSet(path)
+        n = self.s.frames
+        self.keep = np.ones(n, bool) if keep is None else keep(np.arange(n), n)
+
+    def quantities(self, w):
+        s, p = self.s, self.s.parameters
+        kernel = Kernel(cg["kernel"], float(w), float(cg.get("gaussian_cutoff", 3.0)))
+        spacing = float(cg["spacing"]) if math.isclose(float(w), float(cg["width"])) else float(w)
+        centres = bin_centres(float(p["aperture"]), spacing, float(cg["x_range"]))
+        check_support(kernel, centres, p)
+
+        chunks = []
+        for ch in s.exit_chunks(chunk_frames=max(1, s.frames)):   # one chunk: all frames of the set
+            k = self.keep[ch.frame]
+            ch.frames = int(self.keep.sum())
+            ch.position, ch.velocity, ch.diameter = ch.position[k], ch.velocity[k], ch.diameter[k]
+            chunks.append(ch)
+        prof = exit_profile(chunks, centres, kernel, float(p["thickness"]), s.density)
+        ic = prof.centre_index()
+        last = np.nonzero(self.keep)[0][-1]
+        om = s.observables["outflow_mass"]
+        q = (om[last] - s.start_outflow_mass) / (s.times[last] - s.start_time)
+        return float(q), float(prof.v_y[ic]), float(prof.phi[ic])
+
+
+def summarise(paths, w, keep=None):
+    vals = np.array([Subset(p, keep).quantities(w) for p in paths])
+    out = {}
+    for j, name in enumerate(("Q", "v_c", "phi_c")):
+        m, e, n = mean_sem(vals[:, j])
+        out[name], out[f"{name}_sem"] = m, e
+    out["n_sets"] = len(paths)
+    return out
+
+
+ref_cpu = cpu_seconds(sm.input.ref_bench)
+ref_fill_eq = cpu_seconds(sm.input.ref_bench[:2])
+ref_sample = ref_cpu - ref_fill_eq
+w_ref = float(cg["width"])
+rows = []
+ref = summarise(sm.input.ref_sets, w_ref)
+rows.append({"knob": "reference", "value": "", "cpu_s": ref_cpu, **ref})
+for knob, value in sm.params.variants:
+    d = f"{sm.params.acc}/frames/knob={knob}/value={value}"
+    paths = [f"{d}/set={k}.h5" for k in sm.params.sets]
+    b = [f"{sm.params.bench}/{st}/knob={knob}/value={value}.tsv" for st in ("fill", "equilibrate", "sample")]
+    rows.append({"knob": knob, "value": value, "cpu_s": cpu_seconds(b), **summarise(paths, w_ref)})
+for f in cfg["frames"]:
+    f = float(f)
+    keep = lambda i, n, f=f: i < max(1, int(round(f * n)))  # noqa: E731
+    rows.append({"knob": "frames", "value": repr(f), "cpu_s": ref_fill_eq + f * ref_sample,
+                 **summarise(sm.input.ref_sets, w_ref, keep)})
+for m in cfg["interval"]:
+    m = int(m)
+    keep = lambda i, n, m=m: (i + 1) % m == 0  # noqa: E731
+    rows.append({"knob": "interval", "value": repr(m), "cpu_s": ref_cpu,
+                 **summarise(sm.input.ref_sets, w_ref, keep)})
+for w in cfg["w"]:
+    rows.append({"knob": "w", "value": repr(float(w)), "cpu_s": ref_cpu, **summarise(sm.input.ref_sets, float(w))})
+
+df = pd.DataFrame(rows)
+for q in ("Q", "v_c", "phi_c"):
+    df[f"{q}_rel_dev"] = df[q] / ref[q] - 1.0
+    df[f"{q}_rel_dev_err"] = np.sqrt((df[f"{q}_sem"] / ref[q]) ** 2 + (ref[f"{q}_sem"] / ref[q]) ** 2 * (df["knob"] != "reference"))
+df["cpu_rel"] = df["cpu_s"] / ref_cpu
+df.to_csv(sm.output.csv, index=False)
+print(df.to_string(), file=log)
+
+fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharex=True)
+for ax, q, label in zip(axes, ("Q", "v_c", "phi_c"), ("flow rate Q", "v_c", "phi_c")):
+    for knob, g in df[df.knob != "reference"].groupby("knob", sort=False):
+        g = pd.concat([g, df[df.knob == "reference"]]).sort_values("cpu_s")
+        ax.errorbar(g["cpu_s"], 100 * g[f"{q}_rel_dev"], yerr=100 * g[f"{q}_rel_dev_err"], marker="o",
+                    capsize=2, label=knob)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.plot([ref_cpu], [0], "k*", ms=12)
+    ax.set_xscale("log")
+    ax.set_xlabel("CPU seconds")
+    ax.set_ylabel(f"{label}: deviation from reference (%)")
+axes[0].legend(title="knob", fontsize=8)
+fig.suptitle(f"What accuracy costs: reference walls={cfg['reference']['walls']}, h_o={cfg['reference']['h_o']} (star)")
+fig.tight_layout()
+fig.savefig(sm.output.png, dpi=150)
+fig.savefig(sm.output.pdf)

@@ -1,0 +1,56 @@
+"""Coarse-grain one sample set: the exit-plane profile and the set's scalars (Q, v_c, phi_c, ...).
+
+Run from the shell rather than through Snakemake's `script:` so that a job imports only numpy and
+h5py: the DAG has one such job per set, and Snakemake's script preamble and pandas would triple its
+cost. Usage: coarse_grain.py FRAMES PROFILE.csv SCALARS.csv --walls W --h-o H --set K --kernel ...
+"""
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, for `analysis`
+
+import numpy as np  # noqa: E402
+
+from analysis.coarse import Kernel, coarse_grain_set  # noqa: E402
+
+ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap.add_argument("frames")
+ap.add_argument("profile")
+ap.add_argument("scalars")
+ap.add_argument("--walls", required=True)
+ap.add_argument("--h-o", required=True, help="placement label: a number or 'none'")
+ap.add_argument("--set", type=int, required=True)
+ap.add_argument("--kernel", required=True)
+ap.add_argument("--width", type=float, required=True)
+ap.add_argument("--spacing", type=float, required=True)
+ap.add_argument("--x-range", type=float, required=True)
+ap.add_argument("--gaussian-cutoff", type=float, required=True)
+a = ap.parse_args()
+
+kernel = Kernel(a.kernel, a.width, a.gaussian_cutoff)
+profile, scalars, s = coarse_grain_set(a.frames, kernel, a.spacing, a.x_range)
+keys = {"walls": a.walls, "h_o_label": a.h_o, "h_o": "" if a.h_o == "none" else a.h_o, "set": a.set}
+radius = float(s.parameters["aperture"]) / 2.0
+
+
+def write(path, columns):
+    """CSV from equal-length columns (scalars are repeated)."""
+    n = max((len(v) for v in columns.values() if isinstance(v, np.ndarray)), default=1)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        for i in range(n):
+            w.writerow([repr(float(v[i])) if isinstance(v, np.ndarray) else v for v in columns.values()])
+
+
+write(a.profile, {**keys, "x": profile.x, "x_over_R": profile.x / radius, "phi": profile.phi,
+                  "v_y": profile.v_y, "flux": profile.flux, "weight": profile.weight})
+scalars["phi_mean"] = float(np.mean(profile.phi))  # aperture-averaged solid fraction (claim 6)
+scalars["solver_version"] = s.parameters.get("solver_version", "")
+write(a.scalars, {**keys, **scalars})
+print(f"{a.frames}: {s.frames} frames, kernel {kernel.name} w={kernel.width:g}, Q={scalars['Q']:.6g} "
+      f"(from profile {scalars['Q_profile']:.6g}), v_c={scalars['v_c']:.4g}, phi_c={scalars['phi_c']:.4g}"
+      + ("" if math.isfinite(scalars["v_c"]) else " (no grain in the central bin)"))

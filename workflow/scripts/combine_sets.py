@@ -1,0 +1,12 @@
+"""Combine the sample sets of every run into tidy tables: mean and standard error of the mean."""
+import pandas as pd
+
+from analysis.tables import RUN_KEYS, combine_profiles, combine_runs, read
+
+sets = pd.concat(map(read, snakemake.input.scalars), ignore_index=True).sort_values(RUN_KEYS + ["set"])
+profiles_sets = pd.concat(map(read, snakemake.input.profiles), ignore_index=True)
+
+sets.to_csv(snakemake.output.sets, index=False)
+profiles_sets.to_csv(snakemake.output.profiles_sets, index=False)
+combine_runs(sets).to_csv(snakemake.output.runs, index=False)
+combine_profiles(profiles_sets).to_csv(snakemake.output.profiles, index=False)

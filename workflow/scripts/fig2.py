@@ -1,0 +1,14 @@
+"""Fig. 2: (a) Q against h_o with the no-obstacle values, (b) Q/Q_n against h_o."""
+from analysis import plotstyle
+from analysis.tables import read
+
+runs = read(snakemake.input.runs)
+fig, (a, b) = plotstyle.panel_pair()
+plotstyle.versus_h_o(a, runs, "Q", reference="Q")
+a.set_ylabel(r"$Q\ /\ \rho d^{3}\sqrt{g/d}$")
+a.legend(loc="lower right")
+plotstyle.versus_h_o(b, runs, "Q_ratio")
+b.axhline(1.0, color="black", linestyle=":", linewidth=1.0)
+b.set_ylabel("$Q/Q_n$")
+b.legend(loc="lower right")
+plotstyle.save(fig, snakemake.output, snakemake.params.dpi)

@@ -1,0 +1,180 @@
+#!/usr/bin/python3
+"""Convert the output of a LAMMPS sample run (exit.dump, obs.txt in a directory made by
+lammps_export.py) into sample-set files in the solver's H5MD layout (docs/output-format.md), so
+that the same analysis reads both engines.
+
+  lammps_convert.py --run-dir DIR --out DIR/set_{:03d}.h5     # one file per set
+
+Frames: frame k of set s is LAMMPS step (s*F + k)*K from the start of the run (step 0 = the
+state's step, so steps and times are the solver's). Outflow counters continue the state's.
+Not available from LAMMPS (written as NaN / -1): max_overlap. `contacts` counts pair contacts
+only (grain-grain and grain-obstacle; LAMMPS' compute contact/atom does not see walls).
+"""
+import argparse
+import json
+import os
+import sys
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import lammps_deck as ld  # noqa: E402
+
+
+def read_dump(path):
+    """Text dump -> {step: array[n, 8] (id diameter x y z vx vy vz)}."""
+    frames = {}
+    with open(path) as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                break
+            if not line.startswith("ITEM: TIMESTEP"):
+                continue
+            step = int(fh.readline())
+            assert fh.readline().startswith("ITEM: NUMBER OF ATOMS")
+            n = int(fh.readline())
+            assert fh.readline().startswith("ITEM: BOX BOUNDS")
+            for _ in range(3):
+                fh.readline()
+            head = fh.readline().split()[2:]
+            if head != ["id", "diameter", "x", "y", "z", "vx", "vy", "vz"]:
+                raise ValueError(f"{path}: unexpected dump columns {head}")
+            rows = [fh.readline() for _ in range(n)]
+            frames[step] = np.loadtxt(rows, ndmin=2) if n else np.zeros((0, 8))
+    return frames
+
+
+def read_obs(path):
+    data = np.loadtxt(path, comments="#", ndmin=2)
+    return {int(r[0]): r[1:] for r in data}
+
+
+def _series(grp, name, steps, times, value, **attrs):
+    g = grp.create_group(name)
+    g.create_dataset("step", data=steps)
+    g.create_dataset("time", data=times)
+    kw = dict(compression="gzip", chunks=True) if np.ndim(value) else {}
+    g.create_dataset("value", data=value, **kw)
+    for k, v in attrs.items():
+        g.attrs[k] = v
+    return g
+
+
+def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_rel, obstacle):
+    step0, time0, dt = int(meta["start_step"]), float(meta["start_time"]), float(meta["dt"])
+    F = len(steps_rel)
+    steps = np.array([step0 + s for s in steps_rel], dtype=np.int64)
+    times = np.array([time0 + s * dt for s in steps_rel], dtype=float)
+    ids_map = np.asarray(meta["silo_ids_in_lammps_order"], dtype=np.int64)
+    counts = [len(frames_dump.get(s, ())) for s in steps_rel]
+    C = max(1, max(counts) if counts else 1)
+    pos = np.full((F, C, 3), np.nan)
+    vel = np.full((F, C, 3), np.nan)
+    dia = np.full((F, C), np.nan)
+    ids = np.full((F, C), -1, dtype=np.int64)
+    for k, s in enumerate(steps_rel):
+        fr = frames_dump.get(s)
+        if fr is None:
+            raise ValueError(f"no dump frame at LAMMPS step {s}")
+        n = len(fr)
+        ids[k, :n] = ids_map[fr[:, 0].astype(np.int64) - 1]
+        dia[k, :n] = fr[:, 1]
+        pos[k, :n] = fr[:, 2:5]
+        vel[k, :n] = fr[:, 5:8]
+    m0, n0 = float(meta["start_outflow_mass"]), int(meta["start_outflow_count"])
+    om = np.array([m0 + obs[s][0] for s in steps_rel])
+    oc = np.array([n0 + int(round(obs[s][1])) for s in steps_rel], dtype=np.int64)
+    ke = np.array([obs[s][2] for s in steps_rel])
+    nc = np.array([int(round(obs[s][3])) for s in steps_rel], dtype=np.int64)
+    start_m = m0 + (obs[start_rel][0] if start_rel else 0.0)
+    start_n = n0 + (int(round(obs[start_rel][1])) if start_rel else 0)
+    start_step, start_time = step0 + start_rel, time0 + start_rel * dt
+    W, t = float(scene["silo"]["width"]), float(scene["silo"]["thickness"])
+    rc = scene["recirculation"]
+    tmp = path + ".tmp"
+    with h5py.File(tmp, "w") as f:
+        h = f.create_group("h5md")
+        h.attrs["version"] = np.array([1, 1])
+        c = h.create_group("creator")
+        c.attrs["name"] = "lammps"
+        c.attrs["version"] = "lmp via workflow/scripts/lammps_convert.py"
+        h.create_group("author").attrs["name"] = "silo"
+        ex = f.create_group("particles/exit")
+        b = ex.create_group("box")
+        b.attrs["dimension"] = 3
+        b.attrs["boundary"] = np.array([b"none", b"periodic", b"none"])
+        b.create_dataset("edges", data=np.array([W, float(rc["top_y"]) - float(rc["exit_y"]), t]))
+        _series(ex, "position", steps, times, pos)
+        _series(ex, "velocity", steps, times, vel)
+        _series(ex, "diameter", steps, times, dia)
+        _series(ex, "id", steps, times, ids)
+        if len(obstacle[0]):
+            og = f.create_group("particles/obstacle")
+            og.create_dataset("position", data=obstacle[0])
+            og.create_dataset("diameter", data=obstacle[1])
+        o = f.create_group("observables")
+        _series(o, "exit_count", steps, times, np.array(counts, dtype=np.int64))
+        _series(o, "outflow_mass", steps, times, om, start_step=start_step, start_time=start_time,
+                start_value=start_m)
+        _series(o, "outflow_count", steps, times, oc, start_step=start_step, start_time=start_time,
+                start_value=start_n)
+        _series(o, "kinetic_energy", steps, times, ke)
+        _series(o, "contacts", steps, times, nc)
+        _series(o, "max_overlap", steps, times, np.full(F, np.nan))
+        p = f.create_group("parameters")
+        ex_r = scene["sample"]["exit_region"]
+        has_ob = ld.has_obstacle(scene)
+        pa = dict(
+            solver_version="lammps", scene_name=str(scene.get("name", "")), width=W, thickness=t,
+            aperture=float(scene["silo"]["aperture"]), density=float(scene["grains"].get("density", 1.0)),
+            exit_y=float(rc["exit_y"]), top_y=float(rc["top_y"]), dt=dt,
+            exit_margin=float(ex_r["margin"]), exit_half_height=float(ex_r["half_height"]),
+            obstacle_h_o=float(scene["obstacle"]["h_o"]) if has_ob else np.nan,
+            obstacle_diameter=float(scene["obstacle"]["diameter"]) if has_ob else np.nan,
+            obstacle_centre_y=ld.obstacle_centre_y(scene) if has_ob else np.nan,
+            mu_front=float(scene["walls"]["front"]), mu_rear=float(scene["walls"]["rear"]),
+        )
+        for k, v in pa.items():
+            p.attrs[k] = v
+        p.create_dataset("scene", data=scene_text)
+    os.replace(tmp, path)
+
+
+def convert(run_dir, out_pattern):
+    with open(os.path.join(run_dir, "meta.json")) as fh:
+        meta = json.load(fh)
+    scene, text = ld.load_scene(os.path.join(run_dir, "scene.yaml"))
+    frames_dump = read_dump(os.path.join(run_dir, "exit.dump"))
+    obs = read_obs(os.path.join(run_dir, "obs.txt"))
+    F, K, S = int(meta["frames"]), int(meta["frame_interval"]), int(meta["sets"])
+    obp = os.path.join(run_dir, "obstacle.txt")
+    with open(obp) as fh:
+        body = [ln for ln in fh if ln.strip() and not ln.startswith("#")]
+    ob = np.loadtxt(body, ndmin=2).reshape(-1, 4) if body else np.zeros((0, 4))
+    obstacle = (ob[:, :3], ob[:, 3])
+    out = []
+    for s in range(S):
+        steps_rel = [(s * F + k) * K for k in range(1, F + 1)]
+        missing = [x for x in steps_rel if x not in obs]
+        if missing:
+            raise ValueError(f"{run_dir}: obs.txt lacks steps {missing[:3]}... (run incomplete?)")
+        path = out_pattern.format(s)
+        write_set(path, scene, text, meta, frames_dump, obs, steps_rel, s * F * K, obstacle)
+        out.append(path)
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--run-dir", required=True)
+    p.add_argument("--out", required=True, help="pattern with {} for the set index, e.g. DIR/set_{:03d}.h5")
+    a = p.parse_args(argv)
+    for path in convert(a.run_dir, a.out):
+        print(f"lammps_convert: wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
