@@ -1,17 +1,17 @@
 # Default run: the paper's silo, obstacle and grain counts with every figure, and statistics reduced so
 # that the whole DAG takes about an hour on a 2-core machine.
 #
-# Cost estimate. The solver was measured at 61 ns per grain-step on one core with no contacts (the
-# start of a fill), i.e. ~1.2 ms per step for 18 860 grains; a dense flowing packing costs more, so take
-# 1-1.5 ms per step. dt = 1e-4, so one time unit = 1e4 steps ~ 10-15 s of wall time:
-#   fill         2 runs (one per wall type), settling ~40-60 time units each    100 time units
-#   equilibrate  8 runs x 15 time units                                          120
-#   sample       8 runs x 10 sets x 4 time units (80 frames x 500 steps)         320
-#   snapshot     2 side runs x 20 frames x 200 steps                               1
+# Cost estimate. The solver does about 90 ns per grain-step on one core in a dense flowing packing
+# (README, bench/solver.sh), i.e. ~1.7 ms per step for 18 860 grains. dt = 1e-4, so one time unit
+# = 1e4 steps ~ 17 s of one core:
+#   fill         2 runs (one per wall type), settling ~25 time units each           50 time units
+#   equilibrate  8 runs x 10 time units                                             80
+#   sample       8 runs x 10 sets x 2.5 time units (50 frames x 500 steps)         200
+#   snapshot     2 side runs x 20 frames x 200 steps                                  1
 #   analysis     coarse graining, tables, figures, report                        ~ 2 min
-# ~ 540 time units = 5.4e6 steps ~ 5400-8100 CPU s, i.e. ~ 45-70 min with 2 jobs at a time
-# (snakemake -c2, solver.threads = 1). The fill is the least certain term: it lasts until the packing
-# is at rest, bounded by fill.max_time.
+# ~ 330 time units = 3.3e6 steps ~ 5600 CPU s, i.e. ~ 50 min with 2 jobs at a time
+# (snakemake -c2, solver.threads = 1). The measured time is in the README. The fill is the least
+# certain term: it lasts until the packing is at rest, bounded by fill.max_time.
 run: default
 
 solver:
@@ -34,13 +34,13 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
-  fill: {kinetic_energy_per_grain: 1.0e-6, max_time: 200}
-  # fixed time: a predictable cost; 15 time units cover the exit transient and one fall of the
-  # re-entering grains from top_y onto the free surface (~10 time units)
-  equilibrate: {criterion: fixed_time, time: 15, window: 5, windows: 3, tolerance: 0.1, max_time: 200}
+  fill: {kinetic_energy_per_grain: 1.0e-5, max_time: 200}
+  # fixed time: a predictable cost; 10 time units cover the exit transient and one fall of the
+  # re-entering grains from top_y onto the free surface (~40 d: ~9 time units)
+  equilibrate: {criterion: fixed_time, time: 10, window: 5, windows: 3, tolerance: 0.1, max_time: 200}
   sample:
-    frames: 80            # per set (paper: 10 000)
-    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 4 time units
+    frames: 50            # per set (paper: 10 000)
+    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 2.5 time units
     snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
     exit_region: {margin: 2.0, half_height: 2.0}
   output: {progress_seconds: 10}

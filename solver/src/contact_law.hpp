@@ -36,10 +36,10 @@ template <bool Friction>
   if constexpr (Friction) {
     const Vec3 v_t = v_rel - v_n * n;
     // Carry the history into the current tangent plane, keeping its length (the contact rolled).
-    const double len0 = shear.norm();
+    const double len0_2 = shear.squaredNorm();
     shear -= shear.dot(n) * n;
-    const double len1 = shear.norm();
-    if (len1 > 0) shear *= len0 / len1;
+    const double len1_2 = shear.squaredNorm();
+    if (len1_2 > 0) shear *= std::sqrt(len0_2 / len1_2);
     shear += v_t * dt;
     // Eq. (2): F_t = -k_t delta_t - m_e gamma_t v_t, capped at mu |F_n| (Coulomb).
     Vec3 f_t = -p.k_t * shear - m_e * p.gamma_t * v_t;
@@ -69,9 +69,9 @@ template <bool Friction>
                         ContactForce& out, double& overlap) {
   const double r2 = r_ij.squaredNorm(), reach = R_i + R_j;
   if (r2 >= reach * reach) return false;
-  const double r = std::sqrt(r2);
-  const Vec3 n = r_ij / r;
-  overlap = reach - r;  // delta_n = 0.5 (d_i + d_j) - r_ij
+  const double inv_r = 1.0 / std::sqrt(r2);
+  const Vec3 n = r_ij * inv_r;
+  overlap = reach - r2 * inv_r;  // delta_n = 0.5 (d_i + d_j) - r_ij
   // Without friction only the normal component matters, and rotation is not integrated.
   const Vec3 v_rel = Friction ? contact_velocity(v_i, w_i, R_i, v_j, w_j, R_j, n) : Vec3(v_i - v_j);
   out = spring_dashpot<Friction>(p, overlap, n, v_rel, m_e, shear, dt);
