@@ -20,7 +20,7 @@ void Simulation::pair_pass() {
 #pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
   for (long q = 0; q < np; ++q) {
     const uint32_t i = nl_.pair_i[q], j = nl_.pair_j[q];
-    const Vec3 r(g_.pos.x[i] - g_.pos.x[j], grid_.wrap_dy(g_.pos.y[i] - g_.pos.y[j]), g_.pos.z[i] - g_.pos.z[j]);
+    const Vec3 r(g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j));
     Vec3 shear = Friction ? pair_shear_.get(q) : Vec3::Zero();
     ContactForce f;
     double overlap;
@@ -50,16 +50,12 @@ void Simulation::gather_pass() {
 #pragma omp parallel for schedule(static) if (parallel_)
   for (long k = 0; k < n; ++k) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    const int64_t id = g_.id[k];
-    for (uint32_t e = nl_.start[k]; e < nl_.start[k + 1]; ++e) {
-      const uint32_t q = nl_.entry_pair[e];
-      // The pair's force acts on its lower-id grain; the other gets the reaction.
-      if (id < g_.id[nl_.partner[e]])
-        f += pair_force_.get(q);
-      else
-        f -= pair_force_.get(q);
-      if (PairTorque) t -= g_.radius[k] * pair_nxft_.get(q);
-    }
+    // The pair's force acts on its lower-id grain; the other gets the reaction. Partners in id order.
+    const uint32_t e0 = nl_.start[k], e1 = nl_.higher[k], e2 = nl_.start[k + 1];
+    for (uint32_t e = e0; e < e1; ++e) f -= pair_force_.get(nl_.entry_pair[e]);
+    for (uint32_t e = e1; e < e2; ++e) f += pair_force_.get(nl_.entry_pair[e]);
+    if (PairTorque)
+      for (uint32_t e = e0; e < e2; ++e) t -= g_.radius[k] * pair_nxft_.get(nl_.entry_pair[e]);
     f.y() -= g_.mass[k] * gravity;
     g_.force.set(k, f);
     if (Rotation) g_.torque.set(k, t);
@@ -83,7 +79,7 @@ void Simulation::obstacle_pass() {
     const double R = g_.radius[k], m = g_.mass[k];  // against a fixed grain, m_e is the grain's own mass
     for (uint32_t e = e0; e < e1; ++e) {
       const uint32_t b = nl_.fixed_bump[e];
-      const Vec3 r(x.x() - bumps_.pos.x[b], grid_.wrap_dy(x.y() - bumps_.pos.y[b]), x.z() - bumps_.pos.z[b]);
+      const Vec3 r(x.x() - bumps_.pos.x(b), grid_.wrap_dy(x.y() - bumps_.pos.y(b)), x.z() - bumps_.pos.z(b));
       Vec3 shear = Friction ? fixed_shear_.get(e) : Vec3::Zero();
       ContactForce cf;
       double overlap;
@@ -178,18 +174,18 @@ bool Simulation::kick_drift() {
 #pragma omp parallel for schedule(static) if (parallel_) reduction(max : disp2) reduction(+ : dm, dc) reduction(| : bad)
   for (long k = 0; k < n; ++k) {
     const double im = g_.inv_mass[k];
-    double vx = g_.vel.x[k] + h * g_.force.x[k] * im;
-    double vy = g_.vel.y[k] + h * g_.force.y[k] * im;
-    double vz = g_.vel.z[k] + h * g_.force.z[k] * im;
-    g_.vel.x[k] = vx, g_.vel.y[k] = vy, g_.vel.z[k] = vz;
+    double vx = g_.vel.x(k) + h * g_.force.x(k) * im;
+    double vy = g_.vel.y(k) + h * g_.force.y(k) * im;
+    double vz = g_.vel.z(k) + h * g_.force.z(k) * im;
+    g_.vel.x(k) = vx, g_.vel.y(k) = vy, g_.vel.z(k) = vz;
     if (Rotation) {
       const double ii = g_.inv_inertia[k];
-      g_.omega.x[k] += h * g_.torque.x[k] * ii;
-      g_.omega.y[k] += h * g_.torque.y[k] * ii;
-      g_.omega.z[k] += h * g_.torque.z[k] * ii;
+      g_.omega.x(k) += h * g_.torque.x(k) * ii;
+      g_.omega.y(k) += h * g_.torque.y(k) * ii;
+      g_.omega.z(k) += h * g_.torque.z(k) * ii;
     }
-    const double y_old = g_.pos.y[k];
-    const double x = g_.pos.x[k] + dt * vx, z = g_.pos.z[k] + dt * vz;
+    const double y_old = g_.pos.y(k);
+    const double x = g_.pos.x(k) + dt * vx, z = g_.pos.z(k) + dt * vz;
     double y = y_old + dt * vy;
     // Net mass through the outlet plane, downward positive, in exact fixed point.
     if ((y_old >= 0) != (y >= 0)) {
@@ -200,8 +196,8 @@ bool Simulation::kick_drift() {
     // Recirculation: below exit_y, re-enter at the top with the same velocity.
     if (y < exit_y) y += Ly;
     else if (y >= top) y -= Ly;
-    g_.pos.x[k] = x, g_.pos.y[k] = y, g_.pos.z[k] = z;
-    const double dx = x - reference_.x[k], dy = grid_.wrap_dy(y - reference_.y[k]), dz = z - reference_.z[k];
+    g_.pos.x(k) = x, g_.pos.y(k) = y, g_.pos.z(k) = z;
+    const double dx = x - reference_.x(k), dy = grid_.wrap_dy(y - reference_.y(k)), dz = z - reference_.z(k);
     disp2 = std::max(disp2, dx * dx + dy * dy + dz * dz);
     bad |= !std::isfinite(x + y + z + vx + vy + vz);
   }
@@ -218,14 +214,14 @@ void Simulation::kick() {
 #pragma omp parallel for schedule(static) if (parallel_)
   for (long k = 0; k < n; ++k) {
     const double im = g_.inv_mass[k];
-    g_.vel.x[k] += h * g_.force.x[k] * im;
-    g_.vel.y[k] += h * g_.force.y[k] * im;
-    g_.vel.z[k] += h * g_.force.z[k] * im;
+    g_.vel.x(k) += h * g_.force.x(k) * im;
+    g_.vel.y(k) += h * g_.force.y(k) * im;
+    g_.vel.z(k) += h * g_.force.z(k) * im;
     if (Rotation) {
       const double ii = g_.inv_inertia[k];
-      g_.omega.x[k] += h * g_.torque.x[k] * ii;
-      g_.omega.y[k] += h * g_.torque.y[k] * ii;
-      g_.omega.z[k] += h * g_.torque.z[k] * ii;
+      g_.omega.x(k) += h * g_.torque.x(k) * ii;
+      g_.omega.y(k) += h * g_.torque.y(k) * ii;
+      g_.omega.z(k) += h * g_.torque.z(k) * ii;
     }
   }
 }

@@ -10,22 +10,27 @@
 
 namespace silo {
 
-// Three components of a per-grain vector, stored as separate arrays.
+// A per-grain 3-vector, packed (x, y, z of one grain side by side): a contact reads a partner's
+// position, velocity and spin from one cache line each instead of three.
 struct VecArray {
-  std::vector<double> x, y, z;
-  void resize(size_t n, double v = 0) {
-    x.assign(n, v);
-    y.assign(n, v);
-    z.assign(n, v);
+  std::vector<double> v;
+  void resize(size_t n, double value = 0) { v.assign(3 * n, value); }
+  size_t size() const { return v.size() / 3; }
+  bool empty() const { return v.empty(); }
+  double& x(size_t i) { return v[3 * i]; }
+  double& y(size_t i) { return v[3 * i + 1]; }
+  double& z(size_t i) { return v[3 * i + 2]; }
+  double x(size_t i) const { return v[3 * i]; }
+  double y(size_t i) const { return v[3 * i + 1]; }
+  double z(size_t i) const { return v[3 * i + 2]; }
+  Vec3 get(size_t i) const { return {v[3 * i], v[3 * i + 1], v[3 * i + 2]}; }
+  void set(size_t i, const Vec3& a) {
+    v[3 * i] = a.x();
+    v[3 * i + 1] = a.y();
+    v[3 * i + 2] = a.z();
   }
-  Vec3 get(size_t i) const { return {x[i], y[i], z[i]}; }
-  void set(size_t i, const Vec3& v) {
-    x[i] = v.x();
-    y[i] = v.y();
-    z[i] = v.z();
-  }
-  void zero(size_t i) { x[i] = y[i] = z[i] = 0; }
-  bool empty() const { return x.empty(); }
+  void push(const Vec3& a) { v.insert(v.end(), {a.x(), a.y(), a.z()}); }
+  void zero(size_t i) { v[3 * i] = v[3 * i + 1] = v[3 * i + 2] = 0; }
 };
 
 struct Grains {
@@ -43,10 +48,12 @@ inline void permute(std::vector<T>& a, const std::vector<uint32_t>& order, std::
   for (size_t k = 0; k < order.size(); ++k) scratch[k] = a[order[k]];
   a.swap(scratch);
 }
-inline void permute(VecArray& v, const std::vector<uint32_t>& order, std::vector<double>& scratch) {
-  permute(v.x, order, scratch);
-  permute(v.y, order, scratch);
-  permute(v.z, order, scratch);
+inline void permute(VecArray& a, const std::vector<uint32_t>& order, std::vector<double>& scratch) {
+  if (a.empty()) return;
+  scratch.resize(a.v.size());
+  for (size_t k = 0; k < order.size(); ++k)
+    for (int c = 0; c < 3; ++c) scratch[3 * k + c] = a.v[3 * order[k] + c];
+  a.v.swap(scratch);
 }
 
 }  // namespace silo

@@ -43,13 +43,13 @@ void NeighbourList::sort_order(const CellGrid& grid, const Grains& g, const std:
                                std::vector<uint32_t>& order) {
   const size_t n = g.size();
   count_.assign(grid.count() + 1, 0);
-  for (size_t k = 0; k < n; ++k) ++count_[grid.cell(g.pos.x[k], g.pos.y[k]) + 1];
+  for (size_t k = 0; k < n; ++k) ++count_[grid.cell(g.pos.x(k), g.pos.y(k)) + 1];
   for (int c = 0; c < grid.count(); ++c) count_[c + 1] += count_[c];
   order.resize(n);
   // Walking the grains in id order makes the layout a function of the positions alone.
   for (size_t id = 0; id < n; ++id) {
     uint32_t k = index_of_id[id];
-    order[count_[grid.cell(g.pos.x[k], g.pos.y[k])]++] = k;
+    order[count_[grid.cell(g.pos.x(k), g.pos.y(k))]++] = k;
   }
 }
 
@@ -80,15 +80,15 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
   const long n = (long)g.size(), threshold = parallel_threshold();
   // Grains are sorted by cell, so a cell's grains are a contiguous run.
   cell_start_.assign(grid.count() + 1, 0);
-  for (long k = 0; k < n; ++k) ++cell_start_[grid.cell(g.pos.x[k], g.pos.y[k]) + 1];
+  for (long k = 0; k < n; ++k) ++cell_start_[grid.cell(g.pos.x(k), g.pos.y(k)) + 1];
   for (int c = 0; c < grid.count(); ++c) cell_start_[c + 1] += cell_start_[c];
   in_cell_.resize(n);
   for (long k = 0; k < n; ++k) in_cell_[k] = (uint32_t)k;
 
   auto scan = [&](long k, auto&& emit) {
-    const double xk = g.pos.x[k], yk = g.pos.y[k], zk = g.pos.z[k], rk = g.radius[k] + skin;
+    const double xk = g.pos.x(k), yk = g.pos.y(k), zk = g.pos.z(k), rk = g.radius[k] + skin;
     for_each_nearby(grid, cell_start_, in_cell_, xk, yk, [&](uint32_t m) {
-      if ((long)m != k && within(grid, xk - g.pos.x[m], yk - g.pos.y[m], zk - g.pos.z[m], rk + g.radius[m])) emit(m);
+      if ((long)m != k && within(grid, xk - g.pos.x(m), yk - g.pos.y(m), zk - g.pos.z(m), rk + g.radius[m])) emit(m);
     });
   };
 
@@ -120,6 +120,8 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
   pair_i.resize(npairs);
   pair_j.resize(npairs);
   entry_pair.resize(start[n]);
+  higher.resize(n);
+  for (long k = 0; k < n; ++k) higher[k] = start[k + 1] - npair_[k + 1];
 #pragma omp parallel for schedule(static) if (n >= threshold)
   for (long k = 0; k < n; ++k) {
     const uint32_t nlow_k = (start[k + 1] - start[k]) - npair_[k + 1];
@@ -144,19 +146,19 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
 void NeighbourList::bin_fixed(const CellGrid& grid, FixedGrains& f) const {
   const size_t nb = f.size();
   f.cell_start.assign(grid.count() + 1, 0);
-  for (size_t b = 0; b < nb; ++b) ++f.cell_start[grid.cell(f.pos.x[b], f.pos.y[b]) + 1];
+  for (size_t b = 0; b < nb; ++b) ++f.cell_start[grid.cell(f.pos.x(b), f.pos.y(b)) + 1];
   for (int c = 0; c < grid.count(); ++c) f.cell_start[c + 1] += f.cell_start[c];
   std::vector<uint32_t> fill(f.cell_start.begin(), f.cell_start.end() - 1);
   f.in_cell.resize(nb);
-  for (size_t b = 0; b < nb; ++b) f.in_cell[fill[grid.cell(f.pos.x[b], f.pos.y[b])]++] = (uint32_t)b;
+  for (size_t b = 0; b < nb; ++b) f.in_cell[fill[grid.cell(f.pos.x(b), f.pos.y(b))]++] = (uint32_t)b;
 }
 
 void NeighbourList::build_fixed(const CellGrid& grid, const Grains& g, const FixedGrains& f, double skin) {
   const long n = (long)g.size(), threshold = parallel_threshold();
   auto scan = [&](long k, auto&& emit) {
-    const double xk = g.pos.x[k], yk = g.pos.y[k], zk = g.pos.z[k], reach = g.radius[k] + f.radius + skin;
+    const double xk = g.pos.x(k), yk = g.pos.y(k), zk = g.pos.z(k), reach = g.radius[k] + f.radius + skin;
     for_each_nearby(grid, f.cell_start, f.in_cell, xk, yk, [&](uint32_t b) {
-      if (within(grid, xk - f.pos.x[b], yk - f.pos.y[b], zk - f.pos.z[b], reach)) emit(b);
+      if (within(grid, xk - f.pos.x(b), yk - f.pos.y(b), zk - f.pos.z(b), reach)) emit(b);
     });
   };
   fixed_start.assign(n + 1, 0);

@@ -35,7 +35,7 @@ struct FixedGrains {
   VecArray pos;
   double radius = 0;
   std::vector<uint32_t> cell_start, in_cell;  // bumps by cell
-  size_t size() const { return pos.x.size(); }
+  size_t size() const { return pos.size(); }
 };
 
 // Below this many grains a step is too short for threads to pay: loops run serially (the results
@@ -56,7 +56,9 @@ class NeighbourList {
   void bin_fixed(const CellGrid& grid, FixedGrains& f) const;
 
   // Per grain k, entries [start[k], start[k+1]): partners sorted by id, with the pair they belong to.
-  std::vector<uint32_t> start, partner, entry_pair;
+  // Entries [start[k], higher[k]) have partners of lower id (k is the pair's second grain), the rest
+  // higher id (k is the pair's first grain): the sign of the pair force, without a branch.
+  std::vector<uint32_t> start, higher, partner, entry_pair;
   // Pairs: memory indices, id(pair_i) < id(pair_j).
   std::vector<uint32_t> pair_i, pair_j;
   // Per grain k, candidate bumps [fixed_start[k], fixed_start[k+1]), by bump index.

@@ -19,9 +19,7 @@ FixedGrains make_obstacle(const ObstacleSpec& ob, double thickness) {
     const double z = layers > 1 ? 0.5 * db + l * dz : 0.5 * thickness;
     for (int k = 0; k < per_ring; ++k) {
       const double a = 2 * M_PI * k / per_ring;
-      f.pos.x.push_back(ring * std::cos(a));
-      f.pos.y.push_back(yc + ring * std::sin(a));
-      f.pos.z.push_back(z);
+      f.pos.push(Vec3(ring * std::cos(a), yc + ring * std::sin(a), z));
     }
   }
   return f;

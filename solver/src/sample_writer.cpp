@@ -21,8 +21,8 @@ void SampleWriter::record(const Simulation& sim) {
   const double half_x = 0.5 * sim.scene().silo.aperture + margin_;
   std::vector<Row> rows;
   for (size_t k = 0; k < g.size(); ++k)
-    if (std::abs(g.pos.x[k]) <= half_x && std::abs(g.pos.y[k]) <= half_height_)
-      rows.push_back({g.id[k], g.pos.x[k], g.pos.y[k], g.pos.z[k], g.vel.x[k], g.vel.y[k], g.vel.z[k], 2 * g.radius[k]});
+    if (std::abs(g.pos.x(k)) <= half_x && std::abs(g.pos.y(k)) <= half_height_)
+      rows.push_back({g.id[k], g.pos.x(k), g.pos.y(k), g.pos.z(k), g.vel.x(k), g.vel.y(k), g.vel.z(k), 2 * g.radius[k]});
   std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.id < b.id; });
   count_.push_back((int64_t)rows.size());
   rows_.push_back(std::move(rows));
@@ -38,8 +38,8 @@ void SampleWriter::record(const Simulation& sim) {
     snap_time_.push_back(sim.time());
     for (size_t id = 0; id < g.size(); ++id) {
       const uint32_t k = sim.index_of((int64_t)id);
-      snap_pos_.insert(snap_pos_.end(), {g.pos.x[k], g.pos.y[k], g.pos.z[k]});
-      snap_vel_.insert(snap_vel_.end(), {g.vel.x[k], g.vel.y[k], g.vel.z[k]});
+      snap_pos_.insert(snap_pos_.end(), {g.pos.x(k), g.pos.y(k), g.pos.z(k)});
+      snap_vel_.insert(snap_vel_.end(), {g.vel.x(k), g.vel.y(k), g.vel.z(k)});
     }
   }
 }
@@ -108,7 +108,7 @@ void SampleWriter::write(const std::string& path, const Simulation& sim) const {
     auto ob = h5::group(f, "particles/obstacle");
     const auto& b = sim.obstacle_grains();
     std::vector<double> p;
-    for (size_t i = 0; i < b.size(); ++i) p.insert(p.end(), {b.pos.x[i], b.pos.y[i], b.pos.z[i]});
+    for (size_t i = 0; i < b.size(); ++i) p.insert(p.end(), {b.pos.x(i), b.pos.y(i), b.pos.z(i)});
     h5::write(ob, "position", p, {(hsize_t)b.size(), 3});
     h5::write(ob, "diameter", std::vector<double>(b.size(), 2 * b.radius), {(hsize_t)b.size()});
   }

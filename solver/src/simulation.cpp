@@ -119,7 +119,7 @@ Simulation::GrainState Simulation::grains_by_id() const {
 std::vector<PairHistory> Simulation::pair_histories() const {
   std::vector<PairHistory> out;
   if (!pending_.empty()) return pending_;
-  auto nonzero = [](const VecArray& a, size_t p) { return a.x[p] != 0 || a.y[p] != 0 || a.z[p] != 0; };
+  auto nonzero = [](const VecArray& a, size_t p) { return a.x(p) != 0 || a.y(p) != 0 || a.z(p) != 0; };
   if (!pair_shear_.empty())
     for (size_t p = 0; p < nl_.pair_i.size(); ++p)
       if (nonzero(pair_shear_, p)) out.push_back({g_.id[nl_.pair_i[p]], g_.id[nl_.pair_j[p]], pair_shear_.get(p)});
@@ -245,15 +245,15 @@ double Simulation::kinetic_energy() const {
 namespace {
 std::string where(const Grains& g, size_t k) {
   std::ostringstream s;
-  s << "grain " << g.id[k] << " (d = " << 2 * g.radius[k] << ") at (" << g.pos.x[k] << ", " << g.pos.y[k] << ", "
-    << g.pos.z[k] << ") moving (" << g.vel.x[k] << ", " << g.vel.y[k] << ", " << g.vel.z[k] << ")";
+  s << "grain " << g.id[k] << " (d = " << 2 * g.radius[k] << ") at (" << g.pos.x(k) << ", " << g.pos.y(k) << ", "
+    << g.pos.z(k) << ") moving (" << g.vel.x(k) << ", " << g.vel.y(k) << ", " << g.vel.z(k) << ")";
   return s.str();
 }
 }  // namespace
 
 void Simulation::report_bad_grain() const {
   for (size_t k = 0; k < g_.size(); ++k) {
-    const double sum = g_.pos.x[k] + g_.pos.y[k] + g_.pos.z[k] + g_.vel.x[k] + g_.vel.y[k] + g_.vel.z[k];
+    const double sum = g_.pos.x(k) + g_.pos.y(k) + g_.pos.z(k) + g_.vel.x(k) + g_.vel.y(k) + g_.vel.z(k);
     if (!std::isfinite(sum))
       throw RunError("non-finite position or velocity at step " + std::to_string(step_ + 1) + ": " + where(g_, k));
   }
@@ -285,7 +285,7 @@ void Simulation::check_stability() const {
   if (what.empty() || worst < max_overlap_ * (1 - 1e-9)) what = "a wall contact";
   for (size_t k = 0; k < g_.size() && what == "a wall contact"; ++k) {
     const double R = g_.radius[k], t = scene_.silo.thickness, hw = 0.5 * scene_.silo.width;
-    const double ov = std::max({R - g_.pos.z[k], g_.pos.z[k] + R - t, g_.pos.x[k] + R - hw, R - hw - g_.pos.x[k]});
+    const double ov = std::max({R - g_.pos.z(k), g_.pos.z(k) + R - t, g_.pos.x(k) + R - hw, R - hw - g_.pos.x(k)});
     if (ov >= max_overlap_ * (1 - 1e-9)) what = "wall contact of " + where(g_, k);
   }
   throw RunError(m.str() + what);

@@ -73,6 +73,7 @@ class Simulation {
   long contact_count() const { return contacts_; }
   double max_overlap() const { return max_overlap_; }
   long neighbour_rebuilds() const { return rebuilds_; }
+  size_t neighbour_pairs() const { return nl_.pair_i.size(); }
   // Wall-clock seconds spent in each part of the step since construction: where the time goes.
   struct Timing {
     std::string part;

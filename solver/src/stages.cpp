@@ -284,7 +284,9 @@ double run_steps(const Scene& sc, const std::string& state_in, const std::string
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream m;
-  m << "[run] where the time goes (" << steps << " steps, " << sim.neighbour_rebuilds() << " neighbour builds):";
+  m << "[run] where the time goes (" << steps << " steps, " << sim.neighbour_rebuilds() << " neighbour builds, "
+    << double(sim.neighbour_pairs()) / sim.grain_count() << " listed pairs and "
+    << double(sim.contact_count()) / sim.grain_count() << " contacts per grain):";
   for (const auto& t : sim.timings())
     m << "\n  " << t.part << ": " << 1e9 * t.seconds / (double(steps) * sim.grain_count()) << " ns per particle-step";
   log(m.str());
