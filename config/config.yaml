@@ -6,10 +6,10 @@
 # = 1e4 steps ~ 17 s of one core:
 #   fill         2 runs (one per wall type), settling ~25 time units each           50 time units
 #   equilibrate  8 runs x 10 time units                                             80
-#   sample       8 runs x 10 sets x 2.5 time units (50 frames x 500 steps)         200
+#   sample       8 runs x 5 sets x 2.5 time units (50 frames x 500 steps)          100
 #   snapshot     2 side runs x 20 frames x 200 steps                                  1
 #   analysis     coarse graining, tables, figures, report                        ~ 2 min
-# ~ 330 time units = 3.3e6 steps ~ 5600 CPU s, i.e. ~ 50 min with 2 jobs at a time
+# ~ 230 time units = 2.3e6 steps ~ 3900 CPU s, i.e. ~ 35 min with 2 jobs at a time
 # (snakemake -c2, solver.threads = 1). The measured time is in the README. The fill is the least
 # certain term: it lasts until the packing is at rest, bounded by fill.max_time.
 run: default
@@ -46,7 +46,7 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   output: {progress_seconds: 10}
 
 sampling:
-  sets: 10            # consecutive sample sets per run; error bars are the sem over them
+  sets: 5             # consecutive sample sets per run (paper: 10); error bars are the sem over them
 
 snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
   frames: 20

@@ -285,7 +285,10 @@ void Simulation::check_stability() const {
   if (what.empty() || worst < max_overlap_ * (1 - 1e-9)) what = "a wall contact";
   for (size_t k = 0; k < g_.size() && what == "a wall contact"; ++k) {
     const double R = g_.radius[k], t = scene_.silo.thickness, hw = 0.5 * scene_.silo.width;
-    const double ov = std::max({R - g_.pos.z(k), g_.pos.z(k) + R - t, g_.pos.x(k) + R - hw, R - hw - g_.pos.x(k)});
+    const double x = g_.pos.x(k), y = g_.pos.y(k), a = 0.5 * scene_.silo.aperture;
+    // The base: the plane outside the aperture (or everywhere when closed), else the nearer edge.
+    const double base = (!outlet_open_ || std::abs(x) >= a) ? R - std::abs(y) : R - std::hypot(std::abs(x) - a, y);
+    const double ov = std::max({R - g_.pos.z(k), g_.pos.z(k) + R - t, x + R - hw, R - hw - x, base});
     if (ov >= max_overlap_ * (1 - 1e-9)) what = "wall contact of " + where(g_, k);
   }
   throw RunError(m.str() + what);

@@ -65,11 +65,20 @@ output:
 )";
 }
 
-// Replace the value of `key` (a unique "  key: value" or "key: value" line) in a scene text.
+// Replace the value of `key` (the first "  key: value" or "key: value" line) in a scene text.
+// Plain string search, not std::regex: GCC 12's libstdc++ regex trips -Wmaybe-uninitialized under
+// -fsanitize=address with -Werror, which would keep the sanitizer build of the tests from compiling.
 inline std::string with(std::string text, const std::string& key, const std::string& value) {
-  std::regex line("(^|\\n)( *)" + key + ":[^\\n]*");
-  if (!std::regex_search(text, line)) throw std::runtime_error("fixture: no key " + key);
-  return std::regex_replace(text, line, "$1$2" + key + ": " + value, std::regex_constants::format_first_only);
+  for (size_t pos = 0; pos < text.size();) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    size_t k = pos;
+    while (k < eol && text[k] == ' ') ++k;
+    if (text.compare(k, key.size(), key) == 0 && k + key.size() < eol && text[k + key.size()] == ':')
+      return text.substr(0, k) + key + ": " + value + text.substr(eol);
+    pos = eol + 1;
+  }
+  throw std::runtime_error("fixture: no key " + key);
 }
 
 inline std::string obstacle_block(double diameter, double h_o, double mu = 0.4) {

@@ -13,6 +13,11 @@ using namespace silo;
 using namespace silo::test;
 
 namespace {
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (size_t pos = s.find(from); pos != std::string::npos; pos = s.find(from, pos + to.size())) s.replace(pos, from.size(), to);
+  return s;
+}
+
 // The message of the InputError that parsing `text` throws (empty if none).
 std::string parse_error(const std::string& text) {
   try {
@@ -39,7 +44,7 @@ TEST(SceneInput, UnknownNestedKeyIsNamedWithItsSection) {
 }
 
 TEST(SceneInput, MissingKeyIsNamed) {
-  std::string t = std::regex_replace(base_scene_text(), std::regex("  gamma_n: 200\n"), "");
+  std::string t = replace_all(base_scene_text(), "  gamma_n: 200\n", "");
   EXPECT_NE(parse_error(t).find("contact.gamma_n: missing key"), std::string::npos) << parse_error(t);
 }
 
@@ -56,7 +61,7 @@ TEST(SceneInput, OutOfRangeValues) {
 TEST(SceneInput, ObstacleCuttingAWallOrTheBase) {
   EXPECT_NE(parse_error(base_scene_text() + obstacle_block(12, 3)).find("cuts the side walls"), std::string::npos);
   std::string centre = base_scene_text() + obstacle_block(4, 1);
-  centre = std::regex_replace(centre, std::regex("lowest_point"), "centre");
+  centre = replace_all(centre, "lowest_point", "centre");
   EXPECT_NE(parse_error(centre).find("cuts the base"), std::string::npos);
 }
 

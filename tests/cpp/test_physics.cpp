@@ -3,12 +3,11 @@
 // Units: d, rho, g (reproduction notes). Every test compares a measured number with a formula and a
 // tolerance stated next to it; the measured values are printed ("[measured] ...") for the record.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <cstdio>
 #include <random>
-
-#include <omp.h>
 
 #include "contact_law.hpp"
 #include "fixture.hpp"
@@ -45,8 +44,8 @@ Vec3 contact_force_of(const Simulation& sim, size_t id, double gravity) {
 }
 
 struct Bounce {
-  double tc;          // measured contact time
-  double e;           // measured normal restitution
+  double tc;  // measured contact time
+  double e;   // measured normal restitution
   long contact_steps;
   double max_overlap;
 };
@@ -94,8 +93,8 @@ void head_on_pair(double d1, double d2) {
   };
   const Bounce b = bounce(sim, vn);
   const double tc = tc_of(m_e), e = en_of(m_e);
-  std::printf("[measured] pair d=%.2f,%.2f: t_c %.6e (analytic %.6e, %+.3f%%), e_n %.6f (analytic %.6f, %+.3f%%)\n",
-              d1, d2, b.tc, tc, 100 * (b.tc / tc - 1), b.e, e, 100 * (b.e / e - 1));
+  std::printf("[measured] pair d=%.2f,%.2f: t_c %.6e (analytic %.6e, %+.3f%%), e_n %.6f (analytic %.6f, %+.3f%%)\n", d1,
+              d2, b.tc, tc, 100 * (b.tc / tc - 1), b.e, e, 100 * (b.e / e - 1));
   EXPECT_NEAR(b.tc, tc, 0.01 * tc);
   EXPECT_NEAR(b.e, e, 0.01 * e);
   // Momentum is conserved exactly up to round-off (pair forces are equal and opposite).
@@ -128,16 +127,20 @@ void head_on_wall(Wall w, double d, const std::string& wall_mu) {
   const double R = 0.5 * d, gap = 5e-4;
   Vec3 x, v;
   int axis;
-  if (w == front) x = {0, 10, R + gap}, v = {0, 0, -1}, axis = 2;
-  else if (w == base) x = {3.5, R + gap, 0.6}, v = {0, -1, 0}, axis = 1;
-  else x = {5 - R - gap, 10, 0.6}, v = {1, 0, 0}, axis = 0;  // right side wall, x = W/2 = 5
+  if (w == front)
+    x = {0, 10, R + gap}, v = {0, 0, -1}, axis = 2;
+  else if (w == base)
+    x = {3.5, R + gap, 0.6}, v = {0, -1, 0}, axis = 1;
+  else
+    x = {5 - R - gap, 10, 0.6}, v = {1, 0, 0}, axis = 0;  // right side wall, x = W/2 = 5
   sim.set_grains(grains({{x, v, Vec3::Zero(), d}}));
   const double sign = v[axis];
   auto vn = [axis, sign](const Simulation& s) { return sign * s.grains_by_id().velocity[0][axis]; };
   const Bounce b = bounce(sim, vn);
   const double m = mass_of(d), tc = tc_of(m), e = en_of(m);
-  std::printf("[measured] %s wall (mu %s), d=%.2f: t_c %.6e (analytic %.6e, %+.3f%%), e_n %.6f (analytic %.6f, %+.3f%%)\n",
-              key.c_str(), wall_mu.c_str(), d, b.tc, tc, 100 * (b.tc / tc - 1), b.e, e, 100 * (b.e / e - 1));
+  std::printf(
+      "[measured] %s wall (mu %s), d=%.2f: t_c %.6e (analytic %.6e, %+.3f%%), e_n %.6f (analytic %.6f, %+.3f%%)\n",
+      key.c_str(), wall_mu.c_str(), d, b.tc, tc, 100 * (b.tc / tc - 1), b.e, e, 100 * (b.e / e - 1));
   EXPECT_NEAR(b.tc, tc, 0.01 * tc);
   EXPECT_NEAR(b.e, e, 0.01 * e);
   // The analytic value differs from the pair's: the test can tell m_e = m from m_e = m/2.
@@ -161,7 +164,9 @@ TEST(Collision, HeadOnSideWall) { head_on_wall(side_right, 1.0, "0.4"); }
 // where within a step the contact begins (the dashpot, largest at entry and exit, acts only at whole
 // steps). Averaged over that phase (20 initial gaps spread over one step of approach), the
 // restitution agrees with the analytic value to 1 %, and the contact lasts the analytic time to
-// within one step; the worst single phase stays within 2.5 % (measured up to 2.0 %).
+// within one step; every single phase is within 1 % too (measured: 0.1 %). Only a contact that
+// begins exactly on a step (overlap exactly 0 there, a measure-zero case the phases here avoid) is
+// off by more: 2.0 % (e_n = 0.868), measured separately.
 TEST(Collision, HeadOnAtPaperTimeStep) {
   const double m_e = 0.5 * mass_of(1), tc = tc_of(m_e), e = en_of(m_e), dt = 1e-4;
   const int phases = 20;
@@ -180,12 +185,13 @@ TEST(Collision, HeadOnAtPaperTimeStep) {
     tc_sum += b.tc / phases;
     e_worst = std::max(e_worst, std::abs(b.e / e - 1));
   }
-  std::printf("[measured] pair at dt=1e-4, mean over %d phases: t_c %.4e (analytic %.4e, %+.2f steps), e_n %.5f "
-              "(analytic %.5f, %+.3f%%), worst phase %.3f%%\n",
-              phases, tc_sum, tc, (tc_sum - tc) / dt, e_sum, e, 100 * (e_sum / e - 1), 100 * e_worst);
+  std::printf(
+      "[measured] pair at dt=1e-4, mean over %d phases: t_c %.4e (analytic %.4e, %+.2f steps), e_n %.5f "
+      "(analytic %.5f, %+.3f%%), worst phase %.3f%%\n",
+      phases, tc_sum, tc, (tc_sum - tc) / dt, e_sum, e, 100 * (e_sum / e - 1), 100 * e_worst);
   EXPECT_NEAR(e_sum, e, 0.01 * e);
   EXPECT_NEAR(tc_sum, tc, dt);
-  EXPECT_LT(e_worst, 0.025);
+  EXPECT_LT(e_worst, 0.01);
 }
 
 // --- Friction ------------------------------------------------------------------------------------
@@ -219,10 +225,11 @@ TEST(Friction, SlidingSphereStartsRolling) {
   auto v_at = [&](double t) { return vx[std::lround(t / dt) - 1]; };
   const double decel = (v_at(0.1) - v_at(0.6)) / 0.5;
   const auto st = sim.grains_by_id();
-  std::printf("[measured] sliding: deceleration %.6f (mu g = %.6f), rolling from t = %.6f (2 v0/(7 mu g) = %.6f), "
-              "final v %.6f (5/7 v0 = %.6f), final omega_z R / v %.6f, max |F_t| / (mu |F_n|) = %.12f\n",
-              decel, mu * g, t_cross, t_roll, st.velocity[0].x(), 5.0 / 7 * v0, st.omega[0].z() * R / st.velocity[0].x(),
-              worst_ratio);
+  std::printf(
+      "[measured] sliding: deceleration %.6f (mu g = %.6f), rolling from t = %.6f (2 v0/(7 mu g) = %.6f), "
+      "final v %.6f (5/7 v0 = %.6f), final omega_z R / v %.6f, max |F_t| / (mu |F_n|) = %.12f\n",
+      decel, mu * g, t_cross, t_roll, st.velocity[0].x(), 5.0 / 7 * v0, st.omega[0].z() * R / st.velocity[0].x(),
+      worst_ratio);
   EXPECT_NEAR(decel, mu * g, 0.01 * mu * g);
   EXPECT_NEAR(t_cross, t_roll, 0.01 * t_roll);
   EXPECT_NEAR(st.velocity[0].x(), 5.0 / 7 * v0, 0.01 * 5.0 / 7 * v0);
@@ -372,8 +379,10 @@ TEST(Friction, FrictionlessFrontWallNoTangentialForce) {
   };
   const auto [smooth, ft_smooth] = run("0.0");
   const Vec3 v = smooth.velocity[0], w = smooth.omega[0];
-  std::printf("[measured] frictionless front wall: v after (%.17g, %.17g, %.17g), omega after (%.17g, %.17g, %.17g), "
-              "largest tangential force %.3g\n", v.x(), v.y(), v.z(), w.x(), w.y(), w.z(), std::hypot(ft_smooth.x(), ft_smooth.y()));
+  std::printf(
+      "[measured] frictionless front wall: v after (%.17g, %.17g, %.17g), omega after (%.17g, %.17g, %.17g), "
+      "largest tangential force %.3g\n",
+      v.x(), v.y(), v.z(), w.x(), w.y(), w.z(), std::hypot(ft_smooth.x(), ft_smooth.y()));
   EXPECT_NEAR(v.x(), 0.7, 1e-12);
   EXPECT_NEAR(v.y(), -0.3, 1e-12);
   EXPECT_GT(v.z(), 0.5);  // it did bounce
@@ -381,7 +390,8 @@ TEST(Friction, FrictionlessFrontWallNoTangentialForce) {
   EXPECT_LT(std::hypot(ft_smooth.x(), ft_smooth.y()), 1e-12);
   const auto [rough, ft_rough] = run("0.4");
   std::printf("[measured] frictional front wall (control): v after (%.6f, %.6f, %.6f), |omega change| %.4f\n",
-              rough.velocity[0].x(), rough.velocity[0].y(), rough.velocity[0].z(), (rough.omega[0] - Vec3(2, -3, 5)).norm());
+              rough.velocity[0].x(), rough.velocity[0].y(), rough.velocity[0].z(),
+              (rough.omega[0] - Vec3(2, -3, 5)).norm());
   EXPECT_GT(std::abs(rough.velocity[0].x() - 0.7), 1e-2);
   EXPECT_GT((rough.omega[0] - Vec3(2, -3, 5)).norm(), 0.1);
 }
@@ -461,9 +471,10 @@ TEST(ObliqueImpact, GrossSlidingAboveThreshold) {
   for (double tt : {1.5 * threshold, 2.0 * threshold, 4.0 * threshold}) {
     double ratio;
     const Oblique o = oblique_impact(tt, &ratio);
-    std::printf("[measured] tan(theta) = %.3f: dv_t %.6f (rigid %+.3f%%, model %+.3f%%), L about contact %.12f -> %.12f, "
-                "max |F_t|/(mu|F_n|) %.12f\n",
-                tt, -o.dvt, 100 * (-o.dvt / dvt_rigid - 1), 100 * (-o.dvt / dvt_model - 1), o.L_before, o.L_after, ratio);
+    std::printf(
+        "[measured] tan(theta) = %.3f: dv_t %.6f (rigid %+.3f%%, model %+.3f%%), L about contact %.12f -> %.12f, "
+        "max |F_t|/(mu|F_n|) %.12f\n",
+        tt, -o.dvt, 100 * (-o.dvt / dvt_rigid - 1), 100 * (-o.dvt / dvt_model - 1), o.L_before, o.L_after, ratio);
     // Against the model's exact impulse: 0.2 % (dt = 1e-6 resolves the contact in 2300 steps).
     EXPECT_NEAR(-o.dvt, dvt_model, 0.002 * dvt_model);
     // Against the rigid-body formula: the tensile tail (0.94 %) plus the same 0.2 %.
@@ -491,8 +502,9 @@ TEST(ObliqueImpact, NoGrossSlidingBelowThreshold) {
   const double threshold = 3.5 * mu * (1 + e), dvt_sliding = mu * (1 + e) * 1.009;  // model value, see above
   for (double tt : {0.3 * threshold, 0.7 * threshold}) {
     const Oblique o = oblique_impact(tt);
-    std::printf("[measured] tan(theta) = %.3f (below threshold): dv_t %.6f; sliding value %.6f, sticking (2/7) v_t %.6f\n",
-                tt, -o.dvt, dvt_sliding, 2.0 / 7 * tt);
+    std::printf(
+        "[measured] tan(theta) = %.3f (below threshold): dv_t %.6f; sliding value %.6f, sticking (2/7) v_t %.6f\n", tt,
+        -o.dvt, dvt_sliding, 2.0 / 7 * tt);
     EXPECT_LT(-o.dvt, 0.99 * dvt_sliding);
     EXPECT_GE(-o.dvt, 2.0 / 7 * tt);
     EXPECT_NEAR(o.L_after, o.L_before, 1e-9 * std::abs(o.L_before));
@@ -506,7 +518,8 @@ TEST(Motion, GrainAtRestOnBaseStaysAtRest) {
   const double d = 1.0, R = 0.5, m = mass_of(d);
   const double y_eq = R - m / kn;
   // One grain exactly at its equilibrium, one dropped from a hair above (it settles, then rests).
-  sim.set_grains(grains({{{3, y_eq, 0.6}, Vec3::Zero(), Vec3::Zero(), d}, {{-3.5, 0.55 + 1e-4, 0.6}, Vec3::Zero(), Vec3::Zero(), 1.1}}));
+  sim.set_grains(grains(
+      {{{3, y_eq, 0.6}, Vec3::Zero(), Vec3::Zero(), d}, {{-3.5, 0.55 + 1e-4, 0.6}, Vec3::Zero(), Vec3::Zero(), 1.1}}));
   sim.step(20000);  // 2 time units: the dropped one has settled (damping time 2 / gamma_n = 0.01)
   const auto a = sim.grains_by_id();
   sim.step(100000);  // 10 time units = 1e5 steps at rest
@@ -514,8 +527,9 @@ TEST(Motion, GrainAtRestOnBaseStaysAtRest) {
   for (int i = 0; i < 2; ++i) {
     const double drift = (b.position[i] - a.position[i]).norm();
     const double speed = b.velocity[i].norm();
-    std::printf("[measured] grain %d at rest: drift over 1e5 steps %.3g, speed %.3g, spin %.3g, y - y_eq %.3g\n", i, drift,
-                speed, b.omega[i].norm(), b.position[i].y() - (0.5 * b.diameter[i] - mass_of(b.diameter[i]) / kn));
+    std::printf("[measured] grain %d at rest: drift over 1e5 steps %.3g, speed %.3g, spin %.3g, y - y_eq %.3g\n", i,
+                drift, speed, b.omega[i].norm(),
+                b.position[i].y() - (0.5 * b.diameter[i] - mass_of(b.diameter[i]) / kn));
     EXPECT_LT(drift, 1e-12);
     EXPECT_LT(speed, 1e-12);
     EXPECT_LT(b.omega[i].norm(), 1e-12);
@@ -568,8 +582,8 @@ TEST(Recirculation, CrossesSeamWithItsVelocity) {
       // One velocity-Verlet step of free fall, then the shift by the box height.
       const double v_half = prev.velocity[0].y() - 0.5 * dt;
       const double expected_y = prev.position[0].y() + dt * v_half + L;
-      std::printf("[measured] seam crossing: y %.6f -> %.12f (expected %.12f), v_y %.12f -> %.12f\n", prev.position[0].y(),
-                  now.position[0].y(), expected_y, prev.velocity[0].y(), now.velocity[0].y());
+      std::printf("[measured] seam crossing: y %.6f -> %.12f (expected %.12f), v_y %.12f -> %.12f\n",
+                  prev.position[0].y(), now.position[0].y(), expected_y, prev.velocity[0].y(), now.velocity[0].y());
       EXPECT_LT(prev.position[0].y() + dt * v_half, -7.0);
       EXPECT_NEAR(now.position[0].y(), expected_y, 1e-9);
       EXPECT_GT(now.position[0].y(), 29.0);
@@ -589,15 +603,16 @@ TEST(Recirculation, CrossesSeamWithItsVelocity) {
 TEST(Recirculation, ContactAcrossTheSeam) {
   Simulation sim(make_scene({{"gravity", "0"}, {"dt", "1.0e-6"}}));
   sim.set_outlet_open(true);
-  sim.set_grains(grains({{{0.0, -7 + 0.5005, 0.6}, {0, -1, 0}, Vec3::Zero(), 1.0}, {{0.0, 30 - 0.5005, 0.6}, {0, 1, 0}, Vec3::Zero(), 1.0}}));
+  sim.set_grains(grains({{{0.0, -7 + 0.5005, 0.6}, {0, -1, 0}, Vec3::Zero(), 1.0},
+                         {{0.0, 30 - 0.5005, 0.6}, {0, 1, 0}, Vec3::Zero(), 1.0}}));
   auto vn = [](const Simulation& s) {
     const auto g = s.grains_by_id();
     return g.velocity[1].y() - g.velocity[0].y();
   };
   const Bounce b = bounce(sim, vn);
   const double m_e = 0.5 * mass_of(1);
-  std::printf("[measured] collision across the seam: t_c %.6e (analytic %.6e), e_n %.6f (analytic %.6f)\n", b.tc, tc_of(m_e),
-              b.e, en_of(m_e));
+  std::printf("[measured] collision across the seam: t_c %.6e (analytic %.6e), e_n %.6f (analytic %.6f)\n", b.tc,
+              tc_of(m_e), b.e, en_of(m_e));
   EXPECT_NEAR(b.tc, tc_of(m_e), 0.01 * tc_of(m_e));
   EXPECT_NEAR(b.e, en_of(m_e), 0.01 * en_of(m_e));
 }
@@ -638,8 +653,8 @@ TEST(Recirculation, OutflowCounterMatchesCrossings) {
       was = now;
       ASSERT_LT(sim.step_count(), 200000);
     }
-    std::printf("[measured] after %ld crossings: outflow_count %lld, outflow_mass %.15f (sum of masses %.15f)\n", crossings,
-                (long long)sim.outflow_count(), sim.outflow_mass(), pass * mass);
+    std::printf("[measured] after %ld crossings: outflow_count %lld, outflow_mass %.15f (sum of masses %.15f)\n",
+                crossings, (long long)sim.outflow_count(), sim.outflow_mass(), pass * mass);
     EXPECT_EQ(sim.outflow_count(), crossings);
     EXPECT_NEAR(sim.outflow_mass(), pass * mass, pass * tol);
   }
@@ -672,12 +687,13 @@ TEST(ApertureEdge, HorizontalHitBouncesOffTheCorner) {
   }
   const auto st = sim.grains_by_id();
   const Vec3 n0 = Vec3(-std::sqrt(R * R - y0 * y0), y0, 0) / R;  // normal at first touch
-  std::printf("[measured] horizontal hit on the edge: closest approach %.6f (R = %.2f, overlap %.3g), final v (%.4f, %.4f)\n",
-              dmin, R, R - dmin, st.velocity[0].x(), st.velocity[0].y());
+  std::printf(
+      "[measured] horizontal hit on the edge: closest approach %.6f (R = %.2f, overlap %.3g), final v (%.4f, %.4f)\n",
+      dmin, R, R - dmin, st.velocity[0].x(), st.velocity[0].y());
   EXPECT_GT(dmin, R - 0.05);
-  EXPECT_LT(dmin, R);  // it did touch
-  EXPECT_LT(st.velocity[0].x(), 0);       // thrown back into the aperture
-  EXPECT_GT(st.velocity[0].dot(n0), 0);   // moving away from the corner
+  EXPECT_LT(dmin, R);                    // it did touch
+  EXPECT_LT(st.velocity[0].x(), 0);      // thrown back into the aperture
+  EXPECT_GT(st.velocity[0].dot(n0), 0);  // moving away from the corner
   EXPECT_LT(st.position[0].x(), a);
 }
 
@@ -719,14 +735,18 @@ TEST(ApertureEdge, FallingOntoTheEdge) {
     }
     const auto st = sim.grains_by_id();
     // The contact normal: from the corner (inside) or the plane (outside) to the centre.
-    auto normal = [&](const Vec3& x) { return offset < 0 ? Vec3(Vec3(x.x() - a, x.y(), 0).normalized()) : Vec3::UnitY(); };
+    auto normal = [&](const Vec3& x) {
+      return offset < 0 ? Vec3(Vec3(x.x() - a, x.y(), 0).normalized()) : Vec3::UnitY();
+    };
     const Vec3 n = normal(x_in), n_out = normal(x_out);
     const double vn_in = v_in.dot(n), vn_out = v_out.dot(n_out);
     const double dvt = ((v_out - v_out.dot(n) * n) - (v_in - vn_in * n)).norm();
-    std::printf("[measured] falling onto the edge at offset %+.2f: normal (%.3f, %.3f), v_n %.4f -> %.4f (ratio %.5f, e_n %.5f), "
-                "tangential change %.4f (cap %.4f), closest approach to the base %.5f, final (%.3f, %.3f)\n",
-                offset, n.x(), n.y(), vn_in, vn_out, -vn_out / vn_in, e, dvt, mu * (1 + e) * std::abs(vn_in), clearance,
-                st.position[0].x(), st.position[0].y());
+    std::printf(
+        "[measured] falling onto the edge at offset %+.2f: normal (%.3f, %.3f), v_n %.4f -> %.4f (ratio %.5f, e_n "
+        "%.5f), "
+        "tangential change %.4f (cap %.4f), closest approach to the base %.5f, final (%.3f, %.3f)\n",
+        offset, n.x(), n.y(), vn_in, vn_out, -vn_out / vn_in, e, dvt, mu * (1 + e) * std::abs(vn_in), clearance,
+        st.position[0].x(), st.position[0].y());
     ASSERT_EQ(phase, 2) << "the grain touched the base and left it";
     EXPECT_NEAR(-vn_out / vn_in, e, 0.01 * e);
     EXPECT_LE(dvt, mu * (1 + e) * std::abs(vn_in) * 1.02);  // Coulomb (plus the tensile tail, < 1 %)

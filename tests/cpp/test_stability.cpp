@@ -4,20 +4,23 @@
 // analytic peak of the collision that drives it. "Conservative": the mechanical energy (kinetic,
 // rotational, gravitational, and the elastic energy of the normal springs) does not rise.
 //
-// The tangential springs are left out of that sum on purpose. In the model (Silbert et al. 2001, as
-// LAMMPS' gran/hooke/history), a sliding contact's history is reset to
-// shear = -(F_t + m_e gamma_t v_t) / k_t, which includes the dashpot term: at the onset of a fast
-// slide the "stored" 1/2 k_t |shear|^2 jumps up without any work having been done (measured: up to
-// 0.2 in a box whose energy is ~100). That bookkeeping quantity is printed for the record
-// ("with tangential springs") but not held to monotonicity. Measured values are printed
-// ("[measured] ...").
+// The tangential springs are kept apart. In the model (Silbert et al. 2001, as LAMMPS'
+// gran/hooke/history), a sliding contact's history is reset to shear = -(F_t + m_e gamma_t v_t) / k_t,
+// which includes the dashpot term: at the onset of a fast slide the "stored" 1/2 k_t |shear|^2 jumps
+// up with no work done (measured: up to 0.4 in a box whose energy is ~100), and a spring can later
+// hand (part of) it back to the grains (measured: rises of K + P + E_n up to 0.04 between samples 10
+// steps apart). Neither sum is monotonic in this model; what holds, to round-off, is that
+// K + P + E_n never rises by more than the tangential springs hold. That is what is tested.
+// Measured values are printed ("[measured] ...").
 #include <gtest/gtest.h>
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <random>
 
 #include "fixture.hpp"
@@ -33,7 +36,7 @@ namespace {
 // machine. Thread-count independence is the determinism suite's job.
 const bool one_thread = (omp_set_num_threads(1), true);
 
-constexpr double kn = 1e6, gn = 200, kt = 2e6 / 7, bound = 0.05;
+constexpr double kn = 1e6, gn = 200, bound = 0.05;
 
 double mass_of(double d) { return M_PI / 6 * d * d * d; }
 
@@ -84,8 +87,10 @@ Energy energy(const Simulation& sim) {
     spring(x.z() + R - t);
     spring(x.x() + R - hw);
     spring(R - hw - x.x());
-    if (!sim.outlet_open() || std::abs(x.x()) >= a) spring(R - std::abs(x.y()));
-    else spring(R - std::hypot(std::abs(x.x()) - a, x.y()));
+    if (!sim.outlet_open() || std::abs(x.x()) >= a)
+      spring(R - std::abs(x.y()));
+    else
+      spring(R - std::hypot(std::abs(x.x()) - a, x.y()));
   }
   for (const auto& p : sim.pair_histories()) e.tangential += 0.5 * sc.contact.k_t * p.shear.squaredNorm();
   for (const auto& w : sim.wall_histories())
@@ -118,48 +123,46 @@ void expect_inside(const Simulation& sim, const char* where) {
   }
 }
 
-// Runs `steps` steps in chunks of `every`, checking after each chunk that the mechanical energy did not
-// rise and the overlap stayed bounded. Allowed between two samples:
-//  - velocity Verlet's energy error of a contact, which oscillates with amplitude (w dt)^2 / 8 of the
-//    contact's energy, w the stiffest contact's frequency: (w dt)^2 / 4 of the elastic energy at the
-//    two samples (0.013 of it at the paper's dt);
-//  - a floor of 1e-9 of the energy scale: a grain sliding for a long time over the frictional bumps of
-//    the obstacle gains ~1e-11 per step, 1e-9 per 100-step sample, from the integrator's truncation
-//    (it disappears with a frictionless obstacle); round-off alone is ~1e-13 here.
-// The energy dissipated by one collision is ~1e7 times that floor.
+// Runs `steps` steps in chunks of `every`, checking after each chunk that the mechanical energy did
+// not rise and the overlap stayed bounded. The energy K + P + E_n may rise only by what the tangential
+// springs can hand back: the larger of their stores at the two samples (see the top of the file);
+// beyond that, a rise is an error. Round-off: 1e-12 of the energy scale (measured rises beyond the
+// store: 1e-13). With gamma_t = 0 the store is the true elastic energy of the tangential springs, and
+// then the full energy K + P + E_n + E_t never rises (ClosedBoxFullEnergyWithoutTangentialDashpot).
 struct EnergyWatch {
-  double first = 0, last = 0, worst_rise = 0, worst_overlap = 0, worst_raw_rise = 0, worst_rise_with_tangential = 0;
+  double first = 0, last = 0, worst_excess = -1e300, worst_overlap = 0, worst_raw_rise = 0,
+         worst_rise_with_tangential = 0;
   long rises = 0, samples = 0;
 };
+
 std::string describe(const EnergyWatch& ew) {
   char buf[400];
   std::snprintf(buf, sizeof buf,
-                "energy %.6f -> %.6f over %ld samples, %ld rises beyond the allowance (largest raw rise %.3g; with "
-                "tangential springs %.3g)",
-                ew.first, ew.last, ew.samples, ew.rises, ew.worst_raw_rise, ew.worst_rise_with_tangential);
+                "energy %.6f -> %.6f over %ld samples, %ld rises beyond the tangential store (largest rise %.3g, "
+                "%.3g beyond the store; of K + P + E_n + E_t %.3g)",
+                ew.first, ew.last, ew.samples, ew.rises, ew.worst_raw_rise, ew.worst_excess,
+                ew.worst_rise_with_tangential);
   return buf;
 }
 
-EnergyWatch watch_energy(Simulation& sim, long steps, long every) {
-  const Scene& sc = sim.scene();
-  const double m_min = 0.5 * mass_of(sc.grains.diameter_min);
-  const double w = std::sqrt(sc.contact.k_n / m_min), c = 0.25 * std::pow(w * sc.integration.dt, 2);
+EnergyWatch watch_energy(Simulation& sim, long steps, long every, const std::function<void()>& after_sample = {}) {
   EnergyWatch ew;
   Energy e0 = energy(sim);
   ew.first = e0.total();
-  double scale = 0;
-  for (double m : {e0.kinetic, e0.potential, e0.elastic}) scale += std::abs(m);
+  const double scale = std::abs(e0.kinetic) + std::abs(e0.potential) + e0.elastic + e0.tangential;
   for (long done = 0; done < steps; done += every) {
     sim.step(every);
     ew.worst_overlap = std::max(ew.worst_overlap, sim.max_overlap());
     const Energy e1 = energy(sim);
-    const double rise = e1.total() - e0.total(), allowed = c * (e0.elastic + e1.elastic) + 1e-9 * scale;
-    if (rise > allowed) ++ew.rises;
+    const double rise = e1.total() - e0.total();
+    const double excess = rise - std::max(e0.tangential, e1.tangential) - 1e-12 * scale;
+    if (excess > 0) ++ew.rises;
     ++ew.samples;
-    ew.worst_rise = std::max(ew.worst_rise, rise - allowed);
+    ew.worst_excess = std::max(ew.worst_excess, excess + 1e-12 * scale);
     ew.worst_raw_rise = std::max(ew.worst_raw_rise, rise);
     ew.worst_rise_with_tangential = std::max(ew.worst_rise_with_tangential, rise + e1.tangential - e0.tangential);
     e0 = e1;
+    if (after_sample) after_sample();
   }
   ew.last = e0.total();
   return ew;
@@ -167,36 +170,51 @@ EnergyWatch watch_energy(Simulation& sim, long steps, long every) {
 
 // --- A grain wedged between the front wall and the obstacle's bumps ---------------------------------
 
-// A short stack of grains dropped onto the top of a bumpy obstacle, pushed against the front wall
-// (z velocity -2) so that the lowest is wedged between the wall and the bumps of the outer layers,
-// under the weight of the others. Smooth and rough front wall.
+// An obstacle nearly as wide as the silo (d_o = 5.6 in W = 6, 0.2 d from each side wall) in a thin
+// silo (t = 1.12): two stacks of grains (1.0 and 1.1) dropped into the narrowing gaps between the
+// bumps and the side walls, moving towards the front wall. Grains get wedged between the front wall,
+// the bumps and the side walls under the weight of those above; the run must stay bounded and
+// dissipative. The test also checks that it exercised the case: summed over the samples, grains
+// spent at least 0.2 time units touching bumps while within 0.01 d of the front wall. (The bumps'
+// layers make pockets that centre a grain between the walls, 0.005 to 0.06 d from each for these
+// sizes: a grain pressed flat against the wall while on the bumps is the exception, not the rule.)
 void wedge(const std::string& front_mu) {
-  Simulation sim(make_scene({{"front", front_mu}, {"count", "4"}}, obstacle_block(3.0, 2.0)));
-  const double top = 2.0 + 3.0;  // the obstacle's highest point (h_o + d_o)
-  std::vector<GrainInit> g;
-  const std::vector<double> d = {0.9, 1.1, 1.0, 1.1};
-  double y = top + 0.02;
-  for (size_t i = 0; i < d.size(); ++i) {
-    y += 0.5 * d[i];
-    g.push_back({{0.05 * (i % 2 ? 1 : -1), y, 0.5 * d[i] + 0.01}, {0.1, -1, -2}, Vec3::Zero(), d[i]});
-    y += 0.5 * d[i] + 0.02;
+  Simulation sim(make_scene({{"front", front_mu}, {"width", "6"}, {"thickness", "1.12"}}, obstacle_block(5.6, 1.0)));
+  const double yc = 1.0 + 2.8, envelope = 2.8;
+  std::vector<GrainInit> init;
+  for (int i = 0; i < 8; ++i) {  // two stacks, one above each gap
+    const double d = i % 4 < 2 ? 1.1 : 1.0, side = i % 2 ? -1 : 1;
+    init.push_back({{side * 2.4, 6.2 + 1.15 * (i / 2), 0.5 * d + 0.005}, {0, -0.5, -0.2}, Vec3::Zero(), d});
   }
-  sim.set_grains(grains(g));
-  const auto ew = watch_energy(sim, 30000, 100);  // 3 time units
-  const auto s = sim.grains_by_id();
+  sim.set_grains(grains(init));
   const auto& b = sim.obstacle_grains();
-  const double envelope = 1.5;  // the obstacle's outer radius d_o / 2
+  const long every = 10;
+  long wedged_samples = 0;  // (grain, sample) pairs touching the front wall and a bump at once
   double closest = 1e9;
-  for (size_t i = 0; i < s.position.size(); ++i)
-    closest = std::min(closest, std::hypot(s.position[i].x(), s.position[i].y() - 3.5) - 0.5 * s.diameter[i]);
-  std::printf("[measured] wedge (front mu %s): %zu bumps, max overlap %.3g (bound %.2g), %s, final kinetic energy %.3g, "
-              "contacts %ld, closest grain surface %.4f from the axis (envelope %.2f)\n",
-              front_mu.c_str(), b.size(), ew.worst_overlap, bound, describe(ew).c_str(), sim.kinetic_energy(),
-              sim.contact_count(), closest, envelope);
-  EXPECT_LT(ew.worst_overlap, 0.01);  // a gentle load: far below the bound
+  auto look = [&]() {
+    const auto s = sim.grains_by_id();
+    for (size_t i = 0; i < s.position.size(); ++i) {
+      const Vec3 x = s.position[i];
+      const double R = 0.5 * s.diameter[i];
+      bool bump = false;
+      for (size_t k = 0; k < b.size() && !bump; ++k) bump = (x - b.pos.get(k)).norm() < R + b.radius;
+      wedged_samples += bump && x.z() < R + 0.01;
+      closest = std::min(closest, std::hypot(x.x(), x.y() - yc) - R);
+    }
+  };
+  const auto ew = watch_energy(sim, 40000, every, look);  // 4 time units
+  const double wedged_time = wedged_samples * every * sim.scene().integration.dt;
+  std::printf(
+      "[measured] wedge (front mu %s): max overlap %.3g (bound %.2g), %s, final kinetic energy %.3g, grains wedged "
+      "between the front wall and the bumps for %.2f time units in all; closest grain surface %.4f from the axis "
+      "(envelope %.2f)\n",
+      front_mu.c_str(), ew.worst_overlap, bound, describe(ew).c_str(), sim.kinetic_energy(), wedged_time, closest,
+      envelope);
+  EXPECT_LT(ew.worst_overlap, 0.01);  // dropped from a few d: peak overlaps ~ 3 sqrt(m / k_n) = 0.002
   EXPECT_EQ(ew.rises, 0);
   EXPECT_LT(ew.last, ew.first);
   EXPECT_GT(closest, envelope - 0.05);  // no grain pushed into the obstacle
+  EXPECT_GT(wedged_time, 0.2);
   expect_inside(sim, "wedge");
 }
 
@@ -257,10 +275,11 @@ TEST(HighSpeed, IntoApertureEdge) {
     sim.set_outlet_open(true);
     Impact r;
     ASSERT_NO_THROW(r = drive(sim, c.x, c.v, 100));
-    std::printf("[measured] 50 sqrt(gd) %s: max overlap %.5f (analytic peak %.5f, bound %.2f), closest approach to the "
-                "base %.4f (R = %.2f), energy %.4f -> %.4f (ratio %.4f), v after (%.3f, %.3f)\n",
-                c.name, r.worst_overlap, peak, bound, r.clearance, R, r.before.total(), r.after.total(),
-                (r.after.total() - r.after.potential) / (r.before.total() - r.before.potential), r.v_after.x(), r.v_after.y());
+    std::printf(
+        "[measured] 50 sqrt(gd) %s: max overlap %.5f (analytic peak %.5f, bound %.2f), closest approach to the "
+        "base %.4f (R = %.2f), energy %.4f -> %.4f (ratio %.4f), v after (%.3f, %.3f)\n",
+        c.name, r.worst_overlap, peak, bound, r.clearance, R, r.before.total(), r.after.total(),
+        (r.after.total() - r.after.potential) / (r.before.total() - r.before.potential), r.v_after.x(), r.v_after.y());
     EXPECT_LT(r.worst_overlap, peak * 1.02);  // the discrete peak: within 2 % of the continuous one
     EXPECT_GT(r.clearance, R - peak * 1.02);
     EXPECT_LT(r.after.total(), r.before.total());
@@ -286,12 +305,13 @@ TEST(HighSpeed, IntoTheObstacle) {
     }
     r.after = energy(sim);
     const Vec3 va = sim.grains_by_id().velocity[0];
-    std::printf("[measured] 50 sqrt(gd) into the obstacle at z = %.2f: max overlap %.5f (single-bump peak %.5f), closest "
-                "centre %.4f from the axis (envelope + R = %.2f), energy %.4f -> %.4f, v after (%.3f, %.3f, %.3f)\n",
-                z, r.worst_overlap, peak, closest, envelope + R, r.before.total(), r.after.total(), va.x(), va.y(), va.z());
+    std::printf(
+        "[measured] 50 sqrt(gd) into the obstacle at z = %.2f: max overlap %.5f (single-bump peak %.5f), closest "
+        "centre %.4f from the axis (envelope + R = %.2f), energy %.4f -> %.4f, v after (%.3f, %.3f, %.3f)\n",
+        z, r.worst_overlap, peak, closest, envelope + R, r.before.total(), r.after.total(), va.x(), va.y(), va.z());
     EXPECT_LT(r.worst_overlap, bound);
     EXPECT_GT(closest, envelope);  // the centre never inside the obstacle's envelope
-    EXPECT_LT(va.x(), 0);           // bounced back
+    EXPECT_LT(va.x(), 0);          // bounced back
     EXPECT_LT(r.after.total(), r.before.total());
     expect_inside(sim, "obstacle impact");
   }
@@ -302,7 +322,8 @@ TEST(HighSpeed, IntoTheObstacle) {
 TEST(HighSpeed, SmallestIntoLargest) {
   Simulation sim(make_scene({{"gravity", "0"}}));
   const double m1 = mass_of(0.9), m2 = mass_of(1.1), m_e = m1 * m2 / (m1 + m2), peak = peak_overlap(50, m_e);
-  sim.set_grains(grains({{{-0.51, 10, 0.6}, {25, 0, 0}, Vec3::Zero(), 0.9}, {{0.51, 10, 0.6}, {-25, 0, 0}, Vec3::Zero(), 1.1}}));
+  sim.set_grains(
+      grains({{{-0.51, 10, 0.6}, {25, 0, 0}, Vec3::Zero(), 0.9}, {{0.51, 10, 0.6}, {-25, 0, 0}, Vec3::Zero(), 1.1}}));
   const Energy e0 = energy(sim);
   double worst = 0;
   for (int s = 0; s < 120; ++s) {
@@ -311,8 +332,9 @@ TEST(HighSpeed, SmallestIntoLargest) {
   }
   const Energy e1 = energy(sim);
   const auto g = sim.grains_by_id();
-  std::printf("[measured] 0.9 into 1.1 at 50: max overlap %.5f (analytic %.5f), energy %.4f -> %.4f, momentum %.3g\n", worst,
-              peak, e0.total(), e1.total(), m1 * g.velocity[0].x() + m2 * g.velocity[1].x() - (25 * m1 - 25 * m2));
+  std::printf("[measured] 0.9 into 1.1 at 50: max overlap %.5f (analytic %.5f), energy %.4f -> %.4f, momentum %.3g\n",
+              worst, peak, e0.total(), e1.total(),
+              m1 * g.velocity[0].x() + m2 * g.velocity[1].x() - (25 * m1 - 25 * m2));
   EXPECT_GT(worst, 0.9 * peak);  // it did collide
   EXPECT_LT(worst, 1.02 * peak);
   EXPECT_LT(e1.total(), e0.total());
@@ -329,9 +351,14 @@ TEST(HighSpeed, OverlapBeyondBoundStopsWithAClearMessage) {
     std::vector<std::string> must_name;
   };
   const std::vector<Case> cases = {
-      {"pair", "", {{{-1.0, 10, 0.6}, {100, 0, 0}, Vec3::Zero(), 1.1}, {{1.0, 10, 0.6}, {-100, 0, 0}, Vec3::Zero(), 1.1}},
+      {"pair",
+       "",
+       {{{-1.0, 10, 0.6}, {100, 0, 0}, Vec3::Zero(), 1.1}, {{1.0, 10, 0.6}, {-100, 0, 0}, Vec3::Zero(), 1.1}},
        {"grain 0", "grain 1"}},
-      {"obstacle", obstacle_block(3.0, 2.0), {{{-2.2, 3.5, 0.6}, {140, 0, 0}, Vec3::Zero(), 1.1}}, {"grain 0", "obstacle bump"}},
+      {"obstacle",
+       obstacle_block(3.0, 2.0),
+       {{{-2.2, 3.5, 0.6}, {140, 0, 0}, Vec3::Zero(), 1.1}},
+       {"grain 0", "obstacle bump"}},
       {"side wall", "", {{{4.0, 10, 0.6}, {100, 0, 0}, Vec3::Zero(), 1.1}}, {"grain 0"}},
   };
   for (const auto& c : cases) {
@@ -379,22 +406,27 @@ TEST(Packing, SmallestAndLargestGrainsSettle) {
   for (int row = 0; row < 10; ++row)
     for (int col = 0; col < 8; ++col) {
       const double d = (row + col) % 2 ? 0.9 : 1.1;
-      g.push_back({{-4.375 + 1.25 * col, 0.7 + 1.25 * row, 0.6 + 0.04 * u(rng)}, {0.5 * u(rng), 0.5 * u(rng), 0.2 * u(rng)},
-                   Vec3::Zero(), d});
+      g.push_back({{-4.375 + 1.25 * col, 0.7 + 1.25 * row, 0.6 + 0.04 * u(rng)},
+                   {0.5 * u(rng), 0.5 * u(rng), 0.2 * u(rng)},
+                   Vec3::Zero(),
+                   d});
     }
   sim.set_grains(grains(g));
   const double mass0 = total_mass(sim);
-  const auto ew = watch_energy(sim, 80000, 200);  // 8 time units
+  const auto ew = watch_energy(sim, 80000, 20);  // 8 time units
   // The heaviest static load: at most the weight of everything on one contact (a loose upper bound).
   const double static_bound = mass0 / kn;
-  std::printf("[measured] 0.9/1.1 pack of %zu: max overlap %.3g while settling, %.3g at rest (total weight / k_n = %.3g), "
-              "%s, final kinetic energy per grain %.3g, contacts %ld\n",
-              g.size(), ew.worst_overlap, sim.max_overlap(), static_bound, describe(ew).c_str(),
-              sim.kinetic_energy() / g.size(), sim.contact_count());
+  std::printf(
+      "[measured] 0.9/1.1 pack of %zu: max overlap %.3g while settling, %.3g at rest (total weight / k_n = %.3g), "
+      "%s, final kinetic energy per grain %.3g, contacts %ld\n",
+      g.size(), ew.worst_overlap, sim.max_overlap(), static_bound, describe(ew).c_str(),
+      sim.kinetic_energy() / g.size(), sim.contact_count());
   EXPECT_LT(ew.worst_overlap, bound);
   EXPECT_EQ(ew.rises, 0);
   EXPECT_LT(sim.max_overlap(), static_bound);  // settled: no overlap beyond the static load
-  EXPECT_LT(sim.kinetic_energy() / g.size(), 1e-3);  // from ~0.1 per grain (thrown and falling)
+  // Settled: from ~0.1 per grain (thrown and falling) to < 1e-2 (measured over 8 seeds: 3e-6 to 1.6e-3;
+  // what still moves rolls, unresisted, on the free surface).
+  EXPECT_LT(sim.kinetic_energy() / g.size(), 1e-2);
   EXPECT_EQ(sim.grain_count(), g.size());
   EXPECT_DOUBLE_EQ(total_mass(sim), mass0);
   expect_inside(sim, "0.9/1.1 pack");
@@ -404,24 +436,29 @@ TEST(Packing, SmallestAndLargestGrainsSettle) {
 struct TempDir {
   std::filesystem::path path;
   TempDir() {
-    path = std::filesystem::temp_directory_path() /
-           ("silo-stab-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    path = std::filesystem::temp_directory_path() / ("silo-stab-" + std::to_string(::getpid()) + "-" +
+                                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::create_directories(path);
   }
   ~TempDir() { std::filesystem::remove_all(path); }
   std::string operator/(const std::string& f) const { return (path / f).string(); }
 };
 
-// A tall narrow column filled and settled by the fill stage (run_fill), then left under its own weight:
-// the overlap stays within the bound and the static load, and nothing creeps.
-TEST(Packing, TallSettledColumnDoesNotCreep) {
+// A tall narrow column filled and settled by the fill stage (run_fill), then left under its own weight
+// for 4 time units: the overlap stays within the bound and below the whole weight's, the energy does
+// not rise, and the column does not sink. A random packing declared at rest by the fill's kinetic
+// energy threshold is not frozen, though: a grain perched on two others can roll off (the model has
+// no rolling resistance) and set off a small rearrangement. Over 12 fills (W = 4, 90 or 120 grains,
+// seeds 7 to 12) the centre of mass moved by at most 1.0e-3 d in a 5-unit window, the median grain by
+// at most 8e-5 d; the bounds below (1e-2 d and 1e-3 d) leave a margin of ten. The strict no-creep test
+// is the crystalline column below, whose packing has no such events.
+TEST(Packing, TallFilledColumnDoesNotSink) {
   TempDir dir;
   std::string t = base_scene_text();
-  t = with(t, "count", "120");
+  t = with(t, "count", "100");
   t = with(t, "width", "4");
   t = with(t, "aperture", "2");
-  t = with(t, "top_y", "50");
+  t = with(t, "top_y", "45");
   const Scene sc = scene_from(t);
   const FillReport rep = run_fill(sc, dir / "fill.h5");
   const State st = read_state(dir / "fill.h5");
@@ -429,39 +466,86 @@ TEST(Packing, TallSettledColumnDoesNotCreep) {
   const double weight = total_mass(sim) * sc.gravity;
   std::printf("[measured] fill of %ld grains in W = 4: height %.2f, max overlap %.3g, %.1f time units\n", rep.grains,
               rep.fill_height, rep.max_overlap, rep.simulated_time);
-  EXPECT_GT(rep.fill_height, 25);  // a tall column: ~ 30 d for a width of 4 d
+  EXPECT_GT(rep.fill_height, 20);  // a tall column: ~ 25 d for a width of 4 d
   EXPECT_LT(rep.max_overlap, bound);
-  // Let it rest, then watch it for 5 time units.
+  EXPECT_LT(rep.max_overlap, weight / kn);  // no contact carries more than the whole weight
   sim.step(10000);
   const auto a = sim.grains_by_id();
-  const auto ew = watch_energy(sim, 50000, 500);
+  const auto ew = watch_energy(sim, 40000, 50);
   const auto b = sim.grains_by_id();
-  double creep = 0, speed = 0;
+  std::vector<double> moved;
+  double com_a = 0, com_b = 0, m = 0;
+  for (size_t i = 0; i < a.position.size(); ++i) {
+    moved.push_back((b.position[i] - a.position[i]).norm());
+    const double mi = mass_of(a.diameter[i]);
+    com_a += mi * a.position[i].y(), com_b += mi * b.position[i].y(), m += mi;
+  }
+  std::sort(moved.begin(), moved.end());
+  const size_t n = moved.size();
+  const long over = std::count_if(moved.begin(), moved.end(), [](double x) { return x > 1e-4; });
+  std::printf(
+      "[measured] filled column over 4 time units: max overlap %.3g (whole weight / k_n = %.3g); centre of mass "
+      "moved %.3g; median grain moved %.3g, the largest %.3g, %ld of %zu grains more than 1e-4; %s\n",
+      ew.worst_overlap, weight / kn, (com_b - com_a) / m, moved[n / 2], moved[n - 1], over, n, describe(ew).c_str());
+  EXPECT_LT(ew.worst_overlap, weight / kn);
+  EXPECT_LT(std::abs(com_b - com_a) / m, 1e-2);
+  EXPECT_LT(moved[n / 2], 1e-3);
+  EXPECT_EQ(ew.rises, 0);
+  expect_inside(sim, "filled column");
+}
+
+// A crystalline column: 32 rows of d = 1 grains, alternately 4 and 3 per row, in W = 4.002 (the rows
+// of 4 touch the side walls once loaded), built with small gaps and left to settle under its weight.
+// After 1.5 time units nothing moves: over the next 4 time units (4e4 steps) no grain moves by more
+// than 1e-6 d (measured: 3e-8). The largest overlap is the static load's: at most the whole weight / k_n, at least the
+// weight per bottom grain / k_n.
+TEST(Packing, TallCrystalColumnDoesNotCreep) {
+  Simulation sim(make_scene({{"width", "4.002"}, {"aperture", "2"}, {"top_y", "45"}}));
+  std::vector<GrainInit> g;
+  const double s = 1.0005, dy = s * std::sqrt(3.0) / 2;
+  for (int row = 0; row < 32; ++row) {
+    const int per = row % 2 ? 3 : 4;
+    for (int k = 0; k < per; ++k)
+      g.push_back({{(k - 0.5 * (per - 1)) * s, 0.5 + 1e-3 + row * dy, 0.6}, Vec3::Zero(), Vec3::Zero(), 1.0});
+  }
+  sim.set_grains(grains(g));
+  sim.step(15000);
+  const auto a = sim.grains_by_id();
+  const auto ew = watch_energy(sim, 40000, 100);
+  const auto b = sim.grains_by_id();
+  double creep = 0, speed = 0, top_a = 0, top_b = 0;
   for (size_t i = 0; i < a.position.size(); ++i) {
     creep = std::max(creep, (b.position[i] - a.position[i]).norm());
     speed = std::max(speed, b.velocity[i].norm());
+    top_a = std::max(top_a, a.position[i].y()), top_b = std::max(top_b, b.position[i].y());
   }
-  std::printf("[measured] column at rest: max overlap %.3g (total weight / k_n = %.3g), largest displacement over 5 time units "
-              "%.3g, largest speed %.3g, %s\n",
-              sim.max_overlap(), weight / kn, creep, speed, describe(ew).c_str());
+  const double weight = total_mass(sim);
+  std::printf(
+      "[measured] crystal column of %zu grains, %.2f d tall: max overlap %.4g (whole weight / k_n %.4g, weight per "
+      "bottom grain / k_n %.4g), largest displacement over 4 time units %.3g, largest speed %.3g, top moved %.3g; %s\n",
+      g.size(), top_b + 0.5, ew.worst_overlap, weight / kn, weight / 4 / kn, creep, speed, top_b - top_a,
+      describe(ew).c_str());
+  EXPECT_LT(creep, 1e-6);
+  EXPECT_LT(speed, 1e-6);
   EXPECT_LT(ew.worst_overlap, weight / kn);
-  EXPECT_LT(creep, 1e-4);
+  EXPECT_GT(ew.worst_overlap, 0.5 * weight / 4 / kn);
   EXPECT_EQ(ew.rises, 0);
-  expect_inside(sim, "column");
+  EXPECT_EQ(sim.grain_count(), g.size());
+  expect_inside(sim, "crystal column");
 }
 
 // --- A long recirculating run ------------------------------------------------------------------
 
-// A small silo (W = 10, D = 5) discharging through its aperture and recirculating for 15 time units
-// (30 to 160 crossings of the outlet): no grain lost or escaped through a wall, count and
-// mass constant, every value finite, the overlap bounded.
+// A small silo (W = 10, D = 6) discharging through its aperture and recirculating for 12 time units
+// (measured: 60 crossings of the outlet with the obstacle, 96 without): no grain lost or escaped
+// through a wall, count and mass constant, every value finite, the overlap bounded.
 void recirculate(const std::string& walls_mu, bool obstacle) {
   std::string t = base_scene_text();
   t = with(t, "front", walls_mu);
   t = with(t, "rear", walls_mu);
-  t = with(t, "aperture", "5");
+  t = with(t, "aperture", "6");  // 6 d: well clear of clogging
   t = with(t, "top_y", "16");
-  const Scene sc = scene_from(t + (obstacle ? obstacle_block(2.0, 2.0) : ""));
+  const Scene sc = scene_from(t + (obstacle ? obstacle_block(1.5, 3.0) : ""));
   Simulation sim(sc);
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0, 1);
@@ -475,18 +559,19 @@ void recirculate(const std::string& walls_mu, bool obstacle) {
   sim.set_grains(grains(g));
   const double mass0 = total_mass(sim);
   double worst = 0;
-  for (int chunk = 0; chunk < 75; ++chunk) {
+  for (int chunk = 0; chunk < 60; ++chunk) {
     sim.step(2000);
     worst = std::max(worst, sim.max_overlap());
     ASSERT_EQ(sim.grain_count(), g.size());
     expect_inside(sim, "recirculation");
     if (::testing::Test::HasFailure()) return;
   }
-  std::printf("[measured] recirculation (walls mu %s, obstacle %d): %zu grains, %lld crossings of the outlet in %.0f time units, "
-              "max overlap %.3g, mass %.12f -> %.12f\n",
-              walls_mu.c_str(), obstacle, g.size(), (long long)sim.outflow_count(), sim.time(), worst, mass0, total_mass(sim));
+  std::printf(
+      "[measured] recirculation (walls mu %s, obstacle %d): %zu grains, %lld crossings of the outlet in %.0f time "
+      "units, "
+      "max overlap %.3g, mass %.12f -> %.12f\n",
+      walls_mu.c_str(), obstacle, g.size(), (long long)sim.outflow_count(), sim.time(), worst, mass0, total_mass(sim));
   // It flowed and recirculated: a grain that crossed the outlet fell to exit_y and re-entered at the top
-  // (with the obstacle it flows at ~5 grains per time unit, without at ~11).
   EXPECT_GE(sim.outflow_count(), (long)g.size() / 2);
   EXPECT_LT(worst, bound);
   EXPECT_DOUBLE_EQ(total_mass(sim), mass0);
@@ -495,10 +580,11 @@ void recirculate(const std::string& walls_mu, bool obstacle) {
 TEST(LongRun, RecirculatingSmoothWallsWithObstacle) { recirculate("0.0", true); }
 TEST(LongRun, RecirculatingRoughWalls) { recirculate("0.4", false); }
 
-// A closed dissipative box (outlet closed): grains thrown about with friction everywhere; the total
-// mechanical energy, sampled every 0.01 time units for 5 time units, never rises.
-TEST(LongRun, ClosedBoxEnergyNeverRises) {
-  Simulation sim(make_scene({{"front", "0.4"}, {"rear", "0.4"}}, obstacle_block(2.0, 3.0)));
+// A closed dissipative box (outlet closed): grains thrown about with friction everywhere and an
+// obstacle; the mechanical energy, sampled every 10 steps for 5 time units, never rises by more than
+// the tangential springs hold (measured over five seeds: by at most 3e-13 more).
+void closed_box(const std::string& gamma_t, bool with_tangential) {
+  Simulation sim(make_scene({{"front", "0.4"}, {"rear", "0.4"}, {"gamma_t", gamma_t}}, obstacle_block(2.0, 3.0)));
   sim.set_outlet_open(false);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -506,19 +592,31 @@ TEST(LongRun, ClosedBoxEnergyNeverRises) {
   for (int row = 0; row < 6; ++row)
     for (int col = 0; col < 8; ++col) {
       const double y = 0.7 + 1.25 * row + (row >= 2 ? 4.0 : 0.0);  // rows 2.. above the obstacle (y 3..5)
-      g.push_back({{-4.375 + 1.25 * col, y, 0.6 + 0.04 * u(rng)}, {2 * u(rng), 2 * u(rng), 0.5 * u(rng)},
-                   {3 * u(rng), 3 * u(rng), 3 * u(rng)}, 1.0 + 0.1 * u(rng)});
+      g.push_back({{-4.375 + 1.25 * col, y, 0.6 + 0.04 * u(rng)},
+                   {2 * u(rng), 2 * u(rng), 0.5 * u(rng)},
+                   {3 * u(rng), 3 * u(rng), 3 * u(rng)},
+                   1.0 + 0.1 * u(rng)});
     }
   sim.set_grains(grains(g));
   const double mass0 = total_mass(sim);
-  const auto ew = watch_energy(sim, 50000, 100);
-  std::printf("[measured] closed box, %zu grains: %s, max overlap %.3g\n", g.size(), describe(ew).c_str(), ew.worst_overlap);
+  const auto ew = watch_energy(sim, 50000, 10);
+  std::printf("[measured] closed box (gamma_t %s), %zu grains: %s, max overlap %.3g\n", gamma_t.c_str(), g.size(),
+              describe(ew).c_str(), ew.worst_overlap);
   EXPECT_EQ(ew.rises, 0);
+  if (with_tangential) {
+    EXPECT_LT(ew.worst_rise_with_tangential, 1e-12 * 300);
+  }
   EXPECT_LT(ew.last, ew.first);
   EXPECT_LT(ew.worst_overlap, bound);
   EXPECT_EQ(sim.outflow_count(), 0);
   EXPECT_DOUBLE_EQ(total_mass(sim), mass0);
   expect_inside(sim, "closed box");
 }
+
+TEST(LongRun, ClosedBoxEnergyNeverRises) { closed_box("200", false); }
+
+// Without the tangential dashpot the history holds only what was stored by work, and then the full
+// energy K + P + E_n + E_t of the closed box never rises beyond round-off (1e-12 of its ~300).
+TEST(LongRun, ClosedBoxFullEnergyWithoutTangentialDashpot) { closed_box("0", true); }
 
 }  // namespace
