@@ -18,6 +18,11 @@ std::string replace_all(std::string s, const std::string& from, const std::strin
   return s;
 }
 
+// 20 grains, at rest as soon as they stop bouncing: these tests need a state file, not a fine packing.
+std::string small_fill_scene() {
+  return with(with(base_scene_text(), "count", "20"), "kinetic_energy_per_grain", "1.0e-3");
+}
+
 // The message of the InputError that parsing `text` throws (empty if none).
 std::string parse_error(const std::string& text) {
   try {
@@ -134,7 +139,7 @@ TEST(StateInput, MissingTruncatedAndForeignFiles) {
 TEST(StateInput, TruncatedStateFileIsRefused) {
   const auto dir = std::filesystem::temp_directory_path();
   const auto good = (dir / "silo-trunc-good.h5").string(), cut = (dir / "silo-trunc-cut.h5").string();
-  Scene s = scene_from(with(base_scene_text(), "count", "20"));
+  Scene s = scene_from(small_fill_scene());
   run_fill(s, good);
   const auto size = std::filesystem::file_size(good);
   std::filesystem::copy_file(good, cut, std::filesystem::copy_options::overwrite_existing);
@@ -147,9 +152,9 @@ TEST(StateInput, TruncatedStateFileIsRefused) {
 TEST(StateInput, StateFromAnotherSceneIsRefusedNamingTheKey) {
   const auto dir = std::filesystem::temp_directory_path();
   const auto path = (dir / "silo-other-scene.h5").string();
-  Scene s = scene_from(with(base_scene_text(), "count", "20"));
+  Scene s = scene_from(small_fill_scene());
   run_fill(s, path);
-  const Scene other = scene_from(with(with(base_scene_text(), "count", "20"), "k_n", "2.0e6"));
+  const Scene other = scene_from(with(small_fill_scene(), "k_n", "2.0e6"));
   try {
     resume(other, read_state(path), path);
     FAIL();
