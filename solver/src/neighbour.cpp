@@ -74,6 +74,28 @@ inline bool within(const CellGrid& grid, double dx, double dy, double dz, double
   return dx * dx + dy * dy + dz * dz < reach * reach;
 }
 
+// Compressed lists: entries [start[k], start[k+1]) of `out` are what scan(k, emit) emits for grain
+// k, sorted by `less`. A counting pass, a prefix sum and a filling pass, each parallel over grains.
+template <class Scan, class Less>
+void build_lists(long n, Scan&& scan, Less&& less, std::vector<uint32_t>& start, std::vector<uint32_t>& out) {
+  const long threshold = parallel_threshold();
+  start.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    uint32_t c = 0;
+    scan(k, [&](uint32_t) { ++c; });
+    start[k + 1] = c;
+  }
+  for (long k = 0; k < n; ++k) start[k + 1] += start[k];
+  out.resize(start[n]);
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k) {
+    uint32_t e = start[k];
+    scan(k, [&](uint32_t m) { out[e++] = m; });
+    std::sort(out.begin() + start[k], out.begin() + start[k + 1], less);
+  }
+}
+
 }  // namespace
 
 void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
@@ -92,39 +114,24 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
     });
   };
 
-  count_.assign(n + 1, 0);
+  build_lists(n, scan, [&](uint32_t a, uint32_t b) { return g.id[a] < g.id[b]; }, start, partner);
+  // Partners of lower id come first in each list, those of higher id (our pairs) after them.
+  higher.resize(n);
 #pragma omp parallel for schedule(static) if (n >= threshold)
-  for (long k = 0; k < n; ++k) {
-    uint32_t c = 0;
-    scan(k, [&](uint32_t) { ++c; });
-    count_[k + 1] = c;
-  }
-  start.assign(n + 1, 0);
-  for (long k = 0; k < n; ++k) start[k + 1] = start[k] + count_[k + 1];
-  partner.resize(start[n]);
-  npair_.assign(n + 1, 0);
-#pragma omp parallel for schedule(static) if (n >= threshold)
-  for (long k = 0; k < n; ++k) {
-    uint32_t e = start[k];
-    scan(k, [&](uint32_t m) { partner[e++] = m; });
-    std::sort(partner.begin() + start[k], partner.begin() + start[k + 1],
-              [&](uint32_t a, uint32_t b) { return g.id[a] < g.id[b]; });
-    uint32_t up = 0;
-    for (uint32_t q = start[k]; q < start[k + 1]; ++q) up += g.id[partner[q]] > g.id[k];
-    npair_[k + 1] = up;
-  }
-  std::vector<uint32_t>& pair_start = count_;  // reuse
-  pair_start[0] = 0;
-  for (long k = 0; k < n; ++k) pair_start[k + 1] = pair_start[k] + npair_[k + 1];
+  for (long k = 0; k < n; ++k)
+    higher[k] = (uint32_t)(std::partition_point(partner.begin() + start[k], partner.begin() + start[k + 1],
+                                                [&](uint32_t m) { return g.id[m] < g.id[k]; }) -
+                           partner.begin());
+  std::vector<uint32_t>& pair_start = count_;
+  pair_start.assign(n + 1, 0);
+  for (long k = 0; k < n; ++k) pair_start[k + 1] = pair_start[k] + (start[k + 1] - higher[k]);
   const uint32_t npairs = pair_start[n];
   pair_i.resize(npairs);
   pair_j.resize(npairs);
   entry_pair.resize(start[n]);
-  higher.resize(n);
-  for (long k = 0; k < n; ++k) higher[k] = start[k + 1] - npair_[k + 1];
 #pragma omp parallel for schedule(static) if (n >= threshold)
   for (long k = 0; k < n; ++k) {
-    const uint32_t nlow_k = (start[k + 1] - start[k]) - npair_[k + 1];
+    const uint32_t nlow_k = higher[k] - start[k];
     for (uint32_t q = start[k]; q < start[k + 1]; ++q) {
       const uint32_t m = partner[q];
       if (g.id[m] > g.id[k]) {
@@ -136,7 +143,7 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
         // Our place in the partner's list, which is sorted by id.
         auto first = partner.begin() + start[m], last = partner.begin() + start[m + 1];
         auto it = std::lower_bound(first, last, g.id[k], [&](uint32_t a, int64_t id) { return g.id[a] < id; });
-        const uint32_t nlow_m = (start[m + 1] - start[m]) - npair_[m + 1];
+        const uint32_t nlow_m = higher[m] - start[m];
         entry_pair[q] = pair_start[m] + (uint32_t)(it - first) - nlow_m;
       }
     }
@@ -154,28 +161,14 @@ void NeighbourList::bin_fixed(const CellGrid& grid, FixedGrains& f) const {
 }
 
 void NeighbourList::build_fixed(const CellGrid& grid, const Grains& g, const FixedGrains& f, double skin) {
-  const long n = (long)g.size(), threshold = parallel_threshold();
+  const long n = (long)g.size();
   auto scan = [&](long k, auto&& emit) {
     const double xk = g.pos.x(k), yk = g.pos.y(k), zk = g.pos.z(k), reach = g.radius[k] + f.radius + skin;
     for_each_nearby(grid, f.cell_start, f.in_cell, xk, yk, [&](uint32_t b) {
       if (within(grid, xk - f.pos.x(b), yk - f.pos.y(b), zk - f.pos.z(b), reach)) emit(b);
     });
   };
-  fixed_start.assign(n + 1, 0);
-#pragma omp parallel for schedule(static) if (n >= threshold)
-  for (long k = 0; k < n; ++k) {
-    uint32_t c = 0;
-    scan(k, [&](uint32_t) { ++c; });
-    fixed_start[k + 1] = c;
-  }
-  for (long k = 0; k < n; ++k) fixed_start[k + 1] += fixed_start[k];
-  fixed_bump.resize(fixed_start[n]);
-#pragma omp parallel for schedule(static) if (n >= threshold)
-  for (long k = 0; k < n; ++k) {
-    uint32_t e = fixed_start[k];
-    scan(k, [&](uint32_t b) { fixed_bump[e++] = b; });
-    std::sort(fixed_bump.begin() + fixed_start[k], fixed_bump.begin() + fixed_start[k + 1]);
-  }
+  build_lists(n, scan, std::less<uint32_t>(), fixed_start, fixed_bump);
 }
 
 }  // namespace silo

@@ -65,7 +65,7 @@ class NeighbourList {
   std::vector<uint32_t> fixed_start, fixed_bump;
 
  private:
-  std::vector<uint32_t> cell_start_, in_cell_, count_, npair_;
+  std::vector<uint32_t> cell_start_, in_cell_, count_;
 };
 
 }  // namespace silo

@@ -117,8 +117,8 @@ Simulation::GrainState Simulation::grains_by_id() const {
 }
 
 std::vector<PairHistory> Simulation::pair_histories() const {
-  std::vector<PairHistory> out;
   if (!pending_.empty()) return pending_;
+  std::vector<PairHistory> out;
   auto nonzero = [](const VecArray& a, size_t p) { return a.x(p) != 0 || a.y(p) != 0 || a.z(p) != 0; };
   if (!pair_shear_.empty())
     for (size_t p = 0; p < nl_.pair_i.size(); ++p)
