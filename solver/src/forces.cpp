@@ -163,7 +163,9 @@ void Simulation::wall_pass() {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-template <bool Rotation>
+// The first half-kick and the drift of a step. With Carry, the last step's second half-kick is done
+// first, in the same loop (v + h a + h a: the same operations as two separate loops, one pass).
+template <bool Rotation, bool Carry>
 bool Simulation::kick_drift() {
   const long n = (long)g_.size();
   const double dt = scene_.integration.dt, h = 0.5 * dt;
@@ -174,15 +176,17 @@ bool Simulation::kick_drift() {
 #pragma omp parallel for schedule(static) if (parallel_) reduction(max : disp2) reduction(+ : dm, dc) reduction(| : bad)
   for (long k = 0; k < n; ++k) {
     const double im = g_.inv_mass[k];
-    double vx = g_.vel.x(k) + h * g_.force.x(k) * im;
-    double vy = g_.vel.y(k) + h * g_.force.y(k) * im;
-    double vz = g_.vel.z(k) + h * g_.force.z(k) * im;
+    const double ax = h * g_.force.x(k) * im, ay = h * g_.force.y(k) * im, az = h * g_.force.z(k) * im;
+    double vx = g_.vel.x(k), vy = g_.vel.y(k), vz = g_.vel.z(k);
+    if (Carry) vx += ax, vy += ay, vz += az;
+    vx += ax, vy += ay, vz += az;
     g_.vel.x(k) = vx, g_.vel.y(k) = vy, g_.vel.z(k) = vz;
     if (Rotation) {
       const double ii = g_.inv_inertia[k];
-      g_.omega.x(k) += h * g_.torque.x(k) * ii;
-      g_.omega.y(k) += h * g_.torque.y(k) * ii;
-      g_.omega.z(k) += h * g_.torque.z(k) * ii;
+      const double bx = h * g_.torque.x(k) * ii, by = h * g_.torque.y(k) * ii, bz = h * g_.torque.z(k) * ii;
+      double wx = g_.omega.x(k), wy = g_.omega.y(k), wz = g_.omega.z(k);
+      if (Carry) wx += bx, wy += by, wz += bz;
+      g_.omega.x(k) = wx + bx, g_.omega.y(k) = wy + by, g_.omega.z(k) = wz + bz;
     }
     const double y_old = g_.pos.y(k);
     const double x = g_.pos.x(k) + dt * vx, z = g_.pos.z(k) + dt * vz;
@@ -250,8 +254,15 @@ void Simulation::assemble() {
   force_passes_.push_back(wall_pass_for<side_right>(e.wall_friction[side_right]));
   force_passes_.push_back(wall_pass_for<base>(e.wall_friction[base]));
   pass_seconds_.assign(force_passes_.size(), 0.0);
-  kick_drift_ = e.rotation ? &Simulation::kick_drift<true> : &Simulation::kick_drift<false>;
-  kick_ = e.rotation ? &Simulation::kick<true> : &Simulation::kick<false>;
+  if (e.rotation) {
+    kick_drift_ = &Simulation::kick_drift<true, false>;
+    kick_carry_drift_ = &Simulation::kick_drift<true, true>;
+    kick_ = &Simulation::kick<true>;
+  } else {
+    kick_drift_ = &Simulation::kick_drift<false, false>;
+    kick_carry_drift_ = &Simulation::kick_drift<false, true>;
+    kick_ = &Simulation::kick<false>;
+  }
 }
 
 }  // namespace silo

@@ -213,8 +213,10 @@ std::vector<Simulation::Timing> Simulation::timings() const {
 void Simulation::step(long n) {
   const double half_skin = 0.5 * scene_.integration.skin;
   for (long s = 0; s < n; ++s) {
+    // Within one call, a step's second half-kick is done in the next step's first loop; velocities
+    // are whole-step values again when step() returns (and before a stability report).
     double t0 = omp_get_wtime();
-    if (!(this->*kick_drift_)()) report_bad_grain();
+    if (!(this->*(s == 0 ? kick_drift_ : kick_carry_drift_))()) report_bad_grain();
     ++step_;
     double t1 = omp_get_wtime();
     integrate_seconds_ += t1 - t0;
@@ -224,10 +226,12 @@ void Simulation::step(long n) {
       rebuild_seconds_ += t0 - t1;
     }
     compute_forces();
-    t0 = omp_get_wtime();
-    (this->*kick_)();
-    integrate_seconds_ += omp_get_wtime() - t0;
-    check_stability();
+    if (s + 1 == n || max_overlap_ > scene_.integration.max_overlap) {
+      t0 = omp_get_wtime();
+      (this->*kick_)();
+      integrate_seconds_ += omp_get_wtime() - t0;
+      check_stability();
+    }
   }
 }
 

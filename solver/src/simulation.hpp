@@ -98,7 +98,7 @@ class Simulation {
   template <bool PairTorque, bool Rotation> void gather_pass();
   template <bool Friction> void obstacle_pass();
   template <Wall W, bool Friction> void wall_pass();
-  template <bool Rotation> bool kick_drift();
+  template <bool Rotation, bool Carry> bool kick_drift();
   template <bool Rotation> void kick();
   using Pass = void (Simulation::*)();
   template <Wall W> static Pass wall_pass_for(bool friction);
@@ -107,6 +107,7 @@ class Simulation {
   std::vector<double> pass_seconds_;  // per force pass, then integration, then neighbour rebuilds
   double integrate_seconds_ = 0, rebuild_seconds_ = 0;
   bool (Simulation::*kick_drift_)() = nullptr;
+  bool (Simulation::*kick_carry_drift_)() = nullptr;  // with the previous step's second half-kick
   Pass kick_ = nullptr;
   double max_displacement2_ = 0;
 

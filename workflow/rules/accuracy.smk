@@ -8,7 +8,10 @@
 # sample), when one changes
 #   dt               the time step (simulated: own fill, equilibrate, sets)
 #   k_n              the stiffness, with dt scaled by sqrt(k_ref/k_n) so the collision stays as well
-#                    resolved, and gamma_n, gamma_t by sqrt(k_n/k_ref) so e_n stays the same; k_t = k_n k_t_ref/k_ref
+#                    resolved, and gamma_n, gamma_t by sqrt(k_n/k_ref) so e_n stays the same; k_t = k_n k_t_ref/k_ref;
+#                    the overlap guard integration.max_overlap by sqrt(k_ref/k_n), as a collision's peak
+#                    overlap at a given speed (a softer grain overlaps more; the guard stops runs, it
+#                    changes no force)
 #   fill             the fill height (grains as a fraction of systems.<walls>.count, top_y scaled)
 #   frames           frames per set (analysis of the reference's sets: the first fraction of each)
 #   interval         the frame interval (analysis: every m-th frame of the reference's sets)
@@ -56,6 +59,7 @@ def acc_scene(wildcards, h_o=None):
         c["gamma_n"] = float(c["gamma_n"]) * math.sqrt(s)
         c["gamma_t"] = float(c["gamma_t"]) * math.sqrt(s)
         c["k_n"] = v
+        integ["max_overlap"] = float(integ["max_overlap"]) / math.sqrt(s)
     elif wildcards.knob == "fill":
         sc["grains"]["count"] = int(round(v * sc["grains"]["count"]))
         rc = sc["recirculation"]
