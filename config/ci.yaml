@@ -52,3 +52,25 @@ claims:
   smooth_deficit: 0.10
   smooth_deficit_tolerance: 0.05
   unchanged_above: 3
+
+report: {validation: true, accuracy_cost: true}
+
+# Both engines on the CI silo itself (LAMMPS where `lmp` is installed), three short sets each.
+validation:
+  count_fraction: 1.0
+  top_y: 32
+  runs: [[smooth, none], [rough, 3]]
+  sets: 3
+  frames: 25
+  frame_interval: 200
+  nsigma: 2.0
+
+# One value per knob: the DAG, not the numbers (too short to resolve a bias).
+accuracy_cost:
+  reference: {walls: smooth, h_o: 3}
+  dt: [2.0e-4]
+  k_n: [1.0e+5]
+  fill: [0.7]
+  frames: [0.5]
+  interval: [2]
+  w: [2.0]

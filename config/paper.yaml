@@ -70,3 +70,7 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit: 0.10            # claim 3: "about 10 % below" ...
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
+
+report:               # REPORT.md's sections beyond figures and claims; each adds its simulations
+  validation: true    # the same scenes in LAMMPS (docs/lammps.md): ~45 CPU min on a reduced silo
+  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~70 CPU min

@@ -22,6 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
 import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
 from analysis.claims import VERDICT  # noqa: E402
@@ -90,6 +91,45 @@ def check_sets(check, sets, n_sets, states):
         check(g["Q"].nunique() > 1, f"{run}: all sets have the same Q (identical stretches?)")
 
 
+def check_validation(check, path, cfg):
+    """Both engines ran every run of validation.runs (or the table says why LAMMPS was skipped)."""
+    if not check(path.exists(), f"missing {path}"):
+        return
+    df = pd.read_csv(path)
+    if shutil.which("lmp") is None:
+        check(list(df["status"]) == ["skipped"], f"{path}: lmp is not installed, but the table is not 'skipped'")
+        return
+    check(set(df["status"]) == {"compared"}, f"{path}: status {set(df['status'])}, expected 'compared'")
+    runs = {f"walls={w}/h_o={h}" for w, h in cfg["validation"]["runs"]}
+    check(set(df["variant"]) == runs, f"{path}: runs {set(df['variant'])}, expected {runs}")
+    key = df[df["quantity"].isin(["Q", "v_c", "phi_c"])]
+    check(len(key) == 3 * len(runs), f"{path}: expected Q, v_c, phi_c for every run")
+    check(np.isfinite(key[["ours", "lammps", "ours_err", "lammps_err"]].to_numpy(float)).all(),
+          f"{path}: non-finite key quantities")
+    # grains leave downward: Q > 0, v_c < 0, phi_c > 0 in both engines
+    sign = key["quantity"].map({"Q": 1.0, "v_c": -1.0, "phi_c": 1.0})
+    check(((key["ours"] * sign) > 0).all() and ((key["lammps"] * sign) > 0).all(),
+          f"{path}: a flow rate, exit velocity or solid fraction has the wrong sign")
+
+
+def check_accuracy(check, acc, cfg):
+    """One row per knob value (plus the reference), finite deviations, CPU seconds from benchmark files."""
+    p = acc / "accuracy-cost.csv"
+    for f in (p, acc / "accuracy-cost.png"):
+        check(f.exists(), f"missing {f}")
+    if not p.exists():
+        return
+    df = pd.read_csv(p)
+    a = cfg["accuracy_cost"]
+    expected = 1 + sum(len(a[k]) for k in ("dt", "k_n", "fill", "frames", "interval", "w"))
+    check(len(df) == expected, f"{p}: {len(df)} rows, expected {expected}")
+    check((df["cpu_s"] > 0).all(), f"{p}: a setting without CPU seconds")
+    for q in ("Q", "v_c", "phi_c"):
+        check(np.isfinite(df[f"{q}_rel_dev"]).all(), f"{p}: non-finite deviation of {q}")
+    ref = df[df["knob"] == "reference"]
+    check(len(ref) == 1 and float(ref["Q_rel_dev"].iloc[0]) == 0.0, f"{p}: the reference deviates from itself")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workdir", help="run here instead of a fresh temporary folder")
@@ -141,6 +181,15 @@ def main():
             text = report.read_text()
             for needle in ["## Setup", "## Cost of each stage", "## Claims", *(f"figures/{f}.png" for f in FIGURES)]:
                 check(needle in text, f"REPORT.md lacks {needle!r}")
+            if cfg["report"]["validation"]:
+                check("## Cross-validation against LAMMPS" in text, "REPORT.md lacks the LAMMPS cross-validation")
+            if cfg["report"]["accuracy_cost"]:
+                check("## What accuracy costs" in text and "accuracy-cost/accuracy-cost.png" in text,
+                      "REPORT.md lacks the accuracy-cost section")
+        if cfg["report"]["validation"]:
+            check_validation(check, res / "validation" / "lammps.csv", cfg)
+        if cfg["report"]["accuracy_cost"]:
+            check_accuracy(check, res / "accuracy-cost", cfg)
         for s in cfg["snapshot"]["runs"]:
             pvd = res / "vtu" / f"walls={s['walls']}" / f"h_o={s['h_o']}" / "run.pvd"
             if check(pvd.exists(), f"missing {pvd}"):

@@ -16,9 +16,21 @@ rule claims:
         "../scripts/claims.py"
 
 
+def report_sections(wildcards):
+    """The optional sections of REPORT.md (config `report:`): their tables and figure."""
+    files = {}
+    if config["report"]["validation"]:
+        files["validation"] = f"{RES}/validation/lammps.csv"
+    if config["report"]["accuracy_cost"]:
+        files["accuracy_csv"] = f"{RES}/accuracy-cost/accuracy-cost.csv"
+        files["accuracy_png"] = f"{RES}/accuracy-cost/accuracy-cost.png"
+    return files
+
+
 rule report_md:
     input:
         unpack(lambda wildcards: {f"bench_{k}": v for k, v in stage_benchmarks().items()}),
+        unpack(report_sections),
         runs=f"{TABLES}/runs.csv",
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
@@ -29,6 +41,8 @@ rule report_md:
     params:
         config=config,
         stages=list(stage_benchmarks()),
+        validation=lambda wildcards: VAL_CFG,  # validation.smk is included after this file
+        accuracy=lambda wildcards: ACC_CFG,
         optional={"build_solver": BENCHMARK["build_solver"]},
     script:
         "../scripts/report_md.py"

@@ -4,7 +4,7 @@ description: >
   solver's scene files (docs/scene.md): a typo must stop Snakemake before any job, naming the key.
 type: object
 additionalProperties: false
-required: [run, solver, systems, h_o, scene, sampling, snapshot, coarse_graining, figures, claims]
+required: [run, solver, systems, h_o, scene, sampling, snapshot, coarse_graining, figures, claims, report]
 
 definitions:
   nonneg: {type: number, minimum: 0}
@@ -21,12 +21,52 @@ definitions:
       rear: {$ref: "#/definitions/friction"}
 
 properties:
+  report:
+    type: object
+    additionalProperties: false
+    required: [validation, accuracy_cost]
+    description: what REPORT.md includes beyond the figures and claims (each adds its simulations to the DAG)
+    properties:
+      validation: {type: boolean, description: "the cross-validation against LAMMPS (validation.smk)"}
+      accuracy_cost: {type: boolean, description: "what accuracy costs in time (accuracy.smk)"}
   validation:
     type: object
+    additionalProperties: false
     description: optional; LAMMPS cross-validation settings (workflow/rules/validation.smk has the defaults)
+    properties:
+      count_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      top_y: {$ref: "#/definitions/positive"}
+      runs:
+        type: array
+        minItems: 1
+        items:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items: [{enum: [smooth, rough]}, {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}]
+      sets: {type: integer, minimum: 2}
+      frames: {$ref: "#/definitions/posint"}
+      frame_interval: {anyOf: [{type: "null"}, {$ref: "#/definitions/posint"}]}
+      lammps_ranks: {$ref: "#/definitions/posint"}
+      nsigma: {$ref: "#/definitions/positive"}
   accuracy_cost:
     type: object
+    additionalProperties: false
     description: optional; accuracy-cost knobs (workflow/rules/accuracy.smk has the defaults)
+    properties:
+      reference:
+        type: object
+        additionalProperties: false
+        required: [walls, h_o]
+        properties:
+          walls: {enum: [smooth, rough]}
+          h_o: {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}
+      dt: {type: array, items: {$ref: "#/definitions/positive"}}
+      k_n: {type: array, items: {$ref: "#/definitions/positive"}}
+      fill: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
+      frames: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
+      interval: {type: array, items: {type: integer, minimum: 2}}
+      w: {type: array, items: {$ref: "#/definitions/positive"}}
   run:
     type: string
     pattern: "^[A-Za-z0-9_.-]+$"

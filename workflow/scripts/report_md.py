@@ -1,4 +1,5 @@
-"""results/<run>/REPORT.md: setup, runs, cost of each stage (from the benchmark files), figures, claims."""
+"""results/<run>/REPORT.md: setup, runs, cost of each stage (from the benchmark files), figures, claims,
+and, where the config's `report:` asks for them, the LAMMPS cross-validation and what accuracy costs."""
 import os
 from pathlib import Path
 
@@ -87,6 +88,83 @@ cost_rows.append(["**all priced stages**", "", f"**{total:.1f}**", "", "", ""])
 span = max(ends) - min(starts)
 cost = table(["stage", "jobs", "wall s (sum)", "wall s (max job)", "CPU s (sum)", "max RSS MB"], cost_rows)
 
+# -- cross-validation against LAMMPS (validation.smk) ------------------------------------------
+def validation_section(path, vcfg):
+    df = pd.read_csv(path)
+    head = "## Cross-validation against LAMMPS\n\n"
+    if df["status"].iloc[0] == "skipped":
+        return head + f"Skipped: {df['reason'].iloc[0]} (`{os.path.relpath(path, out.parent)}`).\n"
+    ns = float(vcfg["nsigma"])
+    key = df[df["quantity"].isin(["Q", "v_c", "phi_c"])]
+    rows = [[r.variant, r.quantity, pm(r.ours, r.ours_err), pm(r.lammps, r.lammps_err),
+             f"{100 * r.rel_diff:+.1f} %", f"{r.z:.2f}", "yes" if r.agree else "**no**"] for r in key.itertuples()]
+    prof = df[df["quantity"].isin(["v_y", "phi"])]
+    prof_rows = [[v, q, f"{int(g['agree'].sum())} / {len(g)}", f"{g['z'].max():.2f}"]
+                 for (v, q), g in prof.groupby(["variant", "quantity"], sort=False)]
+    bad = key[~key["agree"].astype(bool)]
+    verdict = (f"All {len(key)} key quantities agree within {ns:g} combined standard errors."
+               if bad.empty else
+               f"{len(bad)} of {len(key)} key quantities differ by more than {ns:g} combined standard errors: "
+               + ", ".join(f"{r.variant} {r.quantity} (z = {r.z:.1f})" for r in bad.itertuples())
+               + ". docs/lammps.md lists the known differences between the engines.")
+    sets = int(key["sets_ours"].iloc[0])
+    return (head + f"Both engines from the same equilibrated state of a reduced silo (the paper's width, aperture "
+            f"and obstacle, {100 * float(vcfg['count_fraction']):g} % of the grains, top_y = {float(vcfg['top_y']):g}), "
+            f"{sets} sets each; ± is the standard error over the sets, z = |difference| / combined error. "
+            f"{verdict}\n\n"
+            + table(["run", "quantity", "ours", "LAMMPS", "LAMMPS - ours", "z", "agree"], rows)
+            + "\n\nExit profiles, point by point (|x| <= x_range R):\n\n"
+            + table(["run", "profile", f"points within {ns:g} sigma", "largest z"], prof_rows)
+            + f"\n\nTable: `{os.path.relpath(path, out.parent)}`.\n")
+
+
+# -- what accuracy costs (accuracy.smk) ---------------------------------------------------------
+KNOB_TEXT = {"dt": "time step dt", "k_n": "stiffness k_n (dt scaled to keep the collision resolved)",
+             "fill": "fill (fraction of the grains)", "frames": "frames per set (fraction used)",
+             "interval": "frame interval (every m-th frame)", "w": "coarse-graining width w"}
+
+
+def accuracy_section(csv_path, png_path, ns):
+    df = pd.read_csv(csv_path, dtype={"value": str})
+    ref = df[df["knob"] == "reference"].iloc[0]
+    rows, relax, keep = [], [], []
+    for r in df[df["knob"] != "reference"].itertuples():
+        devs = [(q, getattr(r, f"{q}_rel_dev"), getattr(r, f"{q}_rel_dev_err")) for q in ("Q", "v_c", "phi_c")]
+        biased = [q for q, d, e in devs if np.isfinite(e) and abs(d) > ns * e]
+        cells = [f"{100 * d:+.1f} ± {100 * e:.1f} %" + (" *" if q in biased else "") for q, d, e in devs]
+        rows.append([KNOB_TEXT.get(r.knob, r.knob), r.value, f"{r.cpu_s:.0f}", f"{r.cpu_rel:.2f}", *cells])
+        what = f"{r.knob} = {r.value} (CPU x{r.cpu_rel:.2f})"
+        (keep if biased else relax).append(what + (f": {', '.join(biased)} move" if biased else ""))
+    para = ("Within the error bars of these runs (no deviation beyond "
+            f"{ns:g} combined standard errors): " + ("; ".join(relax) if relax else "none") + ". "
+            "Beyond them (a bias the error bars resolve, marked *): " + ("; ".join(keep) if keep else "none") + ". "
+            "A setting whose deviation stays inside its error bars can be relaxed at that resolution; where the "
+            "error bars are wide (few frames, a short reference), agreement says little, and the reference's own "
+            "error is the floor of what can be resolved.")
+    return ("## What accuracy costs\n\n"
+            f"Against the reference run (walls = {ref_walls(df)}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
+            f"sampling: Q = {pm(ref.Q, ref.Q_sem)}, v_c = {pm(ref.v_c, ref.v_c_sem)}, "
+            f"phi_c = {pm(ref.phi_c, ref.phi_c_sem)}): the deviation of each quantity from the reference with its "
+            "combined standard error, and the CPU seconds of each setting (`benchmark:` files; the analysis "
+            "knobs reuse the reference's sets and are priced at the share of its sampling they use).\n\n"
+            + table(["knob", "value", "CPU s", "CPU / ref", "Q", "v_c", "phi_c"], rows)
+            + f"\n\n{para}\n\n![accuracy-cost]({os.path.relpath(png_path, out.parent)})\n\n"
+            f"Table: `{os.path.relpath(csv_path, out.parent)}`.\n")
+
+
+def ref_walls(df):
+    acc = snakemake.params.accuracy
+    return f"{acc['reference']['walls']}, h_o = {acc['reference']['h_o']}"
+
+
+extra = []
+if "validation" in snakemake.input.keys():
+    extra.append(validation_section(snakemake.input.validation, snakemake.params.validation))
+if "accuracy_csv" in snakemake.input.keys():
+    extra.append(accuracy_section(snakemake.input.accuracy_csv, snakemake.input.accuracy_png,
+                                  float(cfg["claims"]["n_sigma"])))
+extra_md = "\n".join(extra)
+
 # -- figures -------------------------------------------------------------------------------------
 figs = []
 for png, caption in zip(snakemake.input.figures, snakemake.input.captions):
@@ -131,11 +209,14 @@ from the start of the first priced job to the end of the last, **{span:.0f} s ({
 Criteria: analysis/claims.py (n = {cfg['claims']['n_sigma']:g} combined standard errors; equality within
 a relative tolerance of {cfg['claims']['tolerance']:g}, required to hold over the whole n-sigma interval).
 
+{extra_md}
 ## Files
 
 - `tables/runs.csv`, `tables/profiles.csv`: per run means and standard errors; `tables/sets.csv`,
   `tables/profiles_sets.csv`: per sample set; `tables/claims.csv`: the table above.
 - `figures/fig*.png|pdf`; `vtu/walls=*/h_o=*/run.pvd`: snapshot runs for ParaView.
+- `validation/lammps.csv` and `accuracy-cost/accuracy-cost.csv|png`, where the config's `report:` asks
+  for them.
 - `scenes/`, `states/`, `frames/`: solver inputs and outputs; logs under `logs/{cfg['run']}/`.
 """
 out.write_text(text)
