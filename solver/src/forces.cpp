@@ -9,35 +9,97 @@
 
 namespace silo {
 
+namespace {
+
+// The pair pass in blocks: each block's gathered inputs are copied into contiguous lanes (structure
+// of arrays), the contact law runs over the lanes with no gathers, so that it vectorises, and writes
+// the pairs' forces and histories in place. Every lane does the scalar law's IEEE operations: the
+// same bits, whatever the vector width or the thread count.
+constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
+enum Lane { RX, RY, RZ, REACH, ME, DVX, DVY, DVZ, LX, LY, LZ, OVERLAP, lane_fields };
+struct alignas(64) PairLanes {
+  double a[lane_fields][lanes];
+};
+
+// Pairs q0 .. q0 + n - 1; shear, force and nxft point at pair q0's packed xyz.
+template <bool Friction>
+[[gnu::always_inline]] inline long law_on_lanes(const SpringDashpot& law_in, double dt, int n, PairLanes& L,
+                                                double* __restrict shear, double* __restrict force,
+                                                double* __restrict nxft) {
+  using law::V3;
+  auto& a = L.a;
+  const SpringDashpot law = law_in;  // a local: nothing the loop stores can alias it
+  long touching = 0;
+#pragma GCC ivdep
+  for (int l = 0; l < n; ++l) {
+    const V3 s0 = Friction ? V3{shear[3 * l], shear[3 * l + 1], shear[3 * l + 2]} : V3{0, 0, 0};
+    const V3 lever = Friction ? V3{a[LX][l], a[LY][l], a[LZ][l]} : V3{0, 0, 0};
+    const law::Contact c = law::grain_grain<Friction>(law, V3{a[RX][l], a[RY][l], a[RZ][l]}, a[REACH][l],
+                                                      V3{a[DVX][l], a[DVY][l], a[DVZ][l]}, lever, a[ME][l], s0, dt);
+    touching += c.touching;
+    force[3 * l] = c.f.force.x, force[3 * l + 1] = c.f.force.y, force[3 * l + 2] = c.f.force.z;
+    if (Friction) {
+      nxft[3 * l] = c.f.n_cross_ft.x, nxft[3 * l + 1] = c.f.n_cross_ft.y, nxft[3 * l + 2] = c.f.n_cross_ft.z;
+      shear[3 * l] = c.shear.x, shear[3 * l + 1] = c.shear.y, shear[3 * l + 2] = c.shear.z;  // 0 if open
+    }
+    a[OVERLAP][l] = c.overlap;
+  }
+  return touching;
+}
+
+// One copy per instruction set, picked when the program loads; all give the same bits.
+#define SILO_LAW_ON_LANES(name, friction)                                                                  \
+  [[gnu::target_clones("avx512f", "avx2", "default")]] long name(const SpringDashpot& law, double dt, int n, \
+                                                                 PairLanes& L, double* shear, double* force, \
+                                                                 double* nxft) {                            \
+    return law_on_lanes<friction>(law, dt, n, L, shear, force, nxft);                                      \
+  }
+SILO_LAW_ON_LANES(law_on_lanes_frictional, true)
+SILO_LAW_ON_LANES(law_on_lanes_frictionless, false)
+#undef SILO_LAW_ON_LANES
+
+}  // namespace
+
 template <bool Friction>
 void Simulation::pair_pass() {
   const long np = (long)nl_.pair_i.size();
   const auto& c = scene_.contact;
   const SpringDashpot law{c.k_n, c.gamma_n, c.k_t, c.gamma_t, c.mu};
   const double dt = scene_.integration.dt;
+  const long nb = (np + lanes - 1) / lanes;
   long contacts = 0;
   double worst = 0;
-#pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
-  for (long q = 0; q < np; ++q) {
-    const uint32_t i = nl_.pair_i[q], j = nl_.pair_j[q];
-    const Vec3 r(g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j));
-    Vec3 shear = Friction ? pair_shear_.get(q) : Vec3::Zero();
-    ContactForce f;
-    double overlap;
-    const double m_e = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
-    const Vec3 w_i = Friction ? g_.omega.get(i) : Vec3::Zero(), w_j = Friction ? g_.omega.get(j) : Vec3::Zero();
-    if (grain_grain<Friction>(law, r, g_.radius[i], g_.radius[j], g_.vel.get(i), w_i, g_.vel.get(j), w_j, m_e,
-                              shear, dt, f, overlap)) {
-      pair_force_.set(q, f.force);
-      if (Friction) pair_nxft_.set(q, f.n_cross_ft);
-      ++contacts;
-      worst = std::max(worst, overlap);
-    } else {
-      pair_force_.zero(q);
-      if (Friction) pair_nxft_.zero(q);
-      shear.setZero();  // the contact opened: its history is dropped
+#pragma omp parallel if (parallel_) reduction(+ : contacts) reduction(max : worst)
+  {
+    PairLanes L;
+    auto& a = L.a;
+#pragma omp for schedule(static)
+    for (long b = 0; b < nb; ++b) {
+      const long q0 = b * lanes;
+      const int n = (int)std::min<long>(lanes, np - q0);
+      for (int l = 0; l < n; ++l) {
+        const uint32_t i = nl_.pair_i[q0 + l], j = nl_.pair_j[q0 + l];
+        const double R_i = g_.radius[i], R_j = g_.radius[j];
+        a[RX][l] = g_.pos.x(i) - g_.pos.x(j);
+        a[RY][l] = grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j));
+        a[RZ][l] = g_.pos.z(i) - g_.pos.z(j);
+        a[REACH][l] = R_i + R_j;
+        a[ME][l] = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
+        a[DVX][l] = g_.vel.x(i) - g_.vel.x(j);
+        a[DVY][l] = g_.vel.y(i) - g_.vel.y(j);
+        a[DVZ][l] = g_.vel.z(i) - g_.vel.z(j);
+        if (Friction) {
+          a[LX][l] = R_i * g_.omega.x(i) + R_j * g_.omega.x(j);
+          a[LY][l] = R_i * g_.omega.y(i) + R_j * g_.omega.y(j);
+          a[LZ][l] = R_i * g_.omega.z(i) + R_j * g_.omega.z(j);
+        }
+      }
+      double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
+      double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
+      contacts += (Friction ? law_on_lanes_frictional : law_on_lanes_frictionless)(law, dt, n, L, shear,
+                                                                                    &pair_force_.x(q0), nxft);
+      for (int l = 0; l < n; ++l) worst = std::max(worst, a[OVERLAP][l]);
     }
-    if (Friction) pair_shear_.set(q, shear);
   }
   contacts_ += contacts;
   max_overlap_ = std::max(max_overlap_, worst);
@@ -88,10 +150,8 @@ void Simulation::obstacle_pass() {
         if (Friction) t -= R * cf.n_cross_ft;
         ++contacts;
         worst = std::max(worst, overlap);
-      } else {
-        shear.setZero();
       }
-      if (Friction) fixed_shear_.set(e, shear);
+      if (Friction) fixed_shear_.set(e, shear);  // zero if the contact is open
     }
     g_.force.set(k, g_.force.get(k) + f);
     if (Friction) g_.torque.set(k, g_.torque.get(k) + t);
