@@ -316,6 +316,84 @@ TEST(Friction, CoulombCapOnRandomContacts) {
   EXPECT_EQ(f.n_cross_ft, Vec3::Zero());
 }
 
+// Eqs. (1) and (2) for a grain-grain contact written plainly, with branches and Eigen, as the paper
+// states them: the reference that the solver's branch-free law (run on vector lanes in the pair
+// pass) must reproduce to the last bit, for open, sticking and sliding contacts alike.
+bool reference_grain_grain(const SpringDashpot& p, const Vec3& r, double Ri, double Rj, const Vec3& vi, const Vec3& wi,
+                           const Vec3& vj, const Vec3& wj, double m_e, Vec3& shear, double dt, Vec3& force, Vec3& nxft) {
+  const double r2 = r.squaredNorm(), reach = Ri + Rj;
+  if (r2 >= reach * reach) {
+    shear.setZero();
+    force.setZero();
+    nxft.setZero();
+    return false;
+  }
+  const double inv_r = 1.0 / std::sqrt(r2);
+  const Vec3 n = r * inv_r;
+  const double delta = reach - r2 * inv_r;
+  const Vec3 v_rel = vi - vj - (Ri * wi + Rj * wj).cross(n);
+  const double v_n = v_rel.dot(n);
+  const double f_n = p.k_n * delta - m_e * p.gamma_n * v_n;
+  const Vec3 v_t = v_rel - v_n * n;
+  const double len0_2 = shear.squaredNorm();
+  shear -= shear.dot(n) * n;
+  const double len1_2 = shear.squaredNorm();
+  if (len1_2 > 0) shear *= std::sqrt(len0_2 / len1_2);
+  shear += v_t * dt;
+  Vec3 f_t = -p.k_t * shear - m_e * p.gamma_t * v_t;
+  const double cap = p.mu * std::abs(f_n);
+  const double ft2 = f_t.squaredNorm();
+  if (ft2 > cap * cap) {
+    f_t *= cap / std::sqrt(ft2);
+    shear = -(f_t + m_e * p.gamma_t * v_t) / p.k_t;
+  }
+  force = f_n * n + f_t;
+  nxft = n.cross(f_t);
+  return true;
+}
+
+TEST(Friction, BranchFreeLawIsBitwiseTheReference) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(-1, 1), pos(0, 1);
+  const SpringDashpot law{kn, gn, kt, gt, mu};
+  long open = 0, sliding = 0, sticking = 0, fresh = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    const double Ri = 0.45 + 0.1 * pos(rng), Rj = 0.45 + 0.1 * pos(rng);
+    // separations from 4 % overlap to 2 % gap; a tenth of the contacts start without history
+    const Vec3 r = (Ri + Rj) * (0.96 + 0.06 * pos(rng)) * Vec3(u(rng), u(rng), u(rng)).normalized();
+    const Vec3 vi(3 * u(rng), 3 * u(rng), 3 * u(rng)), vj(3 * u(rng), 3 * u(rng), 3 * u(rng));
+    const Vec3 wi(10 * u(rng), 10 * u(rng), 10 * u(rng)), wj(10 * u(rng), 10 * u(rng), 10 * u(rng));
+    // history lengths from 1e-5 to 0.1 d: from deep sticking to gross sliding
+    const double len = std::pow(10.0, -5 + 4 * pos(rng));
+    const Vec3 s0 = trial % 10 == 0 ? Vec3::Zero() : Vec3(len * Vec3(u(rng), u(rng), u(rng)));
+    const double m_e = 1.0 / (1.0 / (M_PI / 6 * 8 * Ri * Ri * Ri) + 1.0 / (M_PI / 6 * 8 * Rj * Rj * Rj));
+    Vec3 s_ref = s0, f_ref, t_ref;
+    const bool touch_ref = reference_grain_grain(law, r, Ri, Rj, vi, wi, vj, wj, m_e, s_ref, 1e-4, f_ref, t_ref);
+    Vec3 s = s0;
+    ContactForce f;
+    double overlap;
+    const bool touch = grain_grain<true>(law, r, Ri, Rj, vi, wi, vj, wj, m_e, s, 1e-4, f, overlap);
+    ASSERT_EQ(touch, touch_ref) << "trial " << trial;
+    for (int c = 0; c < 3; ++c) {
+      // bitwise: == on doubles, and the sign of a zero too
+      ASSERT_EQ(f.force[c], f_ref[c]) << "trial " << trial;
+      ASSERT_EQ(f.n_cross_ft[c], t_ref[c]) << "trial " << trial;
+      ASSERT_EQ(s[c], s_ref[c]) << "trial " << trial;
+      ASSERT_EQ(std::signbit(s[c]), std::signbit(s_ref[c])) << "trial " << trial;
+    }
+    if (!touch) ++open;
+    else if (s0 == Vec3::Zero()) ++fresh;
+    else if (f.n_cross_ft.norm() >= mu * std::abs(f.force.dot(r.normalized())) * (1 - 1e-12)) ++sliding;
+    else ++sticking;
+  }
+  std::printf("[measured] branch-free law = reference, bitwise: %ld open, %ld sticking, %ld sliding, %ld without history\n",
+              open, sticking, sliding, fresh);
+  EXPECT_GT(open, 10000);
+  EXPECT_GT(sticking, 10000);
+  EXPECT_GT(sliding, 10000);
+  EXPECT_GT(fresh, 5000);
+}
+
 // The same bound for the geometric wrappers (grain-grain, plane, edge), the forms the solver calls.
 TEST(Friction, CoulombCapOnGrainPlaneEdge) {
   std::mt19937_64 rng(99);
