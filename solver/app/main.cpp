@@ -48,6 +48,7 @@ options:
   --steps N            steps for `run`
   --threads N          OpenMP threads (default: OMP_NUM_THREADS or all cores); results do not depend on it
   -h, --help           this text
+  --version            the solver's version and the vector units the contact law's lanes use
 
 exit status: 0 success, 1 failure during the run, 2 bad input.
 )";
@@ -123,6 +124,13 @@ void print_check(const Scene& s) {
 int main(int argc, char** argv) {
   if (argc >= 2 && (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help"))) {
     std::fputs(usage, stdout);
+    return 0;
+  }
+  if (argc >= 2 && !std::strcmp(argv[1], "--version")) {
+    // the clone of the pair pass the loader picks (solver/src/forces.cpp): the same bits on each
+    __builtin_cpu_init();
+    const char* lanes = __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";
+    std::printf("silo %s (contact law on %s lanes)\n", SILO_VERSION, lanes);
     return 0;
   }
   try {
