@@ -253,6 +253,20 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
   write_state(out, sim, "equilibrate", st.rng);
 }
 
+namespace {
+// Where the time of `steps` steps went, per part of the step (and the frames' output, if >= 0).
+void log_timings(const char* stage, const Simulation& sim, long steps, double output_seconds) {
+  const double per = 1e9 / (double(steps) * sim.grain_count());
+  std::ostringstream m;
+  m << "[" << stage << "] where the time goes (" << steps << " steps, " << sim.neighbour_rebuilds() << " neighbour builds, "
+    << double(sim.neighbour_pairs()) / sim.grain_count() << " listed pairs and "
+    << double(sim.contact_count()) / sim.grain_count() << " contacts per grain):";
+  for (const auto& t : sim.timings()) m << "\n  " << t.part << ": " << per * t.seconds << " ns per particle-step";
+  if (output_seconds >= 0) m << "\n  output (frames): " << per * output_seconds << " ns per particle-step";
+  log(m.str());
+}
+}  // namespace
+
 void run_sample(const Scene& sc, const std::string& state_in, const std::string& out, const std::string& frames_out) {
   State st = load_for(sc, state_in, false);
   if (st.stage == "fill") throw InputError(state_in + ": a fill state (outlet closed): run equilibrate first");
@@ -261,12 +275,18 @@ void run_sample(const Scene& sc, const std::string& state_in, const std::string&
   SampleWriter writer(sim, sp.snapshot_every);
   const long total = sp.frames * sp.frame_interval;
   Progress progress("sample", total, sc.progress_seconds);
+  double output_seconds = 0;
   for (long f = 0; f < sp.frames; ++f) {
     sim.step(sp.frame_interval);
+    const auto t0 = std::chrono::steady_clock::now();
     writer.record(sim);
+    output_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     progress.update((f + 1) * sp.frame_interval, sim, f + 1 == sp.frames);
   }
+  const auto t0 = std::chrono::steady_clock::now();
   writer.write(frames_out, sim);
+  output_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log_timings("sample", sim, total, output_seconds);
   write_state(out, sim, "sample", st.rng);
 }
 
@@ -283,13 +303,7 @@ double run_steps(const Scene& sc, const std::string& state_in, const std::string
     progress.update(done, sim);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::ostringstream m;
-  m << "[run] where the time goes (" << steps << " steps, " << sim.neighbour_rebuilds() << " neighbour builds, "
-    << double(sim.neighbour_pairs()) / sim.grain_count() << " listed pairs and "
-    << double(sim.contact_count()) / sim.grain_count() << " contacts per grain):";
-  for (const auto& t : sim.timings())
-    m << "\n  " << t.part << ": " << 1e9 * t.seconds / (double(steps) * sim.grain_count()) << " ns per particle-step";
-  log(m.str());
+  log_timings("run", sim, steps, -1);
   if (!out.empty()) write_state(out, sim, st.stage, st.rng);
   return secs;
 }
