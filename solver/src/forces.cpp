@@ -114,10 +114,14 @@ void Simulation::gather_pass() {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     // The pair's force acts on its lower-id grain; the other gets the reaction. Partners in id order.
     const uint32_t e0 = nl_.start[k], e1 = nl_.higher[k], e2 = nl_.start[k + 1];
-    for (uint32_t e = e0; e < e1; ++e) f -= pair_force_.get(nl_.entry_pair[e]);
-    for (uint32_t e = e1; e < e2; ++e) f += pair_force_.get(nl_.entry_pair[e]);
-    if (PairTorque)
-      for (uint32_t e = e0; e < e2; ++e) t -= g_.radius[k] * pair_nxft_.get(nl_.entry_pair[e]);
+    // One loop over the entries: f - F == f + (-1 F) exactly, so the sign is a factor, not a branch.
+    const double R = g_.radius[k];
+    for (uint32_t e = e0; e < e2; ++e) {
+      const uint32_t p = nl_.entry_pair[e];
+      const double sign = e < e1 ? -1.0 : 1.0;
+      f += sign * pair_force_.get(p);
+      if (PairTorque) t -= R * pair_nxft_.get(p);
+    }
     f.y() -= g_.mass[k] * gravity;
     g_.force.set(k, f);
     if (Rotation) g_.torque.set(k, t);
