@@ -4,8 +4,9 @@
 #
 # Against the reference run of the main pipeline (accuracy_cost.reference: walls and h_o; its sets,
 # frames and benchmark: files), how Q, v_c and phi_c (with error bars from the sets) move, and what
-# each setting costs in CPU seconds (the cpu_time of the benchmark: files of fill, equilibrate and
-# sample), when one changes
+# each setting costs in CPU seconds (the cpu_time of the benchmark: files of fill and equilibrate,
+# and the sampling at the equilibrate's CPU seconds per step: workflow/scripts/accuracy_cost.py says
+# why), when one changes
 #   dt               the time step (simulated: own fill, equilibrate, sets)
 #   k_n              the stiffness, with dt scaled by sqrt(k_ref/k_n) so the collision stays as well
 #                    resolved, and gamma_n, gamma_t by sqrt(k_n/k_ref) so e_n stays the same; k_t = k_n k_t_ref/k_ref;
@@ -143,6 +144,7 @@ def _ref_paths():
     w, h = ACC_REF
     return {
         "sets": [SET_FRAMES.format(walls=w, h_o=h, k=k) for k in SETS],
+        "states": [FILL_STATE.format(walls=w), EQUIL_STATE.format(walls=w, h_o=h)],
         "bench": [f"{BENCH}/fill/walls={w}.tsv", f"{BENCH}/equilibrate/walls={w}/h_o={h}.tsv"]
         + [f"{BENCH}/sample/walls={w}/h_o={h}/set={k}.tsv" for k in SETS],
     }
@@ -152,7 +154,9 @@ rule accuracy_cost:
     input:
         ref_sets=_ref_paths()["sets"],
         ref_bench=_ref_paths()["bench"],
+        ref_states=_ref_paths()["states"],
         sets=[f"{ACC}/frames/knob={k}/value={v}/set={s}.h5" for k, v in ACC_VARIANTS for s in SETS],
+        states=[f"{ACC}/states/knob={k}/value={v}/{st}.h5" for k, v in ACC_VARIANTS for st in ("fill", "equilibrate")],
         bench=[f"{BENCH}/accuracy-cost/{stage}/knob={k}/value={v}.tsv"
                for k, v in ACC_VARIANTS for stage in ("fill", "equilibrate", "sample")],
     output:

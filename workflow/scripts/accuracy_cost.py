@@ -1,9 +1,14 @@
 """Snakemake script of rule accuracy_cost (workflow/rules/accuracy.smk): error against CPU time.
 
 For every setting: Q, v_c, phi_c (mean and sem over the sets), their relative deviation from the
-reference with its combined error, and the CPU seconds the setting costs (sum of the cpu_time of
-the benchmark: files of fill, equilibrate and sample; for the analysis knobs, the reference's fill
-and equilibrate plus the share of its sampling the setting uses). One CSV, one figure.
+reference with its combined error, and the CPU seconds the setting costs: the cpu_time of the
+benchmark: files of its fill and its equilibrate, and its sampling priced at the equilibrate's CPU
+seconds per step times the sampling's steps (from the sets' files). The sampling is not read from
+its own benchmark: a rule that runs the sets one after the other in a shell loop starts a solver
+per set, and Snakemake's benchmark misses the CPU time of children that have ended (it reports a
+few seconds for minutes of work). The reference is priced the same way; its per-set benchmark files
+(one solver per job) check the model, and the log gives both. For the analysis knobs: the
+reference's fill and equilibrate plus the share of its sampling they use. One CSV, one figure.
 """
 import math
 import os
@@ -17,7 +22,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis.coarse import Kernel, bin_centres, check_support, exit_profile  # noqa: E402
-from analysis.h5md import SampleSet  # noqa: E402
+from analysis.h5md import SampleSet, read_state_info  # noqa: E402
 from analysis.stats import mean_sem  # noqa: E402
 
 sm = snakemake  # noqa: F821
@@ -73,18 +78,35 @@ def summarise(paths, w, keep=None):
     return out
 
 
-ref_cpu = cpu_seconds(sm.input.ref_bench)
-ref_fill_eq = cpu_seconds(sm.input.ref_bench[:2])
-ref_sample = ref_cpu - ref_fill_eq
+def sampling_steps(sets):
+    return sum(SampleSet(p).end_step - SampleSet(p).start_step for p in sets)
+
+
+def priced(fill_bench, eq_bench, fill_state, eq_state, sets):
+    """CPU seconds of fill + equilibrate (benchmark files) + sampling at the equilibrate's rate."""
+    eq_steps = read_state_info(eq_state)["step"] - read_state_info(fill_state)["step"]
+    eq_cpu = cpu_seconds([eq_bench])
+    sample_cpu = eq_cpu / eq_steps * sampling_steps(sets)
+    return cpu_seconds([fill_bench]) + eq_cpu + sample_cpu, sample_cpu
+
+
+ref_cpu, ref_sample = priced(sm.input.ref_bench[0], sm.input.ref_bench[1], sm.input.ref_states[0],
+                             sm.input.ref_states[1], sm.input.ref_sets)
+ref_fill_eq = ref_cpu - ref_sample
+measured = cpu_seconds(sm.input.ref_bench[2:])
+print(f"reference sampling: {ref_sample:.1f} CPU s at the equilibrate's rate, {measured:.1f} CPU s in its "
+      f"per-set benchmark files (ratio {measured / ref_sample:.3f})", file=log)
 w_ref = float(cg["width"])
 rows = []
 ref = summarise(sm.input.ref_sets, w_ref)
 rows.append({"knob": "reference", "value": "", "cpu_s": ref_cpu, **ref})
 for knob, value in sm.params.variants:
     d = f"{sm.params.acc}/frames/knob={knob}/value={value}"
+    st = f"{sm.params.acc}/states/knob={knob}/value={value}"
     paths = [f"{d}/set={k}.h5" for k in sm.params.sets]
-    b = [f"{sm.params.bench}/{st}/knob={knob}/value={value}.tsv" for st in ("fill", "equilibrate", "sample")]
-    rows.append({"knob": knob, "value": value, "cpu_s": cpu_seconds(b), **summarise(paths, w_ref)})
+    b = {stage: f"{sm.params.bench}/{stage}/knob={knob}/value={value}.tsv" for stage in ("fill", "equilibrate")}
+    cpu, _ = priced(b["fill"], b["equilibrate"], f"{st}/fill.h5", f"{st}/equilibrate.h5", paths)
+    rows.append({"knob": knob, "value": value, "cpu_s": cpu, **summarise(paths, w_ref)})
 for f in cfg["frames"]:
     f = float(f)
     keep = lambda i, n, f=f: i < max(1, int(round(f * n)))  # noqa: E731
