@@ -2,13 +2,15 @@
 
 For every setting: Q, v_c, phi_c (mean and sem over the sets), their relative deviation from the
 reference with its combined error, and the CPU seconds the setting costs: the cpu_time of the
-benchmark: files of its fill and its equilibrate, and its sampling priced at the equilibrate's CPU
-seconds per step times the sampling's steps (from the sets' files). The sampling is not read from
+benchmark: files of its fill and its equilibrate, plus its sampling. The sampling is not read from
 its own benchmark: a rule that runs the sets one after the other in a shell loop starts a solver
 per set, and Snakemake's benchmark misses the CPU time of children that have ended (it reports a
-few seconds for minutes of work). The reference is priced the same way; its per-set benchmark files
-(one solver per job) check the model, and the log gives both. For the analysis knobs: the
-reference's fill and equilibrate plus the share of its sampling they use. One CSV, one figure.
+few seconds for minutes of work). It is priced at the setting's own equilibrate CPU seconds per
+step, times its sampling steps (from the sets' files), times the ratio of sampling to equilibrate
+cost per step measured on the reference (whose sets are one solver per job, so their benchmark
+files are right): a flowing silo has fewer contacts per grain than one just opened. The log gives
+that ratio. For the analysis knobs: the reference's fill and equilibrate plus the share of its
+sampling they use. One CSV, one figure.
 """
 import math
 import os
@@ -82,20 +84,27 @@ def sampling_steps(sets):
     return sum(SampleSet(p).end_step - SampleSet(p).start_step for p in sets)
 
 
+def eq_rate(eq_bench, fill_state, eq_state):
+    """CPU seconds per step of an equilibrate job."""
+    return cpu_seconds([eq_bench]) / (read_state_info(eq_state)["step"] - read_state_info(fill_state)["step"])
+
+
+# the reference: everything measured; its sampling calibrates the price of the others'
+ref_rate = eq_rate(sm.input.ref_bench[1], *sm.input.ref_states)
+ref_sample = cpu_seconds(sm.input.ref_bench[2:])
+ref_fill_eq = cpu_seconds(sm.input.ref_bench[:2])
+ref_cpu = ref_fill_eq + ref_sample
+calibration = ref_sample / (ref_rate * sampling_steps(sm.input.ref_sets))
+print(f"reference: sampling costs {calibration:.3f} of the equilibrate's CPU seconds per step "
+      f"({ref_sample:.1f} CPU s measured in its per-set benchmark files)", file=log)
+
+
 def priced(fill_bench, eq_bench, fill_state, eq_state, sets):
-    """CPU seconds of fill + equilibrate (benchmark files) + sampling at the equilibrate's rate."""
-    eq_steps = read_state_info(eq_state)["step"] - read_state_info(fill_state)["step"]
-    eq_cpu = cpu_seconds([eq_bench])
-    sample_cpu = eq_cpu / eq_steps * sampling_steps(sets)
-    return cpu_seconds([fill_bench]) + eq_cpu + sample_cpu, sample_cpu
+    """CPU seconds of fill + equilibrate (benchmark files) + sampling priced as above."""
+    sample_cpu = calibration * eq_rate(eq_bench, fill_state, eq_state) * sampling_steps(sets)
+    return cpu_seconds([fill_bench, eq_bench]) + sample_cpu
 
 
-ref_cpu, ref_sample = priced(sm.input.ref_bench[0], sm.input.ref_bench[1], sm.input.ref_states[0],
-                             sm.input.ref_states[1], sm.input.ref_sets)
-ref_fill_eq = ref_cpu - ref_sample
-measured = cpu_seconds(sm.input.ref_bench[2:])
-print(f"reference sampling: {ref_sample:.1f} CPU s at the equilibrate's rate, {measured:.1f} CPU s in its "
-      f"per-set benchmark files (ratio {measured / ref_sample:.3f})", file=log)
 w_ref = float(cg["width"])
 rows = []
 ref = summarise(sm.input.ref_sets, w_ref)
@@ -105,7 +114,7 @@ for knob, value in sm.params.variants:
     st = f"{sm.params.acc}/states/knob={knob}/value={value}"
     paths = [f"{d}/set={k}.h5" for k in sm.params.sets]
     b = {stage: f"{sm.params.bench}/{stage}/knob={knob}/value={value}.tsv" for stage in ("fill", "equilibrate")}
-    cpu, _ = priced(b["fill"], b["equilibrate"], f"{st}/fill.h5", f"{st}/equilibrate.h5", paths)
+    cpu = priced(b["fill"], b["equilibrate"], f"{st}/fill.h5", f"{st}/equilibrate.h5", paths)
     rows.append({"knob": knob, "value": value, "cpu_s": cpu, **summarise(paths, w_ref)})
 for f in cfg["frames"]:
     f = float(f)

@@ -140,7 +140,9 @@ def accuracy_section(csv_path, png_path, ns):
             "Beyond them (a bias the error bars resolve, marked *): " + ("; ".join(keep) if keep else "none") + ". "
             "A setting whose deviation stays inside its error bars can be relaxed at that resolution; where the "
             "error bars are wide (few frames, a short reference), agreement says little, and the reference's own "
-            "error is the floor of what can be resolved.")
+            "error is the floor of what can be resolved. The analysis knobs (frames, interval, w) re-read the "
+            "reference's own sets, so their deviation and the reference's error are correlated: adding the "
+            "errors in quadrature overstates the uncertainty of the difference (a lenient test).")
     return ("## What accuracy costs\n\n"
             f"Against the reference run (walls = {ref_walls(df)}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
             f"sampling: Q = {pm(ref.Q, ref.Q_sem)}, v_c = {pm(ref.v_c, ref.v_c_sem)}, "
