@@ -147,8 +147,11 @@ def accuracy_section(csv_path, png_path, ns):
             f"Against the reference run (walls = {ref_walls(df)}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
             f"sampling: Q = {pm(ref.Q, ref.Q_sem)}, v_c = {pm(ref.v_c, ref.v_c_sem)}, "
             f"phi_c = {pm(ref.phi_c, ref.phi_c_sem)}): the deviation of each quantity from the reference with its "
-            "combined standard error, and the CPU seconds of each setting (`benchmark:` files; the analysis "
-            "knobs reuse the reference's sets and are priced at the share of its sampling they use).\n\n"
+            "combined standard error, and the CPU seconds of each setting: its fill and equilibrate from their "
+            "`benchmark:` files, its sampling at its equilibrate's CPU seconds per step, scaled by the sampling / "
+            "equilibrate ratio measured on the reference (`workflow/scripts/accuracy_cost.py` says why); the "
+            "analysis knobs reuse the reference's sets and are priced at the share of its sampling they use. The "
+            "jobs shared the machine with others: read the CPU seconds to about ±30 %.\n\n"
             + table(["knob", "value", "CPU s", "CPU / ref", "Q", "v_c", "phi_c"], rows)
             + f"\n\n{para}\n\n![accuracy-cost]({os.path.relpath(png_path, out.parent)})\n\n"
             f"Table: `{os.path.relpath(csv_path, out.parent)}`.\n")
