@@ -33,13 +33,17 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   obstacle: {diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
+  # dt and k_n as the paper: a coarser step (2e-4) or softer grains (k_n = 1e5, dt scaled) raise Q by
+  # ~6 %, beyond the error bars (README "What accuracy costs", results/default/accuracy-cost/)
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
   fill: {kinetic_energy_per_grain: 1.0e-5, max_time: 200}
   # fixed time: a predictable cost; 10 time units cover the exit transient and one fall of the
   # re-entering grains from top_y onto the free surface (~40 d: ~9 time units)
   equilibrate: {criterion: fixed_time, time: 10, window: 5, windows: 3, tolerance: 0.1, max_time: 200}
   sample:
-    frames: 50            # per set (paper: 10 000)
+    # frames per set (paper: 10 000): fewer frames only widen the error bars; the accuracy-cost study
+    # finds no bias from halving them, nor from a coarser frame interval or w = 2 d
+    frames: 50
     frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 2.5 time units
     snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
     exit_region: {margin: 2.0, half_height: 2.0}
@@ -73,6 +77,8 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
 
-report:               # REPORT.md's sections beyond figures and claims; each adds its simulations
-  validation: true    # the same scenes in LAMMPS (docs/lammps.md): ~45 CPU min on a reduced silo
-  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~70 CPU min
+# REPORT.md's sections beyond figures and claims; each adds its simulations (job minutes summed from
+# benchmarks/default/, a shared machine, the solver of before its vector-lane pair pass)
+report:
+  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo: ~40 job-minutes
+  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~95 job-minutes

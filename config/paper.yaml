@@ -31,6 +31,8 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   obstacle: {diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
+  # the paper's dt and k_n; the default run's accuracy-cost study (README "What accuracy costs") finds
+  # that dt = 2e-4 or k_n = 1e5 bias Q by ~6 %, and that a 150 d fill gives the same exit within 4-5 %
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
   fill: {kinetic_energy_per_grain: 1.0e-6, max_time: 200}
   # until steady: at least 20 time units, then the flow rate over the last 3 windows of 10 time units
@@ -71,6 +73,8 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
 
-report:               # REPORT.md's sections beyond figures and claims; each adds its simulations
-  validation: true    # the same scenes in LAMMPS (docs/lammps.md): ~45 CPU min on a reduced silo
-  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~70 CPU min
+# REPORT.md's sections beyond figures and claims; each adds its simulations (cost as measured for the
+# default config: README, "Measured costs")
+report:
+  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo: ~40 job-minutes
+  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~95 job-minutes
