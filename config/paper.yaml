@@ -77,4 +77,6 @@ claims:               # thresholds of analysis/claims.py
 # default config: README, "Measured costs")
 report:
   validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo: ~40 job-minutes
-  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~95 job-minutes
+  # six variants of a paper-length reference would be six more 6-hour runs: this config cites the
+  # default config's study instead (README, "What accuracy costs")
+  accuracy_cost: false
