@@ -158,7 +158,7 @@ rule accuracy_cost:
         sets=[f"{ACC}/frames/knob={k}/value={v}/set={s}.h5" for k, v in ACC_VARIANTS for s in SETS],
         states=[f"{ACC}/states/knob={k}/value={v}/{st}.h5" for k, v in ACC_VARIANTS for st in ("fill", "equilibrate")],
         bench=[f"{BENCH}/accuracy-cost/{stage}/knob={k}/value={v}.tsv"
-               for k, v in ACC_VARIANTS for stage in ("fill", "equilibrate", "sample")],
+               for k, v in ACC_VARIANTS for stage in ("fill", "equilibrate")],  # sampling: priced, see the script
     output:
         csv=report(f"{ACC}/accuracy-cost.csv", category="Accuracy and cost"),
         png=report(f"{ACC}/accuracy-cost.png", category="Accuracy and cost"),

@@ -81,7 +81,7 @@ def summarise(paths, w, keep=None):
 
 
 def sampling_steps(sets):
-    return sum(SampleSet(p).end_step - SampleSet(p).start_step for p in sets)
+    return sum(s.end_step - s.start_step for s in map(SampleSet, sets))
 
 
 def eq_rate(eq_bench, fill_state, eq_state):
@@ -113,8 +113,8 @@ for knob, value in sm.params.variants:
     d = f"{sm.params.acc}/frames/knob={knob}/value={value}"
     st = f"{sm.params.acc}/states/knob={knob}/value={value}"
     paths = [f"{d}/set={k}.h5" for k in sm.params.sets]
-    b = {stage: f"{sm.params.bench}/{stage}/knob={knob}/value={value}.tsv" for stage in ("fill", "equilibrate")}
-    cpu = priced(b["fill"], b["equilibrate"], f"{st}/fill.h5", f"{st}/equilibrate.h5", paths)
+    b = [f"{sm.params.bench}/{stage}/knob={knob}/value={value}.tsv" for stage in ("fill", "equilibrate")]
+    cpu = priced(*b, f"{st}/fill.h5", f"{st}/equilibrate.h5", paths)
     rows.append({"knob": knob, "value": value, "cpu_s": cpu, **summarise(paths, w_ref)})
 for f in cfg["frames"]:
     f = float(f)

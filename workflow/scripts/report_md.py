@@ -127,6 +127,8 @@ KNOB_TEXT = {"dt": "time step dt", "k_n": "stiffness k_n (dt scaled to keep the 
 def accuracy_section(csv_path, png_path, ns):
     df = pd.read_csv(csv_path, dtype={"value": str})
     ref = df[df["knob"] == "reference"].iloc[0]
+    acc_ref = snakemake.params.accuracy["reference"]
+    ref_name = f"{acc_ref['walls']}, h_o = {acc_ref['h_o']}"
     rows, relax, keep = [], [], []
     for r in df[df["knob"] != "reference"].itertuples():
         devs = [(q, getattr(r, f"{q}_rel_dev"), getattr(r, f"{q}_rel_dev_err")) for q in ("Q", "v_c", "phi_c")]
@@ -144,7 +146,7 @@ def accuracy_section(csv_path, png_path, ns):
             "reference's own sets, so their deviation and the reference's error are correlated: adding the "
             "errors in quadrature overstates the uncertainty of the difference (a lenient test).")
     return ("## What accuracy costs\n\n"
-            f"Against the reference run (walls = {ref_walls(df)}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
+            f"Against the reference run (walls = {ref_name}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
             f"sampling: Q = {pm(ref.Q, ref.Q_sem)}, v_c = {pm(ref.v_c, ref.v_c_sem)}, "
             f"phi_c = {pm(ref.phi_c, ref.phi_c_sem)}): the deviation of each quantity from the reference with its "
             "combined standard error, and the CPU seconds of each setting: its fill and equilibrate from their "
@@ -155,11 +157,6 @@ def accuracy_section(csv_path, png_path, ns):
             + table(["knob", "value", "CPU s", "CPU / ref", "Q", "v_c", "phi_c"], rows)
             + f"\n\n{para}\n\n![accuracy-cost]({os.path.relpath(png_path, out.parent)})\n\n"
             f"Table: `{os.path.relpath(csv_path, out.parent)}`.\n")
-
-
-def ref_walls(df):
-    acc = snakemake.params.accuracy
-    return f"{acc['reference']['walls']}, h_o = {acc['reference']['h_o']}"
 
 
 extra = []
