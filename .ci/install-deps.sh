@@ -7,6 +7,7 @@ packages=(
   snakemake
   python3-numpy python3-pandas python3-h5py python3-matplotlib python3-meshio python3-pytest
   python3-jsonschema python3-yaml
+  nlohmann-json3-dev
   lammps openmpi-bin
 )
 missing=()

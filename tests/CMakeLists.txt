@@ -13,6 +13,10 @@ silo_test(test_physics physics)
 silo_test(test_stability stability)
 silo_test(test_determinism stability)
 silo_test(test_input physics)
+silo_test(test_faults input)
+# The fault tests run the real binary (as a user would), under the same build flags.
+target_compile_definitions(test_faults PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_faults silo)
 
 # The analysis package (pytest, under Debian's interpreter, which has numpy, pandas, h5py, ...).
 add_test(NAME python_analysis COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/tests/python

@@ -3,10 +3,15 @@
 
 #include <cstdio>
 #include <cstring>
+#include <csignal>
+#include <cerrno>
+#include <limits>
+#include <unistd.h>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "output.hpp"
 #include "progress.hpp"
 #include "simulation.hpp"
 #include "stages.hpp"
@@ -83,6 +88,7 @@ Args parse(int argc, char** argv) {
     if (std::find(it->second.begin(), it->second.end(), k) == it->second.end())
       throw InputError("silo " + a.command + ": unknown option --" + k);
     if (i + 1 >= argc) throw InputError("option --" + k + " needs a value");
+    if (a.opt.count(k)) throw InputError("silo " + a.command + ": option --" + k + " given twice");
     a.opt[k] = argv[++i];
   }
   return a;
@@ -94,13 +100,28 @@ const std::string& need(const Args& a, const std::string& k) {
   return it->second;
 }
 
-long number(const Args& a, const std::string& k, long min_value) {
+// An integer option in [min_value, max_value]; refuses text, overflow and values out of range.
+long number(const Args& a, const std::string& k, long min_value, long max_value = std::numeric_limits<long>::max()) {
   const std::string& v = need(a, k);
   char* end = nullptr;
-  long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || x < min_value)
-    throw InputError("option --" + k + ": expected an integer >= " + std::to_string(min_value) + ", got '" + v + "'");
+  errno = 0;
+  const long x = std::strtol(v.c_str(), &end, 10);
+  const bool range = errno == ERANGE || x < min_value || x > max_value;
+  if (v.empty() || *end != '\0' || range)
+    throw InputError("option --" + k + ": expected an integer from " + std::to_string(min_value) + " to " +
+                     std::to_string(max_value) + ", got '" + v + "'");
   return x;
+}
+
+// libgomp's threads spin 300 000 times at every barrier before they sleep: with another job on the
+// cores, each of a step's barriers burns whole time slices (2 threads ran at 21 736 ns per
+// particle-step against 85 for one). A bounded spin keeps the idle-machine speed and yields to a
+// competing job (docs/performance.md). libgomp reads its environment when it is loaded, before main(),
+// so the solver sets it and starts itself again; a user's OMP_WAIT_POLICY or GOMP_SPINCOUNT is kept.
+void bound_openmp_spinning(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
+  setenv("GOMP_SPINCOUNT", "10000", 1);
+  execv("/proc/self/exe", argv);  // returns only on failure: then run on with the default waits
 }
 
 void print_check(const Scene& s) {
@@ -133,20 +154,29 @@ int main(int argc, char** argv) {
     std::printf("silo %s (contact law on %s lanes)\n", SILO_VERSION, lanes);
     return 0;
   }
+  // A file-size limit (ulimit -f) makes a write fail with EFBIG, reported like a full disk, instead
+  // of killing the solver halfway through a file.
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     Args a = parse(argc, argv);
     if (a.opt.count("help")) {
       std::fputs(usage, stdout);
       return 0;
     }
-    if (a.opt.count("threads")) omp_set_num_threads((int)number(a, "threads", 1));
+    if (a.opt.count("threads")) omp_set_num_threads((int)number(a, "threads", 1, 1024));
+    if (a.command != "check" && a.command != "info") bound_openmp_spinning(argv);
+    // Outputs must not overwrite inputs or each other (checked before anything is read or run).
+    std::vector<std::pair<std::string, std::string>> files;
+    for (const char* k : {"scene", "state", "out", "frames-out"})
+      if (a.opt.count(k)) files.push_back({std::string("--") + k, a.opt.at(k)});
+    output::check_distinct(files);
     if (a.command == "info") {
       std::printf("%s\n", state_info_json(need(a, "state")).c_str());
       return 0;
     }
     Scene scene = Scene::from_file(need(a, "scene"));
     if (a.command == "check") {
-      scene.check_time_step();
+      check_feasible(scene);
       print_check(scene);
     } else if (a.command == "fill") {
       run_fill(scene, need(a, "out"));
@@ -156,12 +186,13 @@ int main(int argc, char** argv) {
       if (a.opt.count("frames")) scene.sample.frames = number(a, "frames", 1);
       if (a.opt.count("frame-interval")) scene.sample.frame_interval = number(a, "frame-interval", 1);
       if (a.opt.count("snapshot-every")) scene.sample.snapshot_every = number(a, "snapshot-every", 0);
+      scene.check_sample_length();
       run_sample(scene, need(a, "state"), need(a, "out"), need(a, "frames-out"));
     } else if (a.command == "run") {
       const long steps = number(a, "steps", 1);
       const double secs = run_steps(scene, need(a, "state"), a.opt.count("out") ? a.opt.at("out") : "", steps);
       std::printf("seconds=%.6f steps=%ld grains=%ld threads=%d ns_per_particle_step=%.3f\n", secs, steps,
-                  scene.grains.count, omp_get_max_threads(), 1e9 * secs / (double(steps) * scene.grains.count));
+                  scene.grains.count, threads_for(scene.grains.count), 1e9 * secs / (double(steps) * scene.grains.count));
     }
     return 0;
   } catch (const InputError& e) {

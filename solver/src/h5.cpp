@@ -100,14 +100,17 @@ void write_any(hid_t parent, const std::string& name, const std::vector<T>& v, c
   if (total != v.size()) fail(parent, "internal: dataset " + name + " size mismatch");
   Handle space(H5Screate_simple((int)dims.size(), dims.data(), nullptr), H5Sclose);
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
-  if (total * sizeof(T) > 4096) {
-    // Chunks of about 64k elements along the first axis (frames), whole along the others.
+  if (total > 0) {
+    // Chunks of about 64k elements along the first axis (frames), whole along the others. Every
+    // chunk carries a Fletcher-32 checksum, so that a flipped bit is refused on reading, naming the
+    // dataset (HDF5 checks it in H5Dread).
     std::vector<hsize_t> chunk = dims;
     hsize_t row = total / std::max<hsize_t>(dims[0], 1);
     chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 65536 / std::max<hsize_t>(row, 1)));
-    H5Pset_chunk(dcpl, (int)dims.size(), chunk.data());
-    H5Pset_shuffle(dcpl);
-    H5Pset_deflate(dcpl, 4);
+    bool ok = H5Pset_chunk(dcpl, (int)dims.size(), chunk.data()) >= 0;
+    if (total * sizeof(T) > 4096) ok = ok && H5Pset_shuffle(dcpl) >= 0 && H5Pset_deflate(dcpl, 4) >= 0;
+    ok = ok && H5Pset_fletcher32(dcpl) >= 0;
+    if (!ok) fail(parent, "cannot set up the storage of dataset " + name);
   }
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
   H5Pset_create_intermediate_group(lcpl, 1);
@@ -130,7 +133,7 @@ std::vector<T> read_any(hid_t parent, const std::string& name, std::vector<hsize
   for (auto x : d) total *= x;
   std::vector<T> v(total);
   if (total > 0 && H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    fail_read(parent, "cannot read dataset " + name + " (truncated file?)");
+    fail_read(parent, "cannot read dataset " + name + " (checksum mismatch or truncated file: the file is corrupt)");
   if (dims) *dims = d;
   return v;
 }
@@ -256,24 +259,46 @@ std::string attr_string(hid_t o, const std::string& n) {
   return s;
 }
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
-  file_ = create_file(tmp_);
+AtomicFile::AtomicFile(const std::string& path) : target_(output::check_target(path)) {
+  Quiet q;
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (fapl.id() < 0 || H5Pset_fapl_core(fapl, 1 << 20, 0) < 0) throw RunError(path + ": cannot set up an in-memory HDF5 file");
+  hid_t f = H5Fcreate(target_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  if (f < 0) throw RunError(path + ": cannot create an in-memory HDF5 file");
+  file_ = Handle(f, H5Fclose);
 }
 
-AtomicFile::~AtomicFile() {
-  if (!done_) {
-    file_ = Handle();
-    std::remove(tmp_.c_str());
-  }
+void AtomicFile::stage() {
+  Quiet q;
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) throw RunError(target_ + ": cannot finish the HDF5 file in memory");
+  const ssize_t size = H5Fget_file_image(file_, nullptr, 0);
+  std::vector<char> image(size > 0 ? (size_t)size : 0);
+  if (size <= 0 || H5Fget_file_image(file_, image.data(), image.size()) != size)
+    throw RunError(target_ + ": cannot take the image of the finished HDF5 file");
+  const hid_t f = file_.release();
+  if (H5Fclose(f) < 0) throw RunError(target_ + ": cannot close the HDF5 file in memory");
+  staged_ = std::make_unique<output::StagedFile>(target_, image.data(), image.size());
 }
+
+void AtomicFile::publish() { staged_->publish(); }
 
 void AtomicFile::commit() {
-  H5Fflush(file_, H5F_SCOPE_GLOBAL);
-  file_ = Handle();  // close before renaming
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw RunError(path_ + ": cannot rename the finished file into place: " + ec.message());
-  done_ = true;
+  stage();
+  publish();
+}
+
+void commit_together(std::initializer_list<AtomicFile*> files) {
+  for (AtomicFile* f : files) f->stage();
+  std::vector<AtomicFile*> done;
+  try {
+    for (AtomicFile* f : files) {
+      f->publish();
+      done.push_back(f);
+    }
+  } catch (...) {
+    for (AtomicFile* f : done) f->staged_->withdraw();
+    throw;
+  }
 }
 
 }  // namespace silo::h5

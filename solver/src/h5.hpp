@@ -4,8 +4,12 @@
 #include <hdf5.h>
 
 #include <cstdint>
+#include <initializer_list>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "output.hpp"
 
 namespace silo::h5 {
 
@@ -20,6 +24,12 @@ class Handle {
   ~Handle();
   hid_t id() const { return id_; }
   operator hid_t() const { return id_; }
+  // Gives up ownership (the caller closes it and checks the status).
+  hid_t release() {
+    hid_t id = id_;
+    id_ = -1;
+    return id;
+  }
 
  private:
   hid_t id_ = -1;
@@ -55,19 +65,31 @@ double attr_double(hid_t obj, const std::string& name);
 int64_t attr_int(hid_t obj, const std::string& name);
 std::string attr_string(hid_t obj, const std::string& name);
 
-// Write to path + ".tmp", then rename onto path: a failed or killed writer leaves nothing that looks finished.
+// An output HDF5 file. It is built in memory (HDF5's core driver, no backing store), so HDF5 itself
+// never writes to the disk; commit() hands the finished image to output::StagedFile, which writes it
+// to a unique temporary beside the target, flushes it to the disk and renames it into place. Any
+// failure throws with the path and the reason, and leaves nothing under the target's name. The target
+// is checked (output::check_target) when the file is opened, before the work that fills it.
 class AtomicFile {
  public:
-  explicit AtomicFile(std::string path);
-  ~AtomicFile();  // removes the temporary if commit() was not reached
+  explicit AtomicFile(const std::string& path);
   hid_t id() const { return file_.id(); }
   operator hid_t() const { return file_.id(); }
+  const std::string& target() const { return target_; }
   void commit();
+  // Writes the finished image to its temporary file; publish() then renames it into place.
+  void stage();
+  void publish();
 
  private:
-  std::string path_, tmp_;
+  friend void commit_together(std::initializer_list<AtomicFile*> files);
+  std::string target_;
   Handle file_;
-  bool done_ = false;
+  std::unique_ptr<output::StagedFile> staged_;
 };
+
+// All outputs of one command land together or not at all: each is staged, then all are renamed;
+// a failed rename withdraws those already in place.
+void commit_together(std::initializer_list<AtomicFile*> files);
 
 }  // namespace silo::h5

@@ -56,13 +56,12 @@ void series(hid_t parent, const std::string& name, const std::vector<int64_t>& s
 }
 }  // namespace
 
-void SampleWriter::write(const std::string& path, const Simulation& sim) const {
+void SampleWriter::write(hid_t f, const Simulation& sim) const {
   const Scene& sc = sim.scene();
   const hsize_t F = step_.size();
   hsize_t C = 1;
   for (auto c : count_) C = std::max<hsize_t>(C, (hsize_t)c);
 
-  h5::AtomicFile f(path);
   {
     auto h = h5::group(f, "h5md");
     h5::attr(h, "version", std::vector<int64_t>{1, 1});
@@ -155,7 +154,6 @@ void SampleWriter::write(const std::string& path, const Simulation& sim) const {
     h5::attr(p, "grain_count", (int64_t)sim.grain_count());
     h5::write_string(p, "scene", sc.text);
   }
-  f.commit();
 }
 
 }  // namespace silo

@@ -1,6 +1,8 @@
 // Sample sets in the H5MD 1.1 layout (docs/output-format.md).
 #pragma once
 
+#include <hdf5.h>
+
 #include <string>
 #include <vector>
 
@@ -13,7 +15,8 @@ class SampleWriter {
   SampleWriter(const Simulation& sim, long snapshot_every);
   // Record the current state as the next frame.
   void record(const Simulation& sim);
-  void write(const std::string& path, const Simulation& sim) const;
+  // Write the frames into an open output file (h5::AtomicFile; the caller commits it).
+  void write(hid_t file, const Simulation& sim) const;
 
  private:
   struct Row {

@@ -1,10 +1,13 @@
 #include "scene.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
+#include <vector>
 #include <sstream>
 
 namespace silo {
@@ -97,6 +100,58 @@ class Section {
   std::set<std::string> seen_;
 };
 
+// yaml-cpp keeps the first of two equal keys and says nothing; a scene with `width: 20` and
+// `width: 30` must be refused. Walks the parser's events and remembers each mapping's keys.
+class DuplicateKeys : public YAML::EventHandler {
+ public:
+  explicit DuplicateKeys(const std::string& source) : source_(source) {}
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { scalar("~", m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { scalar("*alias", m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string& v) override { scalar(v, m); }
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    open(false);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    open(true);
+  }
+  void OnMapEnd() override { close(); }
+
+ private:
+  struct Frame {
+    bool map, want_key = true;
+    std::string path, last_key;
+    std::map<std::string, int> line_of;
+  };
+  void scalar(const std::string& v, const YAML::Mark& m) {
+    if (frames_.empty() || !frames_.back().map) return;
+    Frame& f = frames_.back();
+    if (f.want_key) {
+      const std::string key = f.path.empty() ? v : f.path + "." + v;
+      auto [it, fresh] = f.line_of.emplace(v, m.line + 1);
+      if (!fresh)
+        throw InputError(source_ + ": " + key + ": key given twice (lines " + std::to_string(it->second) + " and " +
+                         std::to_string(m.line + 1) + ")");
+      f.last_key = v;
+    }
+    f.want_key = !f.want_key;
+  }
+  void open(bool map) {
+    std::string path;
+    if (!frames_.empty() && frames_.back().map) {
+      Frame& parent = frames_.back();
+      path = parent.path.empty() ? parent.last_key : parent.path + "." + parent.last_key;
+      parent.want_key = true;  // this collection is the value of the parent's last key
+    }
+    frames_.push_back({map, true, path, "", {}});
+  }
+  void close() { frames_.pop_back(); }
+  const std::string& source_;
+  std::vector<Frame> frames_;
+};
+
 }  // namespace
 
 double grain_mass(double diameter, double density) { return density * M_PI * diameter * diameter * diameter / 6.0; }
@@ -125,11 +180,22 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
   } catch (const YAML::Exception& e) {
     throw InputError(source + ": not valid YAML: " + e.what());
   }
+  {
+    std::istringstream in(yaml_text);
+    YAML::Parser parser(in);
+    DuplicateKeys finder(source);
+    while (parser.HandleNextDocument(finder)) {
+    }
+  }
   Scene s;
   s.text = yaml_text;
   s.source = source;
   Section top(root, "", s.source);
-  s.name = top.raw("name").as<std::string>("");
+  {
+    const YAML::Node name = top.raw("name");
+    if (!name.IsScalar()) top.fail("name", "expected a plain text name, got a list or a mapping");
+    s.name = name.as<std::string>();
+  }
 
   {
     Section g = top.sub("grains");
@@ -240,13 +306,48 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
     r.finish();
     p.finish();
   }
+  s.check_sample_length();
   {
     Section o = top.sub("output");
     s.progress_seconds = o.positive("progress_seconds");
     o.finish();
   }
   top.finish();
+  s.check_capacity();
   return s;
+}
+
+void Scene::check_sample_length() const {
+  long steps;
+  if (__builtin_mul_overflow(sample.frames, sample.frame_interval, &steps))
+    throw InputError(source + ": sample.frames: " + std::to_string(sample.frames) + " frames of " +
+                     std::to_string(sample.frame_interval) + " steps do not fit in a 64-bit step counter");
+}
+
+double Scene::mean_grain_volume() const {
+  // Diameters uniform in [d_min, d_max]: <d^3> = (d_max^4 - d_min^4) / (4 (d_max - d_min)).
+  const double a = grains.diameter_min, b = grains.diameter_max;
+  const double d3 = b > a ? (b * b * b * b - a * a * a * a) / (4 * (b - a)) : a * a * a;
+  return M_PI / 6.0 * d3;
+}
+
+void Scene::check_capacity() const {
+  // The settled fill must stay below the top of the periodic box by a grain (stages.cpp). Poured
+  // grains settle at or below random close packing, so more grains than that packing holds there can
+  // never fit: refused here, before anything is allocated.
+  const double height = recirculation.top_y - grains.diameter_max;
+  double area = silo.width * height;
+  if (obstacle) area -= M_PI * 0.25 * obstacle->diameter * obstacle->diameter;
+  const double capacity = random_close_packing * area * silo.thickness / mean_grain_volume();
+  if ((double)grains.count > capacity) {
+    std::ostringstream m;
+    m << source << ": grains.count: " << grains.count << " grains cannot settle in this silo: below recirculation.top_y = "
+      << recirculation.top_y << " (less a grain) it holds at most " << (long)capacity
+      << " at random close packing (" << random_close_packing << "); lower grains.count or raise recirculation.top_y to "
+      << "at least " << grains.diameter_max + (double)grains.count * mean_grain_volume() /
+                                                 (random_close_packing * silo.width * silo.thickness);
+    throw InputError(m.str());
+  }
 }
 
 double Scene::stiffest_collision_time() const {
@@ -292,6 +393,8 @@ std::string Scene::physics_difference(const Scene& o, bool compare_obstacle) con
   cmp("contact.gamma_t", contact.gamma_t, o.contact.gamma_t);
   cmp("contact.mu", contact.mu, o.contact.mu);
   cmp("gravity", gravity, o.gravity);
+  // time = step x dt: another dt would rescale the clock of everything the state has done.
+  cmp("integration.dt", integration.dt, o.integration.dt);
   if (compare_obstacle && d.tellp() == 0) {
     if (obstacle.has_value() != o.obstacle.has_value()) {
       d << "obstacle is " << (o.obstacle ? "present" : "absent") << " in the state's scene, "

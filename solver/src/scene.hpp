@@ -106,6 +106,14 @@ struct Scene {
   double stiffest_collision_time() const;
   // Throws InputError if dt resolves the stiffest collision in fewer than min_steps_per_collision steps.
   void check_time_step() const;
+  // Throws InputError (sample.frames) if a set's steps overflow the step counter.
+  void check_sample_length() const;
+  // Throws InputError (grains.count) if the grains cannot settle below the top of the periodic box
+  // even at random close packing.
+  void check_capacity() const;
+  double mean_grain_volume() const;
+  static constexpr double random_close_packing = 0.64;
+
   // A description of the first physical difference that forbids continuing a state made with `other`
   // (empty if none). The obstacle is compared only if compare_obstacle.
   std::string physics_difference(const Scene& other, bool compare_obstacle) const;

@@ -23,6 +23,17 @@ std::string Effects::describe() const {
   return s.str();
 }
 
+int threads_for(long grains) { return grains >= parallel_threshold() ? omp_get_max_threads() : 1; }
+
+std::string Simulation::threading() const {
+  const int asked = omp_get_max_threads(), used = threads_for((long)g_.size());
+  std::string s = std::to_string(used) + (used == 1 ? " thread" : " threads");
+  if (used < asked)
+    s += " (serial: " + std::to_string(g_.size()) + " grains are fewer than the " +
+         std::to_string(parallel_threshold()) + " that pay for " + std::to_string(asked) + " threads)";
+  return s;
+}
+
 Simulation::Simulation(const Scene& scene, double top_y) : scene_(scene) {
   scene_.check_time_step();
   const auto& w = scene_.walls;

@@ -30,6 +30,9 @@ struct PairHistory {
   Vec3 shear;
 };
 
+// The threads a scene of `grains` grains runs on: all of OpenMP's, or one below the parallel threshold.
+int threads_for(long grains);
+
 class Simulation {
  public:
   // `top_y` overrides the top of the periodic box (the fill uses a taller box than the flow).
@@ -38,6 +41,8 @@ class Simulation {
 
   const Scene& scene() const { return scene_; }
   const Effects& effects() const { return effects_; }
+  // The threads the passes use, and why fewer than asked (a small scene runs serial).
+  std::string threading() const;
 
   // Replace all grains; arrays in id order (ids 0..N-1). Forces are computed unless given.
   struct GrainState {

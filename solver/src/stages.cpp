@@ -4,8 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "h5.hpp"
 #include "obstacle.hpp"
 #include "progress.hpp"
 #include "sample_writer.hpp"
@@ -23,16 +27,27 @@ void log(const std::string& s) {
 long steps_for(double time, double dt) { return std::max(1L, std::lround(time / dt)); }
 
 // Free lattice sites, a hexagonal lattice of spacing s from height y_from up, clear of the obstacle.
-std::vector<std::pair<double, double>> lattice_sites(const Scene& sc, double y_from, size_t count, double& top) {
+// Without `sites`, only counts them (for the top of the lattice).
+void lattice_sites(const Scene& sc, double y_from, size_t count, double& top,
+                   std::vector<std::pair<double, double>>* sites) {
   const double s = 1.02 * sc.grains.diameter_max, dy = s * std::sqrt(3.0) / 2, hw = 0.5 * sc.silo.width;
-  std::vector<std::pair<double, double>> sites;
-  for (long row = 0; sites.size() < count; ++row) {
+  size_t placed = 0;
+  for (long row = 0; placed < count; ++row) {
     const double y = y_from + 0.5 * s + row * dy;
-    for (double x = -hw + 0.5 * s + (row % 2) * 0.5 * s; x <= hw - 0.5 * s && sites.size() < count; x += s)
-      if (!sc.obstacle || !touches_obstacle(*sc.obstacle, x, y, 0.5 * s)) sites.push_back({x, y});
+    for (double x = -hw + 0.5 * s + (row % 2) * 0.5 * s; x <= hw - 0.5 * s && placed < count; x += s)
+      if (!sc.obstacle || !touches_obstacle(*sc.obstacle, x, y, 0.5 * s)) {
+        if (sites) sites->push_back({x, y});
+        ++placed;
+      }
     top = y + 0.5 * s;
     if (row > 10000000) throw InputError(sc.source + ": grains.count: cannot place the grains");
   }
+}
+
+std::vector<std::pair<double, double>> lattice_sites(const Scene& sc, double y_from, size_t count, double& top) {
+  std::vector<std::pair<double, double>> sites;
+  sites.reserve(count);
+  lattice_sites(sc, y_from, count, top, &sites);
   return sites;
 }
 
@@ -83,10 +98,35 @@ State load_for(const Scene& scene, const std::string& path, bool allow_obstacle_
   return st;
 }
 
+void refuse_obstacle_above(const Scene& sc, double surface, const char* what) {
+  const double lowest = sc.obstacle->centre_y() - 0.5 * sc.obstacle->diameter;
+  if (lowest >= surface) {
+    std::ostringstream m;
+    m << sc.source << ": obstacle.h_o: the obstacle's lowest point (y = " << lowest << ") lies above " << what
+      << " (y = " << surface << "): no grain would flow past it";
+    throw InputError(m.str());
+  }
+}
+
 }  // namespace
+
+void check_feasible(const Scene& sc) {
+  sc.check_time_step();
+  if (!(sc.gravity > 0))
+    throw InputError(sc.source + ": gravity: the fill settles the grains under gravity and the flow is driven by it; "
+                     "gravity = 0 never comes to rest (expected a positive number)");
+  if (sc.obstacle) {
+    // The settled fill is lower than the loose lattice it starts from.
+    double lattice_top = 0;
+    lattice_sites(sc, 0.0, (size_t)sc.grains.count, lattice_top, nullptr);
+    refuse_obstacle_above(sc, lattice_top, "the top of the fill's loose lattice");
+  }
+}
 
 FillReport run_fill(const Scene& sc, const std::string& out) {
   const auto t0 = std::chrono::steady_clock::now();
+  check_feasible(sc);
+  h5::AtomicFile out_file(out);  // checks the output before the work
   Rng rng(sc.grains.seed);
   const size_t n = (size_t)sc.grains.count;
   Simulation::GrainState g;
@@ -106,6 +146,7 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
       "; effects: " + sim.effects().describe());
   sim.set_outlet_open(false);
   sim.set_grains(g);
+  log("[fill] " + sim.threading());
 
   const double dt = sc.integration.dt, threshold = sc.fill.kinetic_energy_per_grain;
   const long chunk = steps_for(0.05, dt), max_steps = steps_for(sc.fill.max_time, dt);
@@ -145,7 +186,8 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
   flow.set_outlet_open(false);
   flow.set_grains(state, sim.pair_histories(), sim.wall_histories());
   flow.set_step_count(sim.step_count());
-  write_state(out, flow, "fill", rng);
+  write_state(out_file, flow, "fill", rng);
+  out_file.commit();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream m;
   m << "[fill] at rest: " << n << " grains, fill height " << r.fill_height << " (free surface, median of columns), "
@@ -157,6 +199,7 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
 
 void run_equilibrate(const Scene& sc, const std::string& state_in, const std::string& out) {
   State st = load_for(sc, state_in, true);
+  h5::AtomicFile out_file(out);
   const bool carve = !sc.physics_difference(st.scene, true).empty();
   const size_t n = st.grains.position.size();
   Simulation::GrainState g = st.grains;
@@ -172,6 +215,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
     for (size_t i = 0; i < n; ++i)
       if (sc.obstacle && touches_obstacle(*sc.obstacle, g.position[i].x(), g.position[i].y(), 0.5 * g.diameter[i]))
         moved.push_back(i), is_moved[i] = true;
+    if (sc.obstacle) refuse_obstacle_above(sc, free_surface(sc, g), "the fill's free surface");
     double top = -INFINITY;
     for (size_t i = 0; i < n; ++i)
       if (!is_moved[i]) top = std::max(top, g.position[i].y() + 0.5 * g.diameter[i]);
@@ -198,7 +242,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
   sim.set_grains(g, pairs, walls);
   sim.set_step_count(st.step);
   sim.set_outflow(st.outflow_fixed, st.outflow_count);
-  log("[equilibrate] " + std::to_string(n) + " grains; effects: " + sim.effects().describe());
+  log("[equilibrate] " + std::to_string(n) + " grains; effects: " + sim.effects().describe() + "; " + sim.threading());
 
   const auto& eq = sc.equilibrate;
   const double dt = sc.integration.dt;
@@ -250,10 +294,18 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
     }
     progress.update(done, sim, true);
   }
-  write_state(out, sim, "equilibrate", st.rng);
+  write_state(out_file, sim, "equilibrate", st.rng);
+  out_file.commit();
 }
 
 namespace {
+void check_steps_fit(long step, long more, const std::string& what) {
+  long end;
+  if (__builtin_add_overflow(step, more, &end))
+    throw InputError(what + ": " + std::to_string(more) + " more steps after step " + std::to_string(step) +
+                     " overflow the 64-bit step counter");
+}
+
 // Where the time of `steps` steps went, per part of the step (and the frames' output, if >= 0).
 void log_timings(const char* stage, const Simulation& sim, long steps, double output_seconds) {
   const double per = 1e9 / (double(steps) * sim.grain_count());
@@ -271,9 +323,12 @@ void run_sample(const Scene& sc, const std::string& state_in, const std::string&
   State st = load_for(sc, state_in, false);
   if (st.stage == "fill") throw InputError(state_in + ": a fill state (outlet closed): run equilibrate first");
   Simulation sim = resume(sc, st, state_in);
+  h5::AtomicFile frames_file(frames_out), state_file(out);  // both checked before the run
+  log("[sample] " + std::to_string(sim.grain_count()) + " grains; " + sim.threading());
   const auto& sp = sc.sample;
   SampleWriter writer(sim, sp.snapshot_every);
-  const long total = sp.frames * sp.frame_interval;
+  const long total = sp.frames * sp.frame_interval;  // fits: Scene::check_sample_length
+  check_steps_fit(st.step, total, "sample.frames");
   Progress progress("sample", total, sc.progress_seconds);
   double output_seconds = 0;
   for (long f = 0; f < sp.frames; ++f) {
@@ -284,15 +339,20 @@ void run_sample(const Scene& sc, const std::string& state_in, const std::string&
     progress.update((f + 1) * sp.frame_interval, sim, f + 1 == sp.frames);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  writer.write(frames_out, sim);
+  writer.write(frames_file, sim);
   output_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_timings("sample", sim, total, output_seconds);
-  write_state(out, sim, "sample", st.rng);
+  write_state(state_file, sim, "sample", st.rng);
+  h5::commit_together({&frames_file, &state_file});  // a set's frames and its state land together
 }
 
 double run_steps(const Scene& sc, const std::string& state_in, const std::string& out, long steps) {
   State st = load_for(sc, state_in, false);
+  check_steps_fit(st.step, steps, "--steps");
   Simulation sim = resume(sc, st, state_in);
+  std::optional<h5::AtomicFile> out_file;
+  if (!out.empty()) out_file.emplace(out);
+  log("[run] " + std::to_string(sim.grain_count()) + " grains; " + sim.threading());
   Progress progress("run", steps, sc.progress_seconds);
   const auto t0 = std::chrono::steady_clock::now();
   const long chunk = std::max(1L, std::min(steps, 1000L));
@@ -304,7 +364,10 @@ double run_steps(const Scene& sc, const std::string& state_in, const std::string
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log_timings("run", sim, steps, -1);
-  if (!out.empty()) write_state(out, sim, st.stage, st.rng);
+  if (out_file) {
+    write_state(*out_file, sim, st.stage, st.rng);
+    out_file->commit();
+  }
   return secs;
 }
 
@@ -316,16 +379,23 @@ std::string state_info_json(const std::string& path) {
   g.force.clear();
   g.torque.clear();
   sim.set_grains(g, st.pairs, st.wall_shear);  // computes forces, hence contacts and overlaps
-  std::ostringstream j;
-  j.precision(10);
-  j << "{\"grains\": " << g.position.size() << ", \"stage\": \"" << st.stage << "\", \"step\": " << st.step
-    << ", \"time\": " << st.step * st.scene.integration.dt << ", \"outlet_open\": " << (st.outlet_open ? "true" : "false")
-    << ", \"fill_height\": " << free_surface(st.scene, g) << ", \"highest_grain_top\": " << highest_top(g)
-    << ", \"max_overlap\": " << sim.max_overlap() << ", \"contacts\": " << sim.contact_count()
-    << ", \"kinetic_energy\": " << sim.kinetic_energy()
-    << ", \"outflow_mass\": " << st.outflow_fixed * Simulation::mass_quantum << ", \"outflow_count\": " << st.outflow_count
-    << ", \"scene\": \"" << st.scene.name << "\"}";
-  return j.str();
+  // nlohmann::json writes a non-finite number (the fill height of a sparse state) as null.
+  const nlohmann::ordered_json j = {
+      {"grains", g.position.size()},
+      {"stage", st.stage},
+      {"step", st.step},
+      {"time", st.step * st.scene.integration.dt},
+      {"outlet_open", st.outlet_open},
+      {"fill_height", free_surface(st.scene, g)},
+      {"highest_grain_top", highest_top(g)},
+      {"max_overlap", sim.max_overlap()},
+      {"contacts", sim.contact_count()},
+      {"kinetic_energy", sim.kinetic_energy()},
+      {"outflow_mass", st.outflow_fixed * Simulation::mass_quantum},
+      {"outflow_count", st.outflow_count},
+      {"scene", st.scene.name},
+  };
+  return j.dump();
 }
 
 }  // namespace silo

@@ -12,6 +12,10 @@ struct FillReport {
   long grains, steps;
 };
 
+// What `silo check` and the fill refuse beyond the scene's own keys: a time step too coarse for the
+// collision, no gravity, an obstacle above the top of the fill's loose lattice. Throws InputError.
+void check_feasible(const Scene& scene);
+
 FillReport run_fill(const Scene& scene, const std::string& out);
 void run_equilibrate(const Scene& scene, const std::string& state_in, const std::string& out);
 void run_sample(const Scene& scene, const std::string& state_in, const std::string& out, const std::string& frames_out);

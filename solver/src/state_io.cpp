@@ -1,6 +1,9 @@
 #include "state_io.hpp"
 
+#include <cmath>
+
 #include "h5.hpp"
+#include "obstacle.hpp"
 
 namespace silo {
 
@@ -20,6 +23,11 @@ std::vector<Vec3> unflatten(const std::vector<double>& v) {
 
 void write_state(const std::string& path, const Simulation& sim, const std::string& stage, const Rng& rng) {
   h5::AtomicFile f(path);
+  write_state(f, sim, stage, rng);
+  f.commit();
+}
+
+void write_state(hid_t f, const Simulation& sim, const std::string& stage, const Rng& rng) {
   h5::attr(f, "format", std::string("silo-state"));
   h5::attr(f, "format_version", state_format_version);
   h5::attr(f, "stage", stage);
@@ -57,8 +65,62 @@ void write_state(const std::string& path, const Simulation& sim, const std::stri
   h5::attr(counters, "outflow_count", sim.outflow_count());
   const auto& r = rng.state();
   h5::write(f, "rng", std::vector<uint64_t>(r.begin(), r.end()), {4});
-  f.commit();
 }
+
+namespace {
+// The invariants of a state file (docs/output-format.md), checked on reading so that a tampered or
+// damaged file is refused, naming the dataset, instead of being run. Flipped bits in a dataset are
+// caught before this, by the Fletcher-32 checksum of every chunk (h5.cpp).
+void validate(const State& st, const std::vector<int64_t>& ids, double time, const std::string& path) {
+  auto bad = [&](const std::string& where, const std::string& what) { throw InputError(path + ": " + where + ": " + what); };
+  const Scene& sc = st.scene;
+  const size_t n = st.grains.position.size();
+  if (st.step < 0) bad("step", "negative step " + std::to_string(st.step));
+  if (time != st.step * sc.integration.dt) bad("time", "the time attribute is not step x dt of the stored scene");
+  if (st.stage != "fill" && st.stage != "equilibrate" && st.stage != "sample") bad("stage", "unknown stage '" + st.stage + "'");
+  if (st.stage == "fill" && st.outlet_open) bad("outlet_open", "a fill state with the outlet open");
+  if (ids.size() != n) bad("grains/id", "holds " + std::to_string(ids.size()) + " ids for " + std::to_string(n) + " grains");
+  for (size_t i = 0; i < n; ++i)
+    if (ids[i] != (int64_t)i) bad("grains/id", "row " + std::to_string(i) + " holds id " + std::to_string(ids[i]) + " (expected ids 0..N-1 in order)");
+  const double hw = 0.5 * sc.silo.width;
+  for (size_t i = 0; i < n; ++i) {
+    const double d = st.grains.diameter[i];
+    if (!(d >= sc.grains.diameter_min && d <= sc.grains.diameter_max))
+      bad("grains/diameter", "grain " + std::to_string(i) + " has diameter " + std::to_string(d) + ", outside the scene's [" +
+                                 std::to_string(sc.grains.diameter_min) + ", " + std::to_string(sc.grains.diameter_max) + "]");
+    const Vec3& x = st.grains.position[i];
+    if (!x.allFinite() || std::abs(x.x()) > hw || x.z() < 0 || x.z() > sc.silo.thickness ||
+        x.y() < sc.recirculation.exit_y || x.y() > sc.recirculation.top_y)
+      bad("grains/position", "grain " + std::to_string(i) + " at (" + std::to_string(x.x()) + ", " + std::to_string(x.y()) +
+                                 ", " + std::to_string(x.z()) + ") is not inside the silo's periodic box");
+    const std::pair<const char*, const std::vector<Vec3>*> vectors[] = {{"grains/velocity", &st.grains.velocity},
+                                                                         {"grains/omega", &st.grains.omega},
+                                                                         {"grains/force", &st.grains.force},
+                                                                         {"grains/torque", &st.grains.torque}};
+    for (const auto& [name, v] : vectors)
+      if (!(*v)[i].allFinite()) bad(name, "grain " + std::to_string(i) + " has a non-finite value");
+  }
+  const int64_t bumps = sc.obstacle ? (int64_t)make_obstacle(*sc.obstacle, sc.silo.thickness).size() : 0;
+  for (size_t p = 0; p < st.pairs.size(); ++p) {
+    const PairHistory& h = st.pairs[p];
+    const std::string row = "row " + std::to_string(p) + " (" + std::to_string(h.lo) + ", " + std::to_string(h.hi) + ")";
+    if (h.lo < 0 || h.lo >= (int64_t)n) bad("contacts/pairs", row + ": the lower id is not a grain (0.." + std::to_string(n - 1) + ")");
+    if (h.hi <= h.lo) bad("contacts/pairs", row + ": ids must be (lower, higher); a grain cannot touch itself");
+    if (h.hi >= (int64_t)n + bumps)
+      bad("contacts/pairs", row + ": the higher id is neither a grain nor one of the " + std::to_string(bumps) + " obstacle bumps");
+    if (p > 0 && !(st.pairs[p - 1].lo < h.lo || (st.pairs[p - 1].lo == h.lo && st.pairs[p - 1].hi < h.hi)))
+      bad("contacts/pairs", row + ": pairs must be sorted and unique (it follows (" + std::to_string(st.pairs[p - 1].lo) + ", " +
+                                std::to_string(st.pairs[p - 1].hi) + "))");
+    if (!h.shear.allFinite()) bad("contacts/shear", "row " + std::to_string(p) + " has a non-finite value");
+  }
+  for (int w = 0; w < wall_count; ++w)
+    for (size_t i = 0; i < st.wall_shear[w].size(); ++i)
+      if (!st.wall_shear[w][i].allFinite())
+        bad(std::string("walls/") + wall_names[w] + "/shear", "grain " + std::to_string(i) + " has a non-finite value");
+  const auto& r = st.rng.state();
+  if (r[0] == 0 && r[1] == 0 && r[2] == 0 && r[3] == 0) bad("rng", "the all-zero state (xoshiro256** never leaves it)");
+}
+}  // namespace
 
 State read_state(const std::string& path) {
   auto f = h5::open_file(path);
@@ -103,6 +165,7 @@ State read_state(const std::string& path) {
   const auto r = h5::read_uints(f, "rng");
   if (r.size() != 4) throw InputError(path + ": rng must hold 4 integers");
   st.rng.set_state({r[0], r[1], r[2], r[3]});
+  validate(st, h5::read_ints(f, "grains/id"), h5::attr_double(f, "time"), path);
   return st;
 }
 

@@ -1,6 +1,8 @@
 // State files (docs/output-format.md): everything needed to continue a run exactly.
 #pragma once
 
+#include <hdf5.h>
+
 #include <string>
 
 #include "rng.hpp"
@@ -23,6 +25,8 @@ struct State {
 };
 
 void write_state(const std::string& path, const Simulation& sim, const std::string& stage, const Rng& rng);
+// The same into an open output file (h5::AtomicFile), for a command that commits several outputs together.
+void write_state(hid_t file, const Simulation& sim, const std::string& stage, const Rng& rng);
 // Throws InputError for a missing, truncated or foreign file, or another format version.
 State read_state(const std::string& path);
 

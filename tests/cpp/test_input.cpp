@@ -84,14 +84,20 @@ TEST(SceneInput, TimeStepThatDoesNotResolveTheCollisionIsRefusedWithBothNumbers)
 }
 
 TEST(SceneInput, MoreGrainsThanFitAreRefused) {
-  // 4000 grains in a 10-wide silo stand far above top_y = 30.
-  Scene s = scene_from(with(base_scene_text(), "count", "4000"));
-  const auto out = (std::filesystem::temp_directory_path() / "silo-too-many.h5").string();
-  std::filesystem::remove(out);
-  s.fill.max_time = 0.01;  // fails at the box check or at max_time, never writes the state
-  EXPECT_THROW(run_fill(s, out), std::runtime_error);
-  EXPECT_FALSE(std::filesystem::exists(out));
-  EXPECT_FALSE(std::filesystem::exists(out + ".tmp"));
+  // 4000 grains in a 10-wide silo cannot settle below top_y = 30 even at random close packing: refused
+  // when the scene is read, naming the key, before anything is allocated.
+  EXPECT_NE(parse_error(with(base_scene_text(), "count", "4000")).find("grains.count: 4000 grains cannot settle"),
+            std::string::npos);
+  // 400 fit at random close packing, not as poured: the fill fails (here at its time limit) and
+  // writes no state.
+  Scene s = scene_from(with(base_scene_text(), "count", "400"));
+  const auto dir = std::filesystem::temp_directory_path() / "silo-too-many";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  s.fill.max_time = 0.01;
+  EXPECT_THROW(run_fill(s, (dir / "fill.h5").string()), std::runtime_error);
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "no state and no temporary are left";
+  std::filesystem::remove_all(dir);
 }
 
 TEST(StateInput, MissingTruncatedAndForeignFiles) {

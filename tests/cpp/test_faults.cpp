@@ -1,0 +1,406 @@
+// Nothing lost, nothing corrupt, nothing silently accepted (issue 9): full disks, write failures,
+// concurrent writers, special files, outputs equal to inputs, tampered states, impossible sizes.
+// Each case asserts the message, the exit status (or the exception) and that no final-named output
+// exists. The command-line cases run the real binary (SILO_BINARY).
+#include <gtest/gtest.h>
+#include <sys/mount.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <functional>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "fixture.hpp"
+#include "h5.hpp"
+#include "stages.hpp"
+#include "state_io.hpp"
+
+using namespace silo;
+using namespace silo::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+// Runs a shell command line, stdout and stderr together.
+Result sh(const std::string& cmd) {
+  Result r{-1, ""};
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return r;
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// Every file in a folder, hidden temporaries included.
+std::vector<std::string> listing(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// A folder with a small scene, its fill and its equilibrated state, made once for the suite.
+class Faults : public ::testing::Test {
+ protected:
+  static fs::path dir_;
+  static std::string scene_, eq_;
+  static void SetUpTestSuite() {
+    std::string tmpl = (fs::temp_directory_path() / "silo-faults-XXXXXX").string();
+    dir_ = mkdtemp(tmpl.data());
+    scene_ = (dir_ / "scene.yaml").string();
+    std::ofstream(scene_) << with(with(base_scene_text(), "count", "20"), "kinetic_energy_per_grain", "1.0e-3");
+    const Scene s = Scene::from_file(scene_);
+    run_fill(s, (dir_ / "fill.h5").string());
+    eq_ = (dir_ / "eq.h5").string();
+    run_equilibrate(s, (dir_ / "fill.h5").string(), eq_);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  // A fresh empty folder for one case's outputs.
+  fs::path out_dir(const std::string& name) {
+    const fs::path d = dir_ / name;
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+  }
+  static std::string sample_cmd(const std::string& out, const std::string& frames) {
+    return std::string(SILO_BINARY) + " sample --scene " + scene_ + " --state " + eq_ + " --out " + out +
+           " --frames-out " + frames;
+  }
+};
+fs::path Faults::dir_;
+std::string Faults::scene_, Faults::eq_;
+
+}  // namespace
+
+TEST_F(Faults, FullDiskFailsCleanlyAndLeavesNothing) {
+  // A real full file system where we may mount one (root); the file-size limit below runs everywhere.
+  const fs::path d = out_dir("full");
+  if (geteuid() != 0 || mount("tmpfs", d.c_str(), "tmpfs", 0, "size=64k") != 0)
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root)";
+  const Result r = sh(sample_cmd((d / "s.h5").string(), (d / "f.h5").string()));
+  const auto left = listing(d);
+  umount(d.c_str());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "No space left on device")) << r.output;
+  EXPECT_TRUE(contains(r.output, (d / "f.h5").string()) || contains(r.output, (d / "s.h5").string())) << r.output;
+  EXPECT_FALSE(contains(r.output, "HDF5-DIAG")) << r.output;
+  EXPECT_TRUE(left.empty()) << "left behind: " << (left.empty() ? "" : left[0]);
+}
+
+TEST_F(Faults, WriteFailureUnderAFileSizeLimitLeavesNeitherOutput) {
+  // ulimit -f 40 (KiB): the frames file (or the state) cannot be written completely.
+  const fs::path d = out_dir("fsize");
+  const Result r = sh("ulimit -f 40; " + sample_cmd((d / "s.h5").string(), (d / "f.h5").string()));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "File too large")) << r.output;
+  EXPECT_TRUE(contains(r.output, "nothing was written")) << r.output;
+  EXPECT_TRUE(listing(d).empty()) << "the state and the frames land together or not at all";
+}
+
+TEST_F(Faults, FillFailingToWriteLeavesNoState) {
+  const fs::path d = out_dir("fill-fsize");
+  const Result r = sh("ulimit -f 8; " + std::string(SILO_BINARY) + " fill --scene " + scene_ + " --out " +
+                      (d / "fill.h5").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, (d / "fill.h5").string() + ": cannot write the output (File too large)")) << r.output;
+  EXPECT_TRUE(listing(d).empty());
+}
+
+TEST_F(Faults, TwoConcurrentWritersNeverCorruptTheResult) {
+  const fs::path d = out_dir("race");
+  const std::string ref_out = (dir_ / "ref-s.h5").string(), ref_frames = (dir_ / "ref-f.h5").string();
+  ASSERT_EQ(sh(sample_cmd(ref_out, ref_frames)).status, 0);
+  const std::string out = (d / "s.h5").string(), frames = (d / "f.h5").string();
+  for (const char* delay : {"0.01", "0.03", "0.06"}) {
+    const Result r = sh("(" + sample_cmd(out, frames) + " > " + (dir_ / "a.log").string() + " 2>&1; echo $? > " +
+                        (dir_ / "a.rc").string() + ") & sleep " + delay + "; " + sample_cmd(out, frames) +
+                        "; b=$?; wait; exit $b");
+    EXPECT_EQ(r.status, 0) << r.output;
+    std::string a_rc;
+    std::ifstream(dir_ / "a.rc") >> a_rc;
+    EXPECT_EQ(a_rc, "0");
+    // The final files are complete and are the one result both runs compute.
+    const State got = read_state(out), ref = read_state(ref_out);
+    EXPECT_EQ(got.step, ref.step);
+    EXPECT_EQ(got.grains.position, ref.grains.position);
+    auto f = h5::open_file(frames), g = h5::open_file(ref_frames);
+    EXPECT_EQ(h5::read_doubles(f, "observables/outflow_mass/value"), h5::read_doubles(g, "observables/outflow_mass/value"));
+    EXPECT_EQ(h5::read_doubles(f, "particles/exit/position/value"), h5::read_doubles(g, "particles/exit/position/value"));
+    EXPECT_EQ(listing(d), (std::vector<std::string>{"f.h5", "s.h5"})) << "no temporary is left";
+  }
+}
+
+TEST_F(Faults, SpecialFilesAreRefusedAndKept) {
+  const fs::path d = out_dir("special");
+  const fs::path fifo = d / "pipe", folder = d / "folder";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+  fs::create_directory(folder);
+  struct Case {
+    fs::path path;
+    std::string kind;
+  };
+  std::vector<Case> cases = {{fifo, "is a FIFO"}, {folder, "is a directory"}};
+  const fs::path dev = d / "null";
+  if (geteuid() == 0 && mknod(dev.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0)
+    cases.push_back({dev, "is a character device"});  // the node of /dev/null, made here: /dev/null is never risked
+  for (const auto& c : cases) {
+    const Result r = sh(sample_cmd(c.path.string(), (d / "f.h5").string()));
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_TRUE(contains(r.output, c.path.string() + ": " + c.kind)) << r.output;
+    const Result q = sh(sample_cmd((d / "s.h5").string(), c.path.string()));
+    EXPECT_EQ(q.status, 2) << q.output;
+    EXPECT_FALSE(fs::exists(d / "f.h5") || fs::exists(d / "s.h5"));
+  }
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_TRUE(fs::is_directory(folder) && fs::is_empty(folder));
+  if (fs::exists(dev)) {
+    EXPECT_TRUE(fs::is_character_file(dev));
+  }
+}
+
+TEST_F(Faults, ASymbolicLinkIsWrittenThrough) {
+  const fs::path d = out_dir("link");
+  std::ofstream(d / "real.h5") << "old";
+  fs::create_symlink("real.h5", d / "link.h5");
+  const Result r = sh(sample_cmd((d / "link.h5").string(), (d / "f.h5").string()));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::is_symlink(d / "link.h5"));
+  EXPECT_EQ(read_state((d / "link.h5").string()).stage, "sample");
+  EXPECT_EQ(read_state((d / "real.h5").string()).stage, "sample");
+  fs::create_symlink("missing.h5", d / "dangling.h5");
+  const Result q = sh(sample_cmd((d / "dangling.h5").string(), (d / "g.h5").string()));
+  EXPECT_EQ(q.status, 2) << q.output;
+  EXPECT_TRUE(contains(q.output, "a symbolic link whose target cannot be resolved")) << q.output;
+  EXPECT_FALSE(fs::exists(d / "g.h5"));
+}
+
+TEST_F(Faults, AnOutputEqualToAnInputOrToAnotherOutputIsRefused) {
+  const fs::path d = out_dir("same");
+  const fs::path state = d / "eq.h5";
+  fs::copy_file(eq_, state);
+  const auto before = fs::file_size(state);
+  const std::string cmd = std::string(SILO_BINARY) + " sample --scene " + scene_ + " --state " + state.string();
+  Result r = sh(cmd + " --out " + (d / "s.h5").string() + " --frames-out " + state.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "--state and --frames-out name the same file")) << r.output;
+  EXPECT_EQ(fs::file_size(state), before);
+  EXPECT_EQ(read_state(state.string()).stage, "equilibrate");
+  r = sh(cmd + " --out " + (d / "x.h5").string() + " --frames-out " + (d / "." / "x.h5").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "--out and --frames-out name the same file")) << r.output;
+  r = sh(cmd + " --out " + scene_ + " --frames-out " + (d / "f.h5").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(listing(d), std::vector<std::string>{"eq.h5"});
+}
+
+TEST_F(Faults, AMissingOutputFolderIsFoundBeforeTheRun) {
+  const fs::path d = out_dir("nofolder");
+  const Result r = sh(std::string(SILO_BINARY) + " fill --scene " + scene_ + " --out " + (d / "no" / "fill.h5").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, (d / "no").string() + ": the output folder of")) << r.output;
+  EXPECT_FALSE(contains(r.output, "[fill] at rest")) << "refused before the fill ran: " << r.output;
+  const Result q = sh(sample_cmd((d / "no" / "s.h5").string(), (d / "f.h5").string()));
+  EXPECT_EQ(q.status, 2) << q.output;
+  EXPECT_TRUE(listing(d).empty()) << "the frames are not written without their state";
+}
+
+TEST_F(Faults, IntegerOptionsOutOfRangeAreRefused) {
+  const fs::path d = out_dir("ints");
+  const std::string o = " --out " + (d / "s.h5").string() + " --frames-out " + (d / "f.h5").string();
+  Result r = sh(sample_cmd((d / "s.h5").string(), (d / "f.h5").string()) + " --frames 99999999999999999999");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.output, "option --frames: expected an integer from 1 to")) << r.output;
+  r = sh(sample_cmd((d / "s.h5").string(), (d / "f.h5").string()) + " --frames 4611686018427387904 --frame-interval 4");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.output, "sample.frames: 4611686018427387904 frames of 4 steps do not fit")) << r.output;
+  r = sh(std::string(SILO_BINARY) + " run --scene " + scene_ + " --state " + eq_ + " --steps 9223372036854775807");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.output, "--steps: 9223372036854775807 more steps after step")) << r.output;
+  r = sh(std::string(SILO_BINARY) + " run --scene " + scene_ + " --state " + eq_ + " --steps 1 --steps 2");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.output, "option --steps given twice")) << r.output;
+  EXPECT_TRUE(listing(d).empty());
+}
+
+TEST_F(Faults, InfoIsValidJsonForAnyState) {
+  // A scene name with quotes, and a sparse state whose free surface is undefined (null, not -inf).
+  const fs::path d = out_dir("info");
+  const std::string quoted = (d / "quoted.yaml").string();
+  std::ofstream(quoted) << with(with(with(base_scene_text(), "count", "3"), "kinetic_energy_per_grain", "1.0e-3"), "name",
+                                "'my \"quoted\" run'");
+  const std::string state = (d / "fill.h5").string();
+  run_fill(Scene::from_file(quoted), state);
+  const Result r = sh(std::string(SILO_BINARY) + " info --state " + state);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j.at("scene"), "my \"quoted\" run");
+  EXPECT_TRUE(j.at("fill_height").is_null()) << r.output;
+  EXPECT_EQ(j.at("grains"), 3);
+}
+
+// --- tampered states: each refused on reading, naming the dataset ---------------------------------
+
+namespace {
+int tampered_copies = 0;
+// Rewrites one dataset of a copy of `state` (HDF5 recomputes its checksum: the invariants must catch it).
+template <class T>
+std::string tampered(const std::string& state, const std::string& dataset, const std::function<void(std::vector<T>&)>& edit) {
+  const std::string copy = state + ".tampered" + std::to_string(tampered_copies++) + ".h5";
+  fs::copy_file(state, copy, fs::copy_options::overwrite_existing);
+  hid_t f = H5Fopen(copy.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : std::is_same_v<T, int64_t> ? H5T_NATIVE_INT64 : H5T_NATIVE_UINT64;
+  hid_t space = H5Dget_space(ds);
+  std::vector<T> v(H5Sget_simple_extent_npoints(space));
+  H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  edit(v);
+  H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(space);
+  H5Dclose(ds);
+  H5Fclose(f);
+  return copy;
+}
+
+std::string refusal(const std::string& path) {
+  try {
+    read_state(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_F(Faults, TamperedStatesAreRefusedNamingTheDataset) {
+  // A state with contact histories: the equilibrated one has pairs in contact.
+  const State st = read_state(eq_);
+  ASSERT_GE(st.pairs.size(), 2u) << "the test needs a state with at least two stored contacts";
+  using I = std::vector<int64_t>;
+  using D = std::vector<double>;
+  struct Case {
+    std::string path, expect;
+  };
+  const std::vector<Case> cases = {
+      {tampered<int64_t>(eq_, "contacts/pairs", [](I& v) { v[0] = -230, v[1] = 511; }), "contacts/pairs: row 0 (-230, 511)"},
+      {tampered<int64_t>(eq_, "contacts/pairs", [](I& v) { v[1] = 99999; }), "the higher id is neither a grain nor"},
+      {tampered<int64_t>(eq_, "contacts/pairs", [](I& v) { v[1] = v[0]; }), "a grain cannot touch itself"},
+      {tampered<int64_t>(eq_, "contacts/pairs", [](I& v) { v[2] = v[0], v[3] = v[1]; }), "pairs must be sorted and unique"},
+      {tampered<int64_t>(eq_, "grains/id", [](I& v) { v[5] = 6; }), "grains/id: row 5 holds id 6"},
+      {tampered<double>(eq_, "grains/diameter", [](D& v) { v[3] = -1.0; }), "grains/diameter: grain 3 has diameter -1"},
+      {tampered<double>(eq_, "grains/position", [](D& v) { v[3] = NAN; }), "grains/position: grain 1"},
+      {tampered<double>(eq_, "grains/velocity", [](D& v) { v[0] = INFINITY; }), "grains/velocity: grain 0 has a non-finite"},
+      {tampered<uint64_t>(eq_, "rng", [](std::vector<uint64_t>& v) { v.assign(4, 0); }), "rng: the all-zero state"},
+  };
+  for (const auto& c : cases) {
+    const std::string m = refusal(c.path);
+    EXPECT_TRUE(contains(m, c.path + ": ")) << m;
+    EXPECT_TRUE(contains(m, c.expect)) << "expected '" << c.expect << "' in: " << m;
+  }
+  // A negative step (an attribute).
+  const std::string neg = eq_ + ".negstep.h5";
+  fs::copy_file(eq_, neg, fs::copy_options::overwrite_existing);
+  {
+    hid_t f = H5Fopen(neg.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    h5::attr(f, "step", (int64_t)-5);
+    H5Fclose(f);
+  }
+  EXPECT_TRUE(contains(refusal(neg), neg + ": step: negative step -5")) << refusal(neg);
+}
+
+TEST_F(Faults, AFlippedBitIsRefusedByTheChecksum) {
+  const std::string copy = eq_ + ".flipped.h5";
+  fs::copy_file(eq_, copy, fs::copy_options::overwrite_existing);
+  haddr_t offset = 0;
+  hsize_t size = 0;
+  {
+    auto f = h5::open_file(copy);
+    hid_t ds = H5Dopen2(f, "grains/position", H5P_DEFAULT);
+    hsize_t origin[2] = {0, 0};
+    unsigned mask = 0;
+    ASSERT_GE(H5Dget_chunk_info_by_coord(ds, origin, &mask, &offset, &size), 0);
+    H5Dclose(ds);
+  }
+  ASSERT_GT(size, 8u);
+  {
+    std::fstream io(copy, std::ios::in | std::ios::out | std::ios::binary);
+    io.seekg((std::streamoff)(offset + size / 2));
+    char c;
+    io.get(c);
+    io.seekp((std::streamoff)(offset + size / 2));
+    io.put(char(c ^ 0x10));
+  }
+  const std::string m = refusal(copy);
+  EXPECT_TRUE(contains(m, "grains/position")) << m;
+  EXPECT_TRUE(contains(m, "checksum")) << m;
+}
+
+// --- impossible scenes ------------------------------------------------------------------------------
+
+namespace {
+std::string scene_error(const std::string& text) {
+  try {
+    check_feasible(Scene::from_yaml(text, "bad.yaml"));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(ImpossibleScenes, AGrainCountThatCannotFitIsRefusedBeforeAnyAllocation) {
+  std::string t = with(with(base_scene_text(), "width", "20"), "top_y", "32");
+  const std::string m = scene_error(with(t, "count", "10000000"));
+  EXPECT_TRUE(contains(m, "bad.yaml: grains.count: 10000000 grains cannot settle in this silo")) << m;
+  // W = 20, t = 1.2, below y = 30.9: 0.64 * 20 * 30.9 * 1.2 / (pi/6 <d^3> = pi/6 * 1.01) = 897 grains.
+  EXPECT_TRUE(contains(m, "at most 897 at random close packing")) << m;
+  EXPECT_TRUE(contains(scene_error(with(t, "count", "1000")), "grains.count: 1000 grains cannot settle"));
+  EXPECT_EQ(scene_error(with(t, "count", "800")), "");
+}
+
+TEST(ImpossibleScenes, DuplicatedKeysAndNonTextNamesAreRefused) {
+  std::string t = with(base_scene_text(), "width", "20\n  width: 30");
+  EXPECT_TRUE(contains(scene_error(t), "bad.yaml: silo.width: key given twice (lines 9 and 10)")) << scene_error(t);
+  EXPECT_TRUE(contains(scene_error(base_scene_text() + "name: other\n"), "name: key given twice")) << scene_error(t);
+  EXPECT_TRUE(contains(scene_error(with(base_scene_text(), "name", "[1, 2]")), "name: expected a plain text name"));
+}
+
+TEST(ImpossibleScenes, NoGravityIsRefusedWithItsReason) {
+  EXPECT_TRUE(contains(scene_error(with(base_scene_text(), "gravity", "0")), "bad.yaml: gravity: the fill settles"));
+}
+
+TEST(ImpossibleScenes, AnObstacleAboveTheFillIsRefused) {
+  // 1 grain: the loose lattice is one row, below y = 1.2; an obstacle with its lowest point at 10 is above it.
+  const std::string m = scene_error(base_scene_text() + obstacle_block(4, 10));
+  EXPECT_TRUE(contains(m, "bad.yaml: obstacle.h_o: the obstacle's lowest point (y = 10) lies above the top of the fill"))
+      << m;
+  EXPECT_EQ(scene_error(with(base_scene_text(), "count", "200") + obstacle_block(4, 3)), "");
+}
+
+TEST_F(Faults, ChangingTheTimeStepBetweenStagesIsRefused) {
+  const Scene other = Scene::from_yaml(with(with(with(base_scene_text(), "count", "20"), "kinetic_energy_per_grain", "1.0e-3"),
+                                            "dt", "5.0e-5"),
+                                       "other.yaml");
+  try {
+    resume(other, read_state(eq_), eq_);
+    FAIL() << "a state made with dt = 1e-4 continued with dt = 5e-5";
+  } catch (const InputError& e) {
+    EXPECT_TRUE(contains(e.what(), "integration.dt is 0.0001 in the state's scene, 5e-05 here")) << e.what();
+  }
+}
