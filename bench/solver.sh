@@ -27,7 +27,7 @@ if [ ! -f "$cache/$name.steady.h5" ]; then
   [ -f "$cache/$name.fill.h5" ] || build/bin/silo fill --scene "$scene" --out "$cache/$name.fill.h5" --threads 2
   build/bin/silo equilibrate --scene "$scene" --state "$cache/$name.fill.h5" --out "$cache/$name.steady.h5" --threads 2
 fi
-grains=$(build/bin/silo info --state "$cache/$name.steady.h5" | sed -E 's/.*"grains": ([0-9]+).*/\1/')
+grains=$(build/bin/silo info --state "$cache/$name.steady.h5" | sed -E 's/.*"grains": ?([0-9]+).*/\1/')
 # Warm-up (first neighbour build, page faults), then the timed window; best of three.
 best=""
 for rep in 1 2 3; do

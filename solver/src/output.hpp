@@ -1,5 +1,5 @@
 // Writing an output file so that nothing is lost and nothing corrupt looks finished
-// (docs/output-format.md, "How outputs are written"): the target is checked before any work, the
+// (docs/reliability.md, "How an output is written"): the target is checked before any work, the
 // complete bytes go to a unique temporary file beside it, are flushed to the disk, and only then
 // renamed onto the target. Every failure names the path and the system's reason.
 #pragma once

@@ -19,7 +19,9 @@
 #   w                the coarse-graining width (analysis of the reference's sets)
 # Config (all optional), under `accuracy_cost:` (the keys below are the defaults).
 import math
+from types import SimpleNamespace
 
+from analysis.config_check import SceneCheck, check_accuracy_cost, section_on
 from analysis.scene import build_scene, h_o_label
 
 _ACC_DEFAULTS = {
@@ -32,6 +34,8 @@ _ACC_DEFAULTS = {
     "w": [0.5, 2.0],
 }
 ACC_CFG = {**_ACC_DEFAULTS, **(config.get("accuracy_cost") or {})}
+if section_on(config, "accuracy_cost"):
+    refusing(check_accuracy_cost, config, ACC_CFG)
 ACC = f"{RES}/accuracy-cost"
 ACC_REF = (str(ACC_CFG["reference"]["walls"]), h_o_label(ACC_CFG["reference"]["h_o"]))
 ACC_SIM_KNOBS = ("dt", "k_n", "fill")
@@ -74,6 +78,25 @@ def acc_scene(wildcards, h_o=None):
     return sc
 
 
+# The scenes this file builds, for the solver's check before any job (SCENE_CHECKS, common.smk).
+if section_on(config, "accuracy_cost"):
+    for _knob, _vals in ((k, list(ACC_CFG[k])) for k in ACC_SIM_KNOBS):
+        for _i, _v in enumerate(_vals):
+            _key = f"accuracy_cost.{_knob}[{_i}]"
+            _keys = {"dt": {"integration.dt": _key, "integration.min_steps_per_collision": _key},
+                     "k_n": {k: f"{_key} (scene.{k} scaled with it)" for k in
+                             ("contact.k_n", "contact.k_t", "contact.gamma_n", "contact.gamma_t",
+                              "integration.dt", "integration.max_overlap")},
+                     "fill": {"grains.count": f"{_key} (of systems.{ACC_REF[0]}.count)",
+                              "recirculation.top_y": f"{_key} (scene.recirculation.top_y scaled with it)"},
+                     }[_knob]
+            _wc = SimpleNamespace(knob=_knob, value=repr(float(_v)))
+            for _h, _name in ((None, f"{ACC_DIR}.yaml"), ("none", f"{ACC_DIR}.fill.yaml")):
+                SCENE_CHECKS.append(SceneCheck(
+                    f"{ACC}/scenes/{_name}".format(knob=_wc.knob, value=_wc.value), acc_scene(_wc, h_o=_h),
+                    ACC_REF[0], "accuracy_cost.reference.h_o", _keys))
+
+
 rule acc_scene:
     output:
         obstacle=f"{ACC}/scenes/{ACC_DIR}.yaml",
@@ -88,6 +111,7 @@ rule acc_fill:
     input:
         solver=SOLVER_INPUT,
         scene=f"{ACC}/scenes/{ACC_DIR}.fill.yaml",
+        checked=SCENE_CHECK_INPUT,
     output:
         state=f"{ACC}/states/{ACC_DIR}/fill.h5",
     log:

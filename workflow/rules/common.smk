@@ -3,6 +3,9 @@ import itertools
 import sys
 from pathlib import Path
 
+from snakemake.common import Mode
+
+from analysis.config_check import H_O_LABEL_PATTERN, SceneCheck, check_scenes
 from analysis.scene import build_scene, dump_scene, h_o_label
 
 # Scripts run as separate Python processes; they import the analysis package from the repository.
@@ -20,14 +23,11 @@ H_O = [h_o_label(h) for h in config["h_o"]]
 H_O_ALL = ["none"] + H_O                       # the no-obstacle reference is always run
 SETS = list(range(config["sampling"]["sets"]))
 RUNS = list(itertools.product(WALLS, H_O_ALL))
-SNAPSHOT_RUNS = [(s["walls"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]
-for _w, _h in SNAPSHOT_RUNS:
-    if _h not in H_O_ALL:
-        raise WorkflowError(f"config snapshot.runs: h_o={_h} is not one of h_o ({H_O_ALL})")
+SNAPSHOT_RUNS = [(s["walls"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
 
 wildcard_constraints:
     walls="smooth|rough",
-    h_o=r"none|\d+(\.\d+)?",
+    h_o="none|" + H_O_LABEL_PATTERN,
     k=r"\d+",
 
 # Where everything lies (docs/pipeline.md). Wildcards name the physics.
@@ -127,3 +127,27 @@ def all_targets(wildcards):
     figures = [f"{FIGURES}/{f}.{ext}" for f in FIGURE_NAMES for ext in ("png", "pdf")]
     vtu = [VTU_DIR.format(walls=w, h_o=h) for w, h in SNAPSHOT_RUNS]
     return figures + vtu + [f"{TABLES}/claims.csv", f"{RES}/REPORT.md"]
+
+
+# Every scene the DAG builds (the rule files add theirs: validation.smk, accuracy.smk), checked by the
+# solver itself (`silo check`) before any job: at parse time when build/bin/silo exists (the Snakefile
+# calls check_scenes_now after including the rule files; scenes it accepted are cached by content in
+# .snakemake/silo-check/), else by the check_scenes rule, on which every first simulation depends.
+SCENE_CHECKS = [
+    SceneCheck(SCENE.format(walls=w, h_o=h), build_scene(config, w, h), w,
+               "h_o" if h == "none" else f"h_o[{H_O.index(h)}]")
+    for w, h in RUNS
+]
+SCENES_CHECKED = f"{RES}/scenes/checked.txt"
+# The flag is an input of the first simulations only where it can matter (no solver yet) or already
+# is one: a new input would make Snakemake 7.21 rerun every existing fill (the set of inputs changed).
+# ancient(): a re-check (after a rebuild) does not redo them.
+SCENE_CHECK_INPUT = [ancient(SCENES_CHECKED)] if not os.path.exists(SOLVER) or os.path.exists(SCENES_CHECKED) else []
+SCENE_CHECK_CACHE = ".snakemake/silo-check"
+
+
+def check_scenes_now():
+    """At parse time, in the Snakemake the user started: a job's own Snakemake (a run: job, a cluster
+    job) reads this file again, and check_scenes must then report into its log."""
+    if os.path.exists(SOLVER) and workflow.mode == Mode.default:
+        check_scenes(SCENE_CHECKS, SOLVER, SCENE_CHECK_CACHE)

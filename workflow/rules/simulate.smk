@@ -1,6 +1,6 @@
 # The solver's stages: build, scenes, fill, equilibrate, ten consecutive sample sets, a snapshot run.
 
-localrules: build_solver, scene
+localrules: build_solver, scene, check_scenes
 
 
 # Runs when build/bin/silo is missing; see warn_if_solver_is_stale in common.smk for why it has no inputs.
@@ -32,6 +32,33 @@ rule scene:
         Path(output[0]).write_text(dump_scene(params.scene))
 
 
+# Every scene of the DAG through `silo check` (SCENE_CHECKS, common.smk) before the first simulation.
+# At parse time the Snakefile does the same when the solver exists; this rule is for a fresh clone,
+# where build_solver makes the solver first, and it is an input of the first simulations only then
+# (or once it has been: see SCENE_CHECK_INPUT). A refusal names the config key, in the log and here.
+rule check_scenes:
+    input:
+        solver=SOLVER,
+    output:
+        SCENES_CHECKED,
+    log:
+        f"{LOGS}/check_scenes.log",
+    benchmark:
+        f"{BENCH}/check_scenes.tsv"
+    resources:
+        mem_mb=200,
+        runtime=5,
+    run:
+        from analysis.config_check import ConfigError
+        try:
+            checked, cached = check_scenes(SCENE_CHECKS, input.solver, SCENE_CHECK_CACHE)
+        except ConfigError as e:
+            Path(log[0]).write_text(f"{e}\n")
+            raise WorkflowError(str(e)) from None
+        Path(log[0]).write_text(f"{len(SCENE_CHECKS)} scenes: {checked} checked by {input.solver}, {cached} cached\n")
+        Path(output[0]).write_text("".join(f"{c.label}\n" for c in SCENE_CHECKS))
+
+
 # The fill is done once per wall type, without the obstacle; equilibrate carves each obstacle in and
 # moves the grains it displaces onto free sites above the free surface (docs/cli.md), so every run
 # keeps the paper's grain count.
@@ -39,6 +66,7 @@ rule fill:
     input:
         solver=SOLVER_INPUT,
         scene=SCENE.replace("{h_o}", "none"),
+        checked=SCENE_CHECK_INPUT,
     output:
         state=FILL_STATE,
     log:

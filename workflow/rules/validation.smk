@@ -14,7 +14,9 @@
 #   lammps_ranks    MPI ranks for LAMMPS                                             [1]
 #   nsigma          agreement threshold in combined standard errors                 [2]
 import shutil
+from types import SimpleNamespace
 
+from analysis.config_check import SceneCheck, check_validation, section_on
 from analysis.scene import build_scene, h_o_label
 
 localrules: validation_scene, validation_table
@@ -30,6 +32,7 @@ _VAL_DEFAULTS = {
     "nsigma": 2.0,
 }
 VAL_CFG = {**_VAL_DEFAULTS, **(config.get("validation") or {})}
+refusing(check_validation, config, VAL_CFG)
 VAL = f"{RES}/validation"
 VAL_RUN_DIR = "walls={walls}/h_o={h_o}"
 VAL_SETS = list(range(int(VAL_CFG["sets"])))
@@ -49,6 +52,20 @@ def validation_scene(wildcards):
     return sc
 
 
+# The scenes this file builds, for the solver's check before any job (SCENE_CHECKS, common.smk):
+# the runs and the fill scene (h_o=none) of each wall type in them.
+if section_on(config, "validation"):
+    _val_keys = {"grains.count": "validation.count_fraction (of systems.{walls}.count)",
+                 "recirculation.top_y": "validation.top_y", "sample.frames": "validation.frames",
+                 "sample.frame_interval": "validation.frame_interval"}
+    for _w, _h in dict.fromkeys([(w, "none") for w, _ in VAL_RUNS] + VAL_RUNS):
+        _h_key = next((f"validation.runs[{j}][1]" for j, r in enumerate(VAL_RUNS) if r == (_w, _h)), "validation.runs")
+        SCENE_CHECKS.append(SceneCheck(
+            f"{VAL}/scenes/walls={_w}/h_o={_h}.yaml",
+            validation_scene(SimpleNamespace(walls=_w, h_o=_h)), _w, _h_key,
+            {k: v.format(walls=_w) for k, v in _val_keys.items()}))
+
+
 rule validation_scene:
     output:
         f"{VAL}/scenes/{VAL_RUN_DIR}.yaml",
@@ -62,6 +79,7 @@ rule validation_fill:
     input:
         solver=SOLVER_INPUT,
         scene=f"{VAL}/scenes/walls={{walls}}/h_o=none.yaml",
+        checked=SCENE_CHECK_INPUT,
     output:
         state=f"{VAL}/states/walls={{walls}}/fill.h5",
     log:

@@ -1,0 +1,350 @@
+"""What the schema cannot say: refusals of a pipeline config before any job (issue 9).
+
+The Snakefile calls these right after `validate(...)`; each refusal is a `ConfigError` whose text is
+one line naming the config key, e.g. `config h_o[1]: expected a finite number, got nan`.
+
+- `load_yaml`: a YAML syntax error as `FILE, line L, column C: ...`.
+- `check_config`: every number finite (jsonschema lets NaN through every bound), h_o path labels
+  (`h_o_label`) that are plain decimals at the placement resolution and distinct, `snapshot.runs`
+  among the runs, the coarse-graining kernel inside the exit region the sample sets record.
+- `check_validation`, `check_accuracy_cost`: the same for those optional sections, after their defaults.
+- `check_scenes`: every scene the DAG builds, checked by the solver itself (`silo check --scene`,
+  exit 2 with `FILE: key: what`), the scene key mapped back to the config key that set it. Scenes
+  the solver accepted are remembered by content (and solver) hash, so a repeated call costs only the
+  hashing.
+
+`python3 -m analysis.config_check FILE...` runs the checks that need neither the DAG nor the solver
+(YAML syntax, finite numbers, labels, coarse graining) on config files, one line per refusal.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from . import scene as _scene_module
+from .scene import dump_scene, h_o_label, h_o_value
+
+# h_o path labels (results/.../h_o=<label>/...): the Snakefile's wildcard constraint is "none|" + this.
+H_O_LABEL_PATTERN = r"\d+(\.\d+)?"
+# Placements are given to a thousandth of a grain diameter: a finer h_o would be a label like
+# 1e-09 (no path matches it) or a digit string nobody can read back from a results folder.
+H_O_DECIMALS = 3
+
+
+class ConfigError(ValueError):
+    """A refused config; str() is the one line to print."""
+
+
+# ---------------------------------------------------------------------------------------------- YAML
+
+def load_yaml(path):
+    """The parsed file; a syntax error as one line with the file, line and column."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            return yaml.full_load(f)   # the loader Snakemake 7.21 uses for config files
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read the config file: {e.strerror}") from None
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        what = e.problem or e.context or "syntax error"
+        context = ""
+        if e.context and e.context_mark and e.problem:
+            context = f" ({e.context} at line {e.context_mark.line + 1}, column {e.context_mark.column + 1})"
+        raise ConfigError(f"{path}{where}: not valid YAML: {what}{context}") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+
+
+# ------------------------------------------------------------------------------------------ numbers
+
+def _key(path, k):
+    return f"{path}[{k}]" if isinstance(k, int) else (f"{path}.{k}" if path else str(k))
+
+
+def check_finite(obj, path=""):
+    """Every number finite: YAML's .nan and .inf pass jsonschema's bounds (NaN compares False)."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            check_finite(v, _key(path, k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            check_finite(v, _key(path, i))
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        raise ConfigError(f"config {path}: expected a finite number, got {obj!r}")
+
+
+# ------------------------------------------------------------------------------------------- labels
+
+def check_h_o_label(value, key):
+    """The path label of one placement: a plain decimal that names exactly this value."""
+    if value is None or value == "none":
+        return "none"
+    v = float(value)
+    if round(v, H_O_DECIMALS) != v:
+        raise ConfigError(
+            f"config {key}: {value!r} is not a multiple of the placement resolution "
+            f"{10.0 ** -H_O_DECIMALS:g} d (give h_o with at most {H_O_DECIMALS} decimals)")
+    label = h_o_label(value)
+    if not re.fullmatch(H_O_LABEL_PATTERN, label) or h_o_value(label) != v:
+        raise ConfigError(f"config {key}: {value!r} has no usable path label (h_o={label})")
+    return label
+
+
+def _labels(values, key):
+    """Labels of a list of placements, refusing two that name the same folder."""
+    seen = {}
+    for i, v in enumerate(values):
+        label = check_h_o_label(v, f"{key}[{i}]")
+        if label in seen:
+            raise ConfigError(f"config {key}[{i}]: {v!r} gives the same path label h_o={label} as "
+                              f"{key}[{seen[label]}]")
+        seen[label] = i
+    return list(seen)
+
+
+# --------------------------------------------------------------------------------- coarse graining
+
+def kernel_reach(kernel, width, gaussian_cutoff):
+    """analysis.coarse.Kernel.reach (that module imports numpy and h5py: too slow for every parse)."""
+    return width / 2.0 if kernel == "heaviside" else gaussian_cutoff * width / 2.0
+
+
+def outermost_bins(aperture, spacing, x_range):
+    """(bins tiling the aperture, bins coarse_grain_set weighs): n of the centres k * spacing, |k| <= n,
+    as analysis.coarse.aperture_bins and bin_centres count them (tests/python/test_config_refusals.py
+    holds the two in step)."""
+    n_full = int(math.ceil(aperture / 2.0 / spacing - 0.5 - 1e-9))
+    n_shown = int(math.floor(x_range * aperture / 2.0 / spacing + 1e-9))
+    return n_full, max(n_full, n_shown)
+
+
+def check_kernel(cg, scene, width, key):
+    """The kernel of width `width` against the exit region the solver writes (scene.sample.exit_region):
+    the bound analysis.coarse.check_support applies to every set at coarse-graining time, with the
+    bins coarse_grain_set uses (those shown, and those tiling the whole aperture); and no wider than
+    the aperture, whose profile it is."""
+    aperture = float(scene["silo"]["aperture"])
+    region = scene["sample"]["exit_region"]
+    half_height, margin = float(region["half_height"]), float(region["margin"])
+    width = float(width)
+    if not width > 0:
+        raise ConfigError(f"config {key}: expected a positive kernel width, got {width:g}")
+    if width > aperture:
+        raise ConfigError(f"config {key}: {width:g} is wider than the aperture (scene.silo.aperture = {aperture:g})")
+    reach = kernel_reach(cg["kernel"], width, float(cg["gaussian_cutoff"]))
+    if reach > half_height:
+        raise ConfigError(
+            f"config {key}: {width:g}: the kernel reaches |y| = {reach:g}, beyond the exit region the "
+            f"sample sets record (scene.sample.exit_region.half_height = {half_height:g})")
+    spacing, x_range = float(cg["spacing"]), float(cg["x_range"])
+    n_full, n = outermost_bins(aperture, spacing, x_range)
+    edge = aperture / 2.0 + margin
+    for bins, culprit in ((n_full, key), (n, "coarse_graining.x_range")):
+        reach_x = bins * spacing + reach
+        if reach_x > edge + 1e-12:
+            raise ConfigError(
+                f"config {culprit}: the outermost bin reaches |x| = {reach_x:g}, beyond the exit region the "
+                f"sample sets record (|x| <= aperture/2 + scene.sample.exit_region.margin = {edge:g})")
+
+
+# ---------------------------------------------------------------------------------------- sections
+
+def check_config(config):
+    """What validate() cannot see in the config itself. Returns the h_o labels."""
+    check_finite(config)
+    labels = _labels(config["h_o"], "h_o")
+    runs = ["none"] + labels
+    for i, s in enumerate(config["snapshot"]["runs"]):
+        label = check_h_o_label(s["h_o"], f"snapshot.runs[{i}].h_o")
+        if label not in runs:
+            raise ConfigError(f"config snapshot.runs[{i}].h_o: h_o={label} is not one of the runs "
+                              f"(none and h_o: {', '.join(labels)})")
+    cg = config["coarse_graining"]
+    check_kernel(cg, config["scene"], cg["width"], "coarse_graining.width")
+    return labels
+
+
+def section_on(config, name):
+    """validation / accuracy_cost: in the DAG's default target (report.<name>) or configured."""
+    return bool(config["report"][name]) or name in config
+
+
+def check_validation(config, val_cfg):
+    for i, (_walls, h) in enumerate(val_cfg["runs"]):
+        check_h_o_label(h, f"validation.runs[{i}][1]")
+
+
+def check_accuracy_cost(config, acc_cfg):
+    runs = ["none"] + [h_o_label(h) for h in config["h_o"]]
+    label = check_h_o_label(acc_cfg["reference"]["h_o"], "accuracy_cost.reference.h_o")
+    if label not in runs:
+        raise ConfigError(f"config accuracy_cost.reference.h_o: h_o={label} is not one of the runs of the main "
+                          f"DAG (none and h_o: {', '.join(runs[1:])}), whose sets it analyses")
+    for knob in ("dt", "k_n", "fill"):
+        seen = {}   # the value's label names its folders (knob=K/value=V)
+        for i, v in enumerate(acc_cfg[knob]):
+            label = repr(float(v))
+            if label in seen:
+                raise ConfigError(f"config accuracy_cost.{knob}[{i}]: {v!r} repeats "
+                                  f"accuracy_cost.{knob}[{seen[label]}]")
+            seen[label] = i
+    cg = config["coarse_graining"]
+    for i, w in enumerate(acc_cfg["w"]):
+        check_kernel(cg, config["scene"], w, f"accuracy_cost.w[{i}]")
+
+
+# ------------------------------------------------------------------------------------------ scenes
+
+@dataclass
+class SceneCheck:
+    """One scene the DAG builds: where it goes, what it says, and which config keys set its keys."""
+    label: str                 # the scene file's path in the DAG
+    scene: dict
+    walls: str
+    h_o_key: str = "h_o"       # the config key that placed the obstacle
+    keys: dict = field(default_factory=dict)   # scene key -> config key, where not the usual one
+
+
+def config_key(item: SceneCheck, scene_key: str) -> str:
+    """The config key that produced scene_key (build_scene's mapping, then the item's own)."""
+    if scene_key in item.keys:
+        return item.keys[scene_key]
+    if scene_key == "grains.count":
+        return f"systems.{item.walls}.count"
+    if scene_key in ("walls.front", "walls.rear"):
+        return f"systems.{item.walls}.{scene_key.split('.')[1]}"
+    if scene_key == "obstacle.h_o":
+        return item.h_o_key
+    if scene_key == "name":
+        return "run"
+    return f"scene.{scene_key}"
+
+
+_SOLVER_MESSAGE = re.compile(r"^(?:silo: error: )?(?P<file>.*?): (?P<key>[A-Za-z_][A-Za-z0-9_.]*): (?P<what>.*)$")
+
+
+def _stat_id(path):
+    st = os.stat(path)
+    return f"{os.path.realpath(path)}:{st.st_mtime_ns}:{st.st_size}"
+
+
+def check_scenes(items, solver, cache_dir=None, jobs=2):
+    """Run `solver check --scene` on every scene not already accepted by this same solver binary.
+    Raises ConfigError (one line) for the first scene refused, naming the config key where the
+    solver's message names a scene key. Returns (checked, cached) counts.
+
+    Cache: cache_dir/<solver>/<scene>, empty files named by the hash of the solver binary (path,
+    mtime, size) with analysis/scene.py (which writes the scene files), and of the scene's content
+    (JSON: hashing it is much cheaper than writing the YAML). Another solver's entries are dropped."""
+    solver_key = hashlib.sha256(f"{_stat_id(solver)}\0{_stat_id(_scene_module.__file__)}".encode()).hexdigest()[:16]
+    cache = os.path.join(cache_dir, solver_key) if cache_dir else None
+    seen, todo = set(), []
+    for item in items:
+        h = hashlib.sha256(json.dumps(item.scene, sort_keys=True).encode()).hexdigest()
+        if h in seen:
+            continue
+        seen.add(h)
+        if not (cache and os.path.exists(os.path.join(cache, h))):
+            todo.append((h, item))
+    if not todo:
+        return 0, len(seen)
+    if cache:
+        try:
+            os.makedirs(cache, exist_ok=True)
+            for old in os.listdir(cache_dir):
+                if old != solver_key:
+                    shutil.rmtree(os.path.join(cache_dir, old), ignore_errors=True)
+        except OSError:
+            cache = None
+    failures = []
+    with tempfile.TemporaryDirectory(prefix="silo-check.") as tmp:
+        running = []
+
+        def finish(proc, h, item, path):
+            _, out = proc.communicate()
+            if proc.returncode == 0:
+                if cache:
+                    try:
+                        Path(cache, h).touch()
+                    except OSError:
+                        pass
+            else:
+                failures.append((item, path, proc.returncode, out))
+
+        for n, (h, item) in enumerate(todo):
+            path = os.path.join(tmp, f"scene{n}.yaml")
+            Path(path).write_text(dump_scene(item.scene))
+            try:
+                proc = subprocess.Popen([solver, "check", "--scene", path], stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.PIPE, text=True)
+            except OSError as e:   # e.g. the binary being relinked right now
+                raise ConfigError(f"cannot run {solver} check on {item.label}: {e.strerror}") from None
+            running.append((proc, h, item, path))
+            if len(running) >= jobs:
+                finish(*running.pop(0))
+        for r in running:
+            finish(*r)
+    if failures:
+        order = {id(item): i for i, (_, item) in enumerate(todo)}
+        failures.sort(key=lambda f: order[id(f[0])])
+        item, path, rc, out = failures[0]
+        more = len(failures) - 1
+        raise ConfigError(solver_refusal(item, path, rc, out, solver,
+                                         f"; {more} more scene{'s' * (more > 1)} refused" if more else ""))
+    return len(todo), len(seen) - len(todo)
+
+
+def solver_refusal(item, path, rc, stderr, solver="silo", more=""):
+    """One line from the solver's `silo: error: FILE: key: what`."""
+    lines = [line for line in (stderr or "").splitlines() if line.strip()]
+    line = next((s for s in lines if s.startswith("silo: error:")), lines[-1] if lines else "")
+    line = line.replace(path, item.label)
+    m = _SOLVER_MESSAGE.match(line)
+    if rc == 2 and m and m.group("file") == item.label:
+        key = m.group("key")
+        return (f"config {config_key(item, key)}: {m.group('what')} "
+                f"({os.path.basename(solver)} check of {item.label}, key {key}{more})")
+    return (f"config: {os.path.basename(solver)} check refused {item.label} (exit {rc}{more}): "
+            f"{line or 'no message'}")
+
+
+# --------------------------------------------------------------------------------------------- CLI
+
+def main(argv=None):
+    """Check config files without Snakemake: YAML syntax, finite numbers, labels, coarse graining
+    (the schema and the solver's scene checks run with `snakemake -n --configfile FILE`)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help"):
+        print(f"usage: python3 -m analysis.config_check CONFIG.yaml...\n{main.__doc__}")
+        return 0 if argv else 2
+    bad = 0
+    for path in argv:
+        try:
+            cfg = load_yaml(path)
+            if not isinstance(cfg, dict):
+                raise ConfigError(f"{path}: expected a mapping of keys at the top level")
+            check_config(cfg)
+        except ConfigError as e:
+            print(f"{path}: {e}" if not str(e).startswith(path) else str(e), file=sys.stderr)
+            bad += 1
+        except (KeyError, TypeError) as e:
+            print(f"{path}: does not follow the schema ({type(e).__name__}: {e}); run snakemake -n "
+                  f"--configfile {path}", file=sys.stderr)
+            bad += 1
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
