@@ -16,6 +16,10 @@ Criteria (n = claims.n_sigma, s = combined standard error sqrt(s_a^2 + s_b^2) of
                 E = rms(s) / rms(b): yes if D + n E <= tol; no if the chi^2 of the difference has
                 p < alpha / m (alpha = two-sided n-sigma level, m = number of profile pairs in the claim,
                 a Bonferroni correction) and D > tol; else unresolved.
+
+Two tables come out (docs/tables.md): one row per elementary test with its numbers as numbers
+(long_frame, tables/claims_tests.csv), and one row per claim with its verdict and a short reason
+(summary_frame, tables/claims.csv). to_frame keeps the numbers as text, for the report's Markdown table.
 """
 from __future__ import annotations
 
@@ -25,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .stats import chi2_difference
+from .stats import chi2_difference, two_sided_p
 
 YES, NO, UNRESOLVED = "yes", "no", "unresolved"
 VERDICT = {YES: "holds", NO: "fails", UNRESOLVED: "not resolved at these error bars"}
@@ -45,6 +49,9 @@ STATEMENTS = {
        "for smooth walls than for rough ones; the velocity is the quantity most affected by the obstacle.",
 }
 
+# Units of the tests' quantities (reduced units: length d, mass rho d^3, time sqrt(d/g); docs/tables.md)
+UNITS = {"Q": "rho d^3 sqrt(g/d)", "v_c": "sqrt(g d)"}
+
 
 @dataclass
 class Settings:
@@ -56,13 +63,51 @@ class Settings:
 
     @property
     def alpha(self) -> float:
-        return math.erfc(self.n_sigma / math.sqrt(2.0))
+        return two_sided_p(self.n_sigma)
 
 
 @dataclass
 class Test:
+    """One elementary test. outcome and text are what the Markdown table shows; the other fields are
+    the same numbers for the long table (long_frame). `value` is the tested quantity of (walls, h_o);
+    `reference` what it is compared with: the same or another quantity (reference_quantity) of
+    (reference_walls, reference_h_o), or a constant of the criterion when reference_quantity is ''."""
+
     outcome: str
     text: str
+    quantity: str = ""
+    relation: str = ""                  # '>', '<', '=', 'not >', 'profiles =', 'profiles !=', ''
+    walls: str = ""
+    h_o: str = ""                       # a label: '5', 'none'; 'all' = over every placement
+    value: float = math.nan
+    error: float = math.nan
+    reference_quantity: str = ""
+    reference_walls: str = ""
+    reference_h_o: str = ""
+    reference: float = math.nan
+    reference_error: float = math.nan
+    tolerance: float = math.nan         # absolute for '=', relative (on D) for profile tests
+    profile: dict = field(default_factory=dict)  # D, E, chi2, dof, p, p_threshold
+    group: str = ""                     # tests shown as one summary entry in the Markdown numbers
+    note: str = ""                      # what the numbers do not say (e.g. the threshold h_o of claim 5)
+
+    @property
+    def label(self) -> str:
+        """A short name without numbers: 'Q: smooth h_o=5 > rough h_o=5'."""
+        case = _case(self.walls, self.h_o)
+        if self.reference_quantity:
+            ref = _case(self.reference_walls, self.reference_h_o)
+            if self.reference_quantity != self.quantity:   # another quantity of the same run(s)
+                ref = self.reference_quantity if ref == case else f"{self.reference_quantity} {ref}"
+        elif math.isfinite(self.reference):
+            ref = f"{self.reference:g}"
+        else:
+            return self.text
+        return f"{self.quantity}: {case} {self.relation} {ref}"
+
+
+def _case(walls, h_o) -> str:
+    return " ".join(x for x in (walls, f"h_o={h_o}" if h_o else "") if x)
 
 
 @dataclass
@@ -80,10 +125,35 @@ class Claim:
         return VERDICT[self.outcome]
 
     def numbers(self) -> str:
-        parts = [f"{t.text} [{t.outcome}]" for t in self.tests]
+        parts, groups = [], set()
+        for t in self.tests:
+            if not t.group:
+                parts.append(f"{t.text} [{t.outcome}]")
+                continue
+            if t.group in groups:
+                continue
+            groups.add(t.group)
+            g = [u for u in self.tests if u.group == t.group]
+            yes = sum(u.outcome == YES for u in g)
+            parts.append(f"{t.group} in {yes}/{len(g)} runs [{all_of(u.outcome for u in g)}]")
+            parts += [f"{u.text} [{u.outcome}]" for u in g if u.outcome != YES]
         if self.note:
             parts.append(self.note)
         return "; ".join(parts)
+
+    def reason(self, most: int = 3) -> str:
+        """Why the verdict: the tests that decide it, by number and name (their numbers are in the long
+        table)."""
+        n = len(self.tests)
+        if self.outcome == YES:
+            text = f"all {n} tests yes"
+        else:
+            key = NO if self.outcome == NO else UNRESOLVED
+            bad = [(i, t) for i, t in enumerate(self.tests, 1) if t.outcome == key]
+            named = "; ".join(f"#{i} {t.label}" for i, t in bad[:most])
+            more = f"; +{len(bad) - most} more" if len(bad) > most else ""
+            text = f"{len(bad)} of {n} tests {key}: {named}{more}"
+        return f"{text} ({self.note})" if self.note else text
 
 
 # -- elementary tests ----------------------------------------------------------------------------
@@ -114,13 +184,14 @@ def equal(a, sa, b, sb, n, tol) -> str:
     return NO if d > n * s and d > t else UNRESOLVED
 
 
-def profiles_equal(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, str]:
+def profile_comparison(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, dict]:
+    """The profile-equality test and its numbers: D, E, chi2, dof, p and the p threshold alpha / m."""
     a, sa, b, sb = (np.asarray(x, dtype=float) for x in (a, sa, b, sb))
     ok = np.isfinite(a) & np.isfinite(b) & np.isfinite(sa) & np.isfinite(sb)
     a, sa, b, sb = a[ok], sa[ok], b[ok], sb[ok]
     scale = math.sqrt(np.mean(b**2)) if len(b) else 0.0
     if scale == 0:
-        return UNRESOLVED, "no data"
+        return UNRESOLVED, {}
     D = math.sqrt(np.mean((a - b) ** 2)) / scale
     E = math.sqrt(np.mean(sa**2 + sb**2)) / scale
     chi2, dof, p = chi2_difference(a, sa, b, sb)
@@ -131,7 +202,18 @@ def profiles_equal(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, s
         outcome = NO
     else:
         outcome = UNRESOLVED
-    return outcome, f"D={D:.3f} E={E:.3f} chi2/dof={chi2:.1f}/{dof} p={p:.2g}"
+    return outcome, {"D": D, "E": E, "chi2": chi2, "dof": dof, "p": p, "p_threshold": settings.alpha / m}
+
+
+def profiles_equal(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, str]:
+    outcome, num = profile_comparison(a, sa, b, sb, settings, m)
+    return outcome, _profile_text(num)
+
+
+def _profile_text(num: dict) -> str:
+    if not num:
+        return "no data"
+    return f"D={num['D']:.3f} E={num['E']:.3f} chi2/dof={num['chi2']:.1f}/{num['dof']} p={num['p']:.2g}"
 
 
 def _finite(x) -> float:
@@ -140,6 +222,30 @@ def _finite(x) -> float:
 
 def pm(v, s, digits=3) -> str:
     return f"{v:.{digits}g}±{s:.2g}"
+
+
+def compare(relation, quantity, case, a, sa, ref_case, b, sb, n, text, reference_quantity=None) -> Test:
+    """A test of a against b with combined error: relation '>' (a > b), '<' (a < b) or 'not >' (no
+    significant a > b: no if a > b beyond n s, else yes). case = (walls, h_o label)."""
+    if relation == ">":
+        outcome = greater(a, sa, b, sb, n)
+    elif relation == "<":
+        outcome = greater(b, sb, a, sa, n)
+    elif relation == "not >":
+        outcome = NO if greater(a, sa, b, sb, n) == YES else YES
+    else:
+        raise ValueError(f"unknown relation {relation!r}")
+    return Test(outcome, text, quantity=quantity, relation=relation, walls=case[0], h_o=case[1],
+                value=float(a), error=float(sa), reference_quantity=reference_quantity or quantity,
+                reference_walls=ref_case[0], reference_h_o=ref_case[1], reference=float(b),
+                reference_error=float(sb))
+
+
+def profile_test(quantity, case, ref_case, outcome, num, text, settings, differ=False, group="") -> Test:
+    return Test(negate(outcome) if differ else outcome, text, quantity=quantity,
+                relation="profiles !=" if differ else "profiles =", walls=case[0], h_o=case[1],
+                reference_quantity=quantity, reference_walls=ref_case[0], reference_h_o=ref_case[1],
+                tolerance=settings.tolerance, profile=num, group=group)
 
 
 # -- table access --------------------------------------------------------------------------------
@@ -184,75 +290,93 @@ def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> 
         raise ValueError("claims need at least one obstacle placement")
     n, labels = settings.n_sigma, [None] + t.h
     lo, hi = t.h[0], t.h[-1]
+    L = _hlab
     claims = []
 
     c = Claim(1)
     for h in labels:
         (qs, ss), (qr, sr) = t.value("smooth", h, "Q"), t.value("rough", h, "Q")
-        c.tests.append(Test(greater(qs, ss, qr, sr, n), f"h_o={_hlab(h)}: Q_smooth={pm(qs, ss)} > Q_rough={pm(qr, sr)}"))
+        c.tests.append(compare(">", "Q", ("smooth", L(h)), qs, ss, ("rough", L(h)), qr, sr, n,
+                               f"h_o={L(h)}: Q_smooth={pm(qs, ss)} > Q_rough={pm(qr, sr)}"))
     claims.append(c)
 
     c = Claim(2)
     for w in ("smooth", "rough"):
         (a, sa), (b, sb) = t.value(w, hi, "Q"), t.value(w, lo, "Q")
-        c.tests.append(Test(greater(a, sa, b, sb, n), f"{w}: Q(h_o={hi:g})={pm(a, sa)} > Q(h_o={lo:g})={pm(b, sb)}"))
-        drops = [(h1, h2) for h1, h2 in zip(t.h, t.h[1:])
-                 if greater(*t.value(w, h1, "Q"), *t.value(w, h2, "Q"), n) == YES]
-        c.tests.append(Test(NO if drops else YES,
-                            f"{w}: no significant drop of Q between successive h_o"
-                            + (f" (drops at {drops})" if drops else "")))
+        c.tests.append(compare(">", "Q", (w, L(hi)), a, sa, (w, L(lo)), b, sb, n,
+                               f"{w}: Q(h_o={hi:g})={pm(a, sa)} > Q(h_o={lo:g})={pm(b, sb)}"))
+        pairs = list(zip(t.h, t.h[1:]))
+        drops = [(h1, h2) for h1, h2 in pairs if greater(*t.value(w, h1, "Q"), *t.value(w, h2, "Q"), n) == YES]
+        text = f"{w}: no significant drop of Q between successive h_o" + (f" (drops at {drops})" if drops else "")
+        if pairs:   # the numbers of the pair with the largest drop in units of its combined error
+            h1, h2 = max(pairs, key=lambda p: _z(*t.value(w, p[0], "Q"), *t.value(w, p[1], "Q")))
+            test = compare("not >", "Q", (w, L(h1)), *t.value(w, h1, "Q"), (w, L(h2)), *t.value(w, h2, "Q"), n, text)
+        else:
+            test = Test(YES, text, quantity="Q", relation="not >", walls=w)
+        test.note = "drops at h_o " + ", ".join(f"{x:g} -> {y:g}" for x, y in drops) if drops else ""
+        c.tests.append(test)
     (a, sa), (b, sb) = t.value("rough", hi, "Q"), t.value("rough", None, "Q")
     c.tests.append(Test(equal(a, sa, b, sb, n, settings.tolerance),
-                        f"rough: Q(h_o={hi:g})={pm(a, sa)} = Q_n={pm(b, sb)} within {settings.tolerance:.0%}"))
+                        f"rough: Q(h_o={hi:g})={pm(a, sa)} = Q_n={pm(b, sb)} within {settings.tolerance:.0%}",
+                        quantity="Q", relation="=", walls="rough", h_o=L(hi), value=a, error=sa,
+                        reference_quantity="Q", reference_walls="rough", reference_h_o="none", reference=b,
+                        reference_error=sb, tolerance=settings.tolerance * abs(b)))
     claims.append(c)
 
     c = Claim(3)
     r, s = t.value("smooth", hi, "Q_ratio")
-    c.tests.append(Test(greater(1.0, 0.0, r, s, n), f"smooth: Q/Q_n(h_o={hi:g})={pm(r, s)} < 1"))
+    c.tests.append(Test(greater(1.0, 0.0, r, s, n), f"smooth: Q/Q_n(h_o={hi:g})={pm(r, s)} < 1",
+                        quantity="Q_ratio", relation="<", walls="smooth", h_o=L(hi), value=r, error=s,
+                        reference=1.0, reference_error=0.0))
     target = settings.smooth_deficit
     dev = abs((1 - r) - target)
     out = (YES if dev + n * _finite(s) <= settings.smooth_deficit_tolerance else
            NO if dev > n * _finite(s) and dev > settings.smooth_deficit_tolerance else UNRESOLVED)
-    c.tests.append(Test(out, f"deficit 1-Q/Q_n={1 - r:.3f} is {target:.2f}±{settings.smooth_deficit_tolerance:.2f}"))
+    c.tests.append(Test(out, f"deficit 1-Q/Q_n={1 - r:.3f} is {target:.2f}±{settings.smooth_deficit_tolerance:.2f}",
+                        quantity="1 - Q_ratio", relation="=", walls="smooth", h_o=L(hi), value=1 - r, error=s,
+                        reference=target, reference_error=0.0, tolerance=settings.smooth_deficit_tolerance))
     if hi < 25:
         c.note = f"highest placement here is {hi:g} d (paper: 25 d)"
     claims.append(c)
 
     c = Claim(4)
     (rr, sr), (rs, ss) = t.value("rough", lo, "Q_ratio"), t.value("smooth", lo, "Q_ratio")
-    c.tests.append(Test(greater(rr, sr, rs, ss, n), f"h_o={lo:g}: Q/Q_n rough={pm(rr, sr)} > smooth={pm(rs, ss)}"))
+    c.tests.append(compare(">", "Q_ratio", ("rough", L(lo)), rr, sr, ("smooth", L(lo)), rs, ss, n,
+                           f"h_o={lo:g}: Q/Q_n rough={pm(rr, sr)} > smooth={pm(rs, ss)}"))
     (ds, sds), (dr, sdr) = t.mean_deficit("smooth", "Q_ratio"), t.mean_deficit("rough", "Q_ratio")
-    c.tests.append(Test(greater(ds, sds, dr, sdr, n),
-                        f"mean deficit 1-Q/Q_n over h_o: smooth={pm(ds, sds)} > rough={pm(dr, sdr)}"))
+    c.tests.append(compare(">", "mean 1 - Q_ratio", ("smooth", "all"), ds, sds, ("rough", "all"), dr, sdr, n,
+                           f"mean deficit 1-Q/Q_n over h_o: smooth={pm(ds, sds)} > rough={pm(dr, sdr)}"))
     claims.append(c)
 
     c = Claim(5)
-    sym = []
     for w in ("smooth", "rough"):
         for h in labels:
             x, v, s = t.profile(w, h, "v_y")
             pos = x > 1e-9
             mirror = np.array([np.argmin(np.abs(x + xi)) for xi in x[pos]])
-            out, txt = profiles_equal(v[pos], s[pos], v[mirror], s[mirror], settings, m=2 * len(labels))
-            sym.append(out)
-            if out != YES:
-                c.tests.append(Test(out, f"{w} h_o={_hlab(h)} v_y(x) vs v_y(-x): {txt}"))
-    c.tests.insert(0, Test(all_of(sym), f"symmetric v_y profiles in {sym.count(YES)}/{len(sym)} runs"))
+            out, num = profile_comparison(v[pos], s[pos], v[mirror], s[mirror], settings, m=2 * len(labels))
+            test = profile_test("v_y(x>0)", (w, L(h)), (w, L(h)), out, num,
+                                f"{w} h_o={L(h)} v_y(x) vs v_y(-x): {_profile_text(num)}", settings,
+                                group="symmetric v_y profiles")
+            test.reference_quantity = "v_y(-x)"
+            c.tests.append(test)
     for h in labels:
         (vs, ss), (vr, sr) = t.value("smooth", h, "v_c"), t.value("rough", h, "v_c")
-        c.tests.append(Test(greater(-vs, ss, -vr, sr, n), f"h_o={_hlab(h)}: -v_c smooth={pm(-vs, ss)} > rough={pm(-vr, sr)}"))
+        # grains leave downward (v_c < 0): faster with smooth walls is v_c smooth < v_c rough
+        c.tests.append(compare("<", "v_c", ("smooth", L(h)), vs, ss, ("rough", L(h)), vr, sr, n,
+                               f"h_o={L(h)}: -v_c smooth={pm(-vs, ss)} > rough={pm(-vr, sr)}"))
     for w, want in (("rough", YES), ("smooth", NO)):
         _, vn, sn = t.profile(w, None, "v_y")
-        eq = {}
-        for h in t.h:
-            out, txt = profiles_equal(*t.profile(w, h, "v_y")[1:], vn, sn, settings, m=2 * len(t.h))
-            eq[h] = (out, txt)
-        out_hi, txt_hi = eq[hi]
+        eq = {h: profile_comparison(*t.profile(w, h, "v_y")[1:], vn, sn, settings, m=2 * len(t.h)) for h in t.h}
+        out_hi, num_hi = eq[hi]
         above = [h for h in t.h if all(eq[g][0] == YES for g in t.h if g >= h)]
         thr = f", coincide for h_o >= {above[0]:g}" if above else ""
         verb = "coincides with" if want == YES else "differs from"
-        c.tests.append(Test(out_hi if want == YES else negate(out_hi),
-                            f"{w}: v_y profile at h_o={hi:g} {verb} no-obstacle ({txt_hi}){thr}"))
+        test = profile_test("v_y profile", (w, L(hi)), (w, "none"), out_hi, num_hi,
+                            f"{w}: v_y profile at h_o={hi:g} {verb} no-obstacle ({_profile_text(num_hi)}){thr}",
+                            settings, differ=want == NO)
+        test.note = thr.lstrip(", ")
+        c.tests.append(test)
     claims.append(c)
 
     c = Claim(6)
@@ -260,33 +384,44 @@ def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> 
     for w in ("smooth", "rough"):
         _, pn, sn = t.profile(w, None, "phi")
         for h in above:
-            out, txt = profiles_equal(*t.profile(w, h, "phi")[1:], pn, sn, settings, m=2 * len(above))
-            c.tests.append(Test(out, f"{w} h_o={h:g}: phi profile = no-obstacle ({txt})"))
+            out, num = profile_comparison(*t.profile(w, h, "phi")[1:], pn, sn, settings, m=2 * len(above))
+            c.tests.append(profile_test("phi profile", (w, L(h)), (w, "none"), out, num,
+                                        f"{w} h_o={h:g}: phi profile = no-obstacle ({_profile_text(num)})", settings))
     if not above:
-        c.tests.append(Test(UNRESOLVED, f"no placement above {settings.unchanged_above:g} d in this config"))
+        c.tests.append(Test(UNRESOLVED, f"no placement above {settings.unchanged_above:g} d in this config",
+                            quantity="phi profile"))
     for h in labels:
         (ps, ss), (pr, sr) = t.value("smooth", h, "phi_mean"), t.value("rough", h, "phi_mean")
-        c.tests.append(Test(greater(ps, ss, pr, sr, n),
-                            f"h_o={_hlab(h)}: aperture-mean phi smooth={pm(ps, ss)} > rough={pm(pr, sr)}"))
+        c.tests.append(compare(">", "phi_mean", ("smooth", L(h)), ps, ss, ("rough", L(h)), pr, sr, n,
+                               f"h_o={L(h)}: aperture-mean phi smooth={pm(ps, ss)} > rough={pm(pr, sr)}"))
     claims.append(c)
 
     c = Claim(7)
     for w in ("smooth", "rough"):
         (a, sa), (b, sb) = t.value(w, hi, "v_c_ratio"), t.value(w, lo, "v_c_ratio")
         qa, qb = t.value(w, hi, "Q_ratio")[0], t.value(w, lo, "Q_ratio")[0]
-        c.tests.append(Test(greater(a, sa, b, sb, n) if qa > qb else greater(b, sb, a, sa, n),
-                            f"{w}: v_c/v_cn moves like Q/Q_n from h_o={lo:g} to {hi:g}: {pm(b, sb)} -> {pm(a, sa)}"))
+        c.tests.append(compare(">" if qa > qb else "<", "v_c_ratio", (w, L(hi)), a, sa, (w, L(lo)), b, sb, n,
+                               f"{w}: v_c/v_cn moves like Q/Q_n from h_o={lo:g} to {hi:g}: {pm(b, sb)} -> {pm(a, sa)}"))
     (ds, sds), (dr, sdr) = t.mean_deficit("smooth", "v_c_ratio"), t.mean_deficit("rough", "v_c_ratio")
-    c.tests.append(Test(greater(ds, sds, dr, sdr, n),
-                        f"mean deficit 1-v_c/v_cn: smooth={pm(ds, sds)} > rough={pm(dr, sdr)}"))
+    c.tests.append(compare(">", "mean 1 - v_c_ratio", ("smooth", "all"), ds, sds, ("rough", "all"), dr, sdr, n,
+                           f"mean deficit 1-v_c/v_cn: smooth={pm(ds, sds)} > rough={pm(dr, sdr)}"))
     (ps, sps), (pr, spr) = (t.mean_deficit(w, "phi_c_ratio", absolute=True) for w in ("smooth", "rough"))
-    c.tests.append(Test(greater(pr, spr, ps, sps, n),
-                        f"mean |1-phi_c/phi_cn|: rough={pm(pr, spr)} > smooth={pm(ps, sps)}"))
+    c.tests.append(compare(">", "mean |1 - phi_c_ratio|", ("rough", "all"), pr, spr, ("smooth", "all"), ps, sps, n,
+                           f"mean |1-phi_c/phi_cn|: rough={pm(pr, spr)} > smooth={pm(ps, sps)}"))
     for w in ("smooth", "rough"):
         (dv, sv), (dp, sp) = t.mean_deficit(w, "v_c_ratio", absolute=True), t.mean_deficit(w, "phi_c_ratio", absolute=True)
-        c.tests.append(Test(greater(dv, sv, dp, sp, n), f"{w}: mean |1-v_c/v_cn|={pm(dv, sv)} > |1-phi_c/phi_cn|={pm(dp, sp)}"))
+        c.tests.append(compare(">", "mean |1 - v_c_ratio|", (w, "all"), dv, sv, (w, "all"), dp, sp, n,
+                               f"{w}: mean |1-v_c/v_cn|={pm(dv, sv)} > |1-phi_c/phi_cn|={pm(dp, sp)}",
+                               reference_quantity="mean |1 - phi_c_ratio|"))
     claims.append(c)
     return claims
+
+
+def _z(a, sa, b, sb) -> float:
+    """(a - b) / combined error, -inf where it is undefined (for picking the largest drop)."""
+    s = math.hypot(_finite(sa), _finite(sb))
+    z = (a - b) / s if s > 0 else math.nan
+    return z if math.isfinite(z) else -math.inf
 
 
 CRITERIA = {
@@ -306,16 +441,89 @@ CRITERIA = {
        "both systems",
 }
 
+# The rule of each relation, in the columns of the long table (n = claims.n_sigma)
+RULES = {
+    ">": "yes if difference > {n:g} combined_error; no if -difference > {n:g} combined_error",
+    "<": "yes if -difference > {n:g} combined_error; no if difference > {n:g} combined_error",
+    "not >": "no if difference > {n:g} combined_error; else yes",
+    "=": "yes if |difference| + {n:g} combined_error <= tolerance; no if |difference| > {n:g} combined_error "
+         "and > tolerance",
+    "profiles =": "yes if D + {n:g} E <= tolerance; no if p < p_threshold and D > tolerance",
+    "profiles !=": "yes if p < p_threshold and D > tolerance; no if D + {n:g} E <= tolerance",
+    "": "no data",
+}
+
+
+def _criterion(c: Claim, settings: Settings) -> str:
+    return (CRITERIA[c.number].format(**vars(settings))
+            + f" (n = {settings.n_sigma:g}, tolerance = {settings.tolerance:g})")
+
 
 def to_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
+    """One row per claim with the numbers as text: the report's Markdown table (claims.md)."""
     return pd.DataFrame([
         {
             "claim": c.number,
             "statement": STATEMENTS[c.number],
-            "criterion": CRITERIA[c.number].format(**vars(settings))
-            + f" (n = {settings.n_sigma:g}, tolerance = {settings.tolerance:g})",
+            "criterion": _criterion(c, settings),
             "numbers": c.numbers(),
             "verdict": c.verdict,
         }
         for c in claims
     ])
+
+
+SUMMARY_COLUMNS = ["claim", "statement", "criterion", "verdict", "tests", "tests_yes", "tests_no",
+                   "tests_unresolved", "reason"]
+
+
+def summary_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
+    """One row per claim: verdict, how many tests said what, and a short reason (tables/claims.csv)."""
+    rows = []
+    for c in claims:
+        outcomes = [t.outcome for t in c.tests]
+        rows.append({"claim": c.number, "statement": STATEMENTS[c.number], "criterion": _criterion(c, settings),
+                     "verdict": c.verdict, "tests": len(outcomes), "tests_yes": outcomes.count(YES),
+                     "tests_no": outcomes.count(NO), "tests_unresolved": outcomes.count(UNRESOLVED),
+                     "reason": c.reason()})
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+
+
+TEST_COLUMNS = ["claim", "test", "label", "quantity", "unit", "relation", "walls", "h_o_label", "value", "error",
+                "reference_quantity", "reference_walls", "reference_h_o_label", "reference", "reference_error",
+                "difference", "combined_error", "z", "tolerance", "D", "E", "chi2", "dof", "p", "p_threshold",
+                "n_sigma", "criterion", "outcome", "note"]
+
+
+def _unit(quantity: str) -> str:
+    if quantity in UNITS:
+        return UNITS[quantity]
+    return "" if "profile" in quantity or quantity.startswith("v_y(") or not quantity else "1"
+
+
+def long_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
+    """One row per elementary test with its numbers as numbers (tables/claims_tests.csv; the columns
+    are described in docs/tables.md)."""
+    n = settings.n_sigma
+    rows = []
+    for c in claims:
+        for i, t in enumerate(c.tests, 1):
+            compared = t.relation in (">", "<", "not >", "=")
+            diff = t.value - t.reference if compared else math.nan
+            comb = math.hypot(_finite(t.error), _finite(t.reference_error)) if compared else math.nan
+            rows.append({
+                "claim": c.number, "test": i, "label": t.label, "quantity": t.quantity, "unit": _unit(t.quantity),
+                "relation": t.relation, "walls": t.walls, "h_o_label": t.h_o, "value": t.value, "error": t.error,
+                "reference_quantity": t.reference_quantity, "reference_walls": t.reference_walls,
+                "reference_h_o_label": t.reference_h_o, "reference": t.reference,
+                "reference_error": t.reference_error,
+                "difference": diff, "combined_error": comb,
+                "z": diff / comb if compared and comb > 0 else math.nan,
+                "tolerance": t.tolerance,
+                **{k: t.profile.get(k, math.nan) for k in ("D", "E", "chi2", "dof", "p", "p_threshold")},
+                "n_sigma": n, "criterion": RULES[t.relation].format(n=n), "outcome": t.outcome,
+                "note": t.note,
+            })
+    df = pd.DataFrame(rows, columns=TEST_COLUMNS)
+    df["dof"] = df["dof"].astype("Int64")   # an integer where there is one, empty elsewhere
+    return df

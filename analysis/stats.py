@@ -4,6 +4,10 @@ Every error bar of the project is the standard error of the mean over the sample
 sem = std(ddof=1) / sqrt(n). The sets are consecutive stretches of one steady run, each much longer
 than the flow's correlation time, so they are treated as independent samples. A ratio of two runs
 (e.g. Q/Q_n) carries first-order propagated errors; the runs are independent simulations.
+
+Distributions and fits come from scipy.stats (Debian's python3-scipy). It is imported where it is
+used, so that a script that needs only SEM_NOTE or ratio() (report_md.py) does not pay the second
+or so that importing scipy.stats takes.
 """
 from __future__ import annotations
 
@@ -16,12 +20,16 @@ SEM_NOTE = "error = standard error of the mean over the sample sets, std(ddof=1)
 
 
 def mean_sem(values) -> tuple[float, float, int]:
+    """Mean, standard error of the mean (scipy.stats.sem, ddof=1) and count of the finite values;
+    the sem is NaN for fewer than two values."""
+    from scipy import stats
+
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     n = len(v)
     if n == 0:
         return math.nan, math.nan, 0
-    sem = float(np.std(v, ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+    sem = float(stats.sem(v, ddof=1)) if n > 1 else math.nan
     return float(np.mean(v)), sem, n
 
 
@@ -46,13 +54,20 @@ def ratio(a, sa, b, sb):
 
 
 def chi2_sf(chi2: float, dof: int) -> float:
-    """P(X >= chi2) for X ~ chi^2(dof), by the Wilson-Hilferty cube-root normal approximation
-    (accurate to about 1e-3 in p for dof >= 3; keeps the analysis free of scipy)."""
-    if dof <= 0:
+    """P(X >= chi2) for X ~ chi^2(dof): scipy.stats.chi2.sf. NaN for dof <= 0."""
+    if not dof > 0:
         return math.nan
-    k = float(dof)
-    z = ((chi2 / k) ** (1.0 / 3.0) - (1.0 - 2.0 / (9.0 * k))) / math.sqrt(2.0 / (9.0 * k))
-    return 0.5 * math.erfc(z / math.sqrt(2.0))
+    from scipy import stats
+
+    return float(stats.chi2.sf(chi2, dof))
+
+
+def two_sided_p(n_sigma: float) -> float:
+    """P(|Z| >= n_sigma) for a standard normal Z (2 scipy.stats.norm.sf(n)): the false-alarm level of
+    an n-sigma criterion, e.g. 0.0455 for n = 2."""
+    from scipy import stats
+
+    return float(2.0 * stats.norm.sf(n_sigma))
 
 
 def chi2_difference(a, sa, b, sb) -> tuple[float, int, float]:
@@ -66,13 +81,14 @@ def chi2_difference(a, sa, b, sb) -> tuple[float, int, float]:
 
 
 def trend_slope(values) -> tuple[float, float]:
-    """Least-squares slope of the per-set values against the set index, and its standard error.
-    A steady run has a slope consistent with zero; the report lists it for every run."""
+    """Least-squares slope of the per-set values against the set index, and its standard error
+    (scipy.stats.linregress). A steady run has a slope consistent with zero; the report lists it for
+    every run. NaN for fewer than three values (no residual degree of freedom left)."""
     y = np.asarray(values, dtype=float)
     n = len(y)
     if n < 3:
         return math.nan, math.nan
-    x = np.arange(n, dtype=float) - (n - 1) / 2.0
-    slope = float(np.sum(x * (y - y.mean())) / np.sum(x * x))
-    resid = y - y.mean() - slope * x
-    return slope, float(math.sqrt(np.sum(resid**2) / (n - 2) / np.sum(x * x)))
+    from scipy import stats
+
+    fit = stats.linregress(np.arange(n, dtype=float), y)
+    return float(fit.slope), float(fit.stderr)

@@ -1,11 +1,13 @@
 """The pipeline's tidy CSV tables: reading them with stable types, and combining the per-set tables
-into per-run tables (mean and standard error over the sets, ratios to the no-obstacle run)."""
+into per-run tables (mean and standard error over the sets, ratios to the no-obstacle run).
+Every column, its unit and meaning: docs/tables.md."""
 import numpy as np
 import pandas as pd
 
-from .stats import SEM_NOTE, combine_sets, ratio, trend_slope
+from .stats import combine_sets, ratio, trend_slope
 
-DTYPES = {"walls": str, "h_o_label": str}  # h_o_label stays a string: '5', 'none'
+DTYPES = {"walls": str, "h_o_label": str,   # h_o_label stays a string: '5', 'none'
+          "reference_walls": str, "reference_h_o_label": str}  # claims_tests.csv
 RUN_KEYS = ["walls", "h_o_label"]
 SCALARS = ["Q", "Q_profile", "v_c", "phi_c", "phi_mean"]
 RATIOS = ["Q", "v_c", "phi_c"]   # scaled by the same walls' no-obstacle run: Q/Q_n, v_c/v_cn, phi_c/phi_cn
@@ -22,7 +24,8 @@ def h_o_column(labels) -> np.ndarray:
 
 def combine_runs(sets: pd.DataFrame) -> pd.DataFrame:
     """One row per run from the per-set scalars: <col>, <col>_sem, n_sets, the ratios with propagated
-    errors, and the drift of Q over the sets (least-squares slope per set)."""
+    errors, and the drift of Q over the sets (least-squares slope per set). What the errors are
+    (stats.SEM_NOTE) is said once, in docs/tables.md and REPORT.md, not on every row."""
     sets = sets.sort_values(RUN_KEYS + ["set"])
     runs = combine_sets(sets, RUN_KEYS, SCALARS)
     runs.insert(2, "h_o", h_o_column(runs["h_o_label"]))
@@ -37,7 +40,6 @@ def combine_runs(sets: pd.DataFrame) -> pd.DataFrame:
         )
     trend = {key: trend_slope(g["Q"].to_numpy()) for key, g in sets.groupby(RUN_KEYS, sort=False)}
     runs["Q_slope"], runs["Q_slope_sem"] = np.array([trend[(w, h)] for w, h in zip(runs.walls, runs.h_o_label)]).T
-    runs["error"] = SEM_NOTE
     return runs
 
 

@@ -5,9 +5,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.claims import NO, UNRESOLVED, YES, Settings, equal, evaluate, greater, to_frame
-from analysis.stats import chi2_sf, mean_sem, ratio, trend_slope
-from analysis.tables import combine_profiles, combine_runs
+from analysis.claims import (NO, UNRESOLVED, YES, Settings, all_of, equal, evaluate, greater, long_frame,
+                             summary_frame, to_frame)
+from analysis.stats import chi2_difference, chi2_sf, mean_sem, ratio, trend_slope, two_sided_p
+from analysis.tables import combine_profiles, combine_runs, read
 
 H = [5.0, 10.0, 15.0, 20.0, 25.0]
 X = np.linspace(-1, 1, 11)
@@ -30,9 +31,66 @@ def test_chi2_sf_matches_known_quantiles():
     assert chi2_sf(18.31, 10) == pytest.approx(0.05, abs=2e-3)
 
 
+# Upper-tail critical values of chi^2 from the standard tables (e.g. Abramowitz & Stegun, Table 26.8;
+# NIST/SEMATECH e-Handbook 1.3.6.7.4), 3 decimals: P(X >= x) = p.
+CHI2_TABLE = [  # (dof, p, x)
+    (1, 0.10, 2.706), (1, 0.05, 3.841), (1, 0.01, 6.635), (1, 0.001, 10.828),
+    (2, 0.05, 5.991), (2, 0.01, 9.210),
+    (3, 0.05, 7.815), (4, 0.05, 9.488), (5, 0.05, 11.070), (5, 0.01, 15.086),
+    (10, 0.10, 15.987), (10, 0.05, 18.307), (10, 0.01, 23.209),
+    (20, 0.05, 31.410), (30, 0.05, 43.773), (30, 0.001, 59.703),
+]
+
+
+@pytest.mark.parametrize("dof,p,x", CHI2_TABLE)
+def test_chi2_sf_matches_tabulated_critical_values(dof, p, x):
+    # the tables round x to 3 decimals: allow what that rounding moves p by (density * 5e-4)
+    assert chi2_sf(x, dof) == pytest.approx(p, rel=2e-3)
+
+
+def test_chi2_sf_closed_forms_and_edges():
+    for x in (0.1, 1.0, 4.0, 30.0):
+        assert chi2_sf(x, 2) == pytest.approx(math.exp(-x / 2), rel=1e-12)          # dof 2: exponential
+        assert chi2_sf(x, 1) == pytest.approx(math.erfc(math.sqrt(x / 2)), rel=1e-12)  # dof 1: |Z|^2
+    assert chi2_sf(0.0, 7) == 1.0
+    assert math.isnan(chi2_sf(3.0, 0)) and math.isnan(chi2_sf(3.0, -1))
+    assert chi2_sf(1e4, 5) < 1e-300     # far tail: no cube-root approximation any more
+
+
+def test_chi2_difference_counts_bins_with_an_error():
+    chi2, dof, p = chi2_difference([1.0, 2.0, np.nan, 4.0], [0.1, 0.1, 0.1, 0.0], [1.1, 2.0, 3.0, 5.0],
+                                   [0.0, 0.1, 0.1, 0.0])
+    assert dof == 2 and chi2 == pytest.approx(1.0) and p == pytest.approx(math.exp(-0.5))
+
+
+def test_two_sided_normal_level():
+    assert two_sided_p(1.959964) == pytest.approx(0.05, rel=1e-5)
+    assert two_sided_p(2.0) == pytest.approx(0.0455003, rel=1e-5)
+    assert two_sided_p(3.0) == pytest.approx(0.0026998, rel=1e-4)
+    assert Settings(n_sigma=2.0).alpha == pytest.approx(math.erfc(2.0 / math.sqrt(2.0)), rel=1e-12)
+
+
+def test_mean_sem_edges():
+    m, s, n = mean_sem([5.0])
+    assert (m, n) == (5.0, 1) and math.isnan(s)
+    m, s, n = mean_sem([1.0, np.nan, 3.0])
+    assert (m, n) == (2.0, 2) and s == pytest.approx(1.0)
+    assert mean_sem([])[2] == 0
+
+
 def test_trend_slope_of_a_line():
     slope, err = trend_slope(3.0 + 0.5 * np.arange(10))
     assert slope == pytest.approx(0.5) and err == pytest.approx(0.0, abs=1e-12)
+
+
+def test_trend_slope_error_is_the_least_squares_standard_error():
+    y = np.array([1.0, 3.0, 2.0, 5.0, 4.0, 6.0])
+    x = np.arange(len(y)) - (len(y) - 1) / 2
+    b = np.sum(x * (y - y.mean())) / np.sum(x * x)
+    resid = y - y.mean() - b * x
+    slope, err = trend_slope(y)
+    assert slope == pytest.approx(b) and err == pytest.approx(math.sqrt(np.sum(resid**2) / 4 / np.sum(x * x)))
+    assert all(math.isnan(v) for v in trend_slope([1.0, 2.0]))
 
 
 def test_elementary_tests():
@@ -105,3 +163,73 @@ def test_runs_table_ratios_and_errors():
     assert ref.Q_ratio == pytest.approx(1.0) and ref.n_sets == 10
     r = runs[(runs.walls == "smooth") & (runs.h_o_label == "25")].iloc[0]
     assert r.Q_ratio == pytest.approx(0.90, rel=0.01) and r.Q_sem > 0 and r.Q_ratio_sem > 0
+
+
+def test_runs_table_has_no_repeated_prose_column():
+    sets, _ = paper_like_sets()
+    runs = combine_runs(sets)
+    assert "error" not in runs.columns
+    assert set(runs.select_dtypes(exclude=[np.number]).columns) == {"walls", "h_o_label"}
+
+
+def claims_of(**kw):
+    sets, prof = paper_like_sets(**kw)
+    return evaluate(combine_runs(sets), combine_profiles(prof), Settings())
+
+
+@pytest.mark.parametrize("kw", [{}, {"swap": True}, {"noise": 0.5}])
+def test_long_claims_table_one_row_per_test(kw):
+    claims, settings = claims_of(**kw), Settings()
+    tests, summary = long_frame(claims, settings), summary_frame(claims, settings)
+    assert len(tests) == sum(len(c.tests) for c in claims)
+    assert list(tests.groupby("claim").size()) == list(summary["tests"])
+    for c, g in tests.groupby("claim"):
+        assert list(g["test"]) == list(range(1, len(g) + 1))
+    assert set(tests["outcome"]) <= {YES, NO, UNRESOLVED}
+    numeric = ["value", "error", "reference", "reference_error", "difference", "combined_error", "z",
+               "tolerance", "D", "E", "chi2", "p", "p_threshold", "n_sigma"]
+    assert all(pd.api.types.is_float_dtype(tests[c]) for c in numeric)
+    assert pd.api.types.is_integer_dtype(tests["dof"]) and pd.api.types.is_integer_dtype(tests["test"])
+    # the verdict of every claim follows from its rows
+    verdict = {"yes": "holds", "no": "fails", "unresolved": "not resolved at these error bars"}
+    for r in summary.itertuples():
+        rows = tests[tests.claim == r.claim]
+        assert verdict[all_of(rows["outcome"])] == r.verdict
+        counts = tuple((rows["outcome"] == o).sum() for o in (YES, NO, UNRESOLVED))
+        assert (r.tests_yes, r.tests_no, r.tests_unresolved) == counts
+    assert list(summary["verdict"]) == list(to_frame(claims, settings)["verdict"])
+
+
+def test_long_claims_table_rows_follow_their_criterion():
+    n = Settings().n_sigma
+    for kw in ({}, {"swap": True}, {"noise": 0.5}):
+        t = long_frame(claims_of(**kw), Settings())
+        cmp = t[t.relation.isin([">", "<"])]
+        sign = np.where(cmp.relation == ">", 1.0, -1.0)
+        lead = sign * cmp["difference"]
+        margin = n * cmp["combined_error"]
+        expect = np.where(lead > margin, YES, np.where(-lead > margin, NO, UNRESOLVED))
+        assert list(cmp["outcome"]) == list(expect)
+        assert np.allclose(cmp["difference"], cmp["value"] - cmp["reference"])
+        assert np.allclose(cmp["z"], cmp["difference"] / cmp["combined_error"])
+        prof = t[t.relation.str.startswith("profiles")]
+        assert prof[["D", "E", "chi2", "p", "p_threshold"]].notna().all().all() and prof["dof"].notna().all()
+        assert prof["value"].isna().all()
+        assert (t.loc[t.quantity == "Q", "unit"] == "rho d^3 sqrt(g/d)").all()
+
+
+def test_paper_like_summary_reason_and_swapped_reason():
+    s = summary_frame(claims_of(), Settings())
+    assert all(r.startswith("all ") and r.endswith(" tests yes") for r in s["reason"])
+    s = summary_frame(claims_of(swap=True), Settings())
+    r1 = s.loc[s.claim == 1, "reason"].iloc[0]
+    assert r1.startswith("6 of 6 tests no: #1 Q: smooth h_o=none > rough h_o=none")
+
+
+def test_claims_tables_round_trip_through_csv(tmp_path):
+    claims = claims_of()
+    long_frame(claims, Settings()).to_csv(tmp_path / "t.csv", index=False)
+    back = read(tmp_path / "t.csv")
+    assert back["h_o_label"].map(type).eq(str).all() and "none" in set(back["h_o_label"])
+    assert back["reference_h_o_label"].dropna().map(type).eq(str).all()
+    assert pd.api.types.is_float_dtype(back["value"]) and pd.api.types.is_integer_dtype(back["claim"])
