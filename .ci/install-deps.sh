@@ -5,9 +5,9 @@ packages=(
   cmake g++ make pkg-config
   libeigen3-dev libhdf5-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev hdf5-tools
   snakemake
-  python3-numpy python3-pandas python3-h5py python3-matplotlib python3-meshio python3-pytest
-  python3-jsonschema python3-yaml
-  nlohmann-json3-dev
+  python3-numpy python3-pandas python3-h5py python3-matplotlib python3-meshio python3-scipy python3-pytest
+  python3-jsonschema python3-yaml python3-mdanalysis
+  nlohmann-json3-dev libcli11-dev help2man
   lammps openmpi-bin
 )
 missing=()

@@ -2,6 +2,11 @@
 
 A sample set is read lazily: `SampleSet.exit_chunks()` yields the exit-region grains of a block of
 frames at a time, flattened to the valid rows, so that a 10 000-frame set never sits in memory whole.
+
+Sets are H5MD 1.1 files. An element may be time-dependent (a group with step, time, value) or
+time-independent (a plain dataset); the readers take either. Empty slots of `id/value` are those equal
+to the dataset's HDF5 fill value (-1); sets written before the fill value was set carry HDF5's default
+fill value 0 and mark empty slots -1, which is read the same.
 """
 from __future__ import annotations
 
@@ -83,9 +88,11 @@ class SampleSet:
             g = f["particles/exit"]
             pos, vel, dia = g["position/value"], g["velocity/value"], g["diameter/value"]
             ids = g["id/value"]
+            absent = absent_id(ids)
             for start in range(0, self.frames, chunk_frames):
                 stop = min(start + chunk_frames, self.frames)
-                valid = np.asarray(ids[start:stop]) >= 0          # [F, C]; fill value -1 = no grain
+                block = np.asarray(ids[start:stop])               # [F, C]
+                valid = block != absent if absent is not None else block >= 0
                 frame = np.broadcast_to(np.arange(start, stop)[:, None], valid.shape)[valid]
                 yield ExitChunk(
                     frames=stop - start,
@@ -94,6 +101,29 @@ class SampleSet:
                     diameter=np.asarray(dia[start:stop])[valid],
                     frame=frame,
                 )
+
+    # -- box and metadata ----------------------------------------------------------------------
+    def box(self, group: str = "exit") -> dict:
+        """particles/<group>/box: dimension, boundary [D] and edges [D] (the first frame's if the
+        edges are a time series)."""
+        with h5py.File(self.path, "r") as f:
+            b = f[f"particles/{group}/box"]
+            edges = np.asarray(_read_value(b["edges"])) if "edges" in b else None
+            if edges is not None and isinstance(b["edges"], h5py.Group):
+                edges = edges[0]
+            return {"dimension": int(b.attrs["dimension"]),
+                    "boundary": [str(x) for x in _attr(b.attrs["boundary"])],
+                    "edges": edges}
+
+    def h5md_metadata(self) -> dict:
+        """h5md/creator, h5md/author and the unit system (None if the file has no units module)."""
+        with h5py.File(self.path, "r") as f:
+            h = f["h5md"]
+            units = h.get("modules/units")
+            return {"version": _attr(h.attrs["version"]),
+                    "creator": {k: _attr(v) for k, v in h["creator"].attrs.items()},
+                    "author": {k: _attr(v) for k, v in h["author"].attrs.items()},
+                    "unit_system": _attr(units.attrs["system"]) if units is not None else None}
 
     # -- full snapshots and obstacle -----------------------------------------------------------
     def snapshot_count(self) -> int:
@@ -130,6 +160,21 @@ class SampleSet:
                 "centre_y": float(self.parameters["obstacle_centre_y"]),
                 "envelope_diameter": float(self.parameters["obstacle_diameter"]),
             }
+
+
+def absent_id(ids) -> int | None:
+    """The id that marks an empty slot of an `id/value` dataset: its HDF5 fill value when the writer
+    set one (H5MD 1.1), else None (older sets: empty slots are the negative ids, -1)."""
+    plist = ids.id.get_create_plist()
+    if plist.fill_value_defined() != h5py.h5d.FILL_VALUE_USER_DEFINED:
+        return None
+    return int(ids.fillvalue)
+
+
+def unit_of(dataset) -> str | None:
+    """The H5MD units module's `unit` attribute of a dataset, or None."""
+    u = dataset.attrs.get("unit")
+    return None if u is None else _attr(u)
 
 
 def _read_value(node):

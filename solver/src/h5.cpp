@@ -93,13 +93,14 @@ Handle open_group(hid_t parent, const std::string& path) {
 namespace {
 template <class T>
 void write_any(hid_t parent, const std::string& name, const std::vector<T>& v, const std::vector<hsize_t>& dims,
-               hid_t type) {
+               hid_t type, const T* fill = nullptr) {
   Quiet q;
   hsize_t total = 1;
   for (auto d : dims) total *= d;
   if (total != v.size()) fail(parent, "internal: dataset " + name + " size mismatch");
   Handle space(H5Screate_simple((int)dims.size(), dims.data(), nullptr), H5Sclose);
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (fill && H5Pset_fill_value(dcpl, type, fill) < 0) fail(parent, "cannot set the fill value of dataset " + name);
   if (total > 0) {
     // Chunks of about 64k elements along the first axis (frames), whole along the others. Every
     // chunk carries a Fletcher-32 checksum, so that a flipped bit is refused on reading, naming the
@@ -147,6 +148,17 @@ void write(hid_t p, const std::string& n, const std::vector<int64_t>& v, const s
 }
 void write(hid_t p, const std::string& n, const std::vector<uint64_t>& v, const std::vector<hsize_t>& d) {
   write_any(p, n, v, d, H5T_NATIVE_UINT64);
+}
+void write_filled(hid_t p, const std::string& n, const std::vector<int64_t>& v, const std::vector<hsize_t>& d,
+                  int64_t fill) {
+  write_any(p, n, v, d, H5T_NATIVE_INT64, &fill);
+}
+void hard_link(hid_t loc, const std::string& target, const std::string& link) {
+  Quiet q;
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  if (H5Lcreate_hard(loc, target.c_str(), loc, link.c_str(), lcpl, H5P_DEFAULT) < 0)
+    fail(loc, "cannot link " + link + " to " + target);
 }
 std::vector<double> read_doubles(hid_t p, const std::string& n, std::vector<hsize_t>* d) {
   return read_any<double>(p, n, d, H5T_NATIVE_DOUBLE);
@@ -219,6 +231,14 @@ void attr(hid_t o, const std::string& n, const std::vector<std::string>& v) {
   for (size_t i = 0; i < v.size(); ++i) buf.replace(i * len, v[i].size(), v[i]);
   Handle t = string_type(len);
   attr_any(o, n, t, buf.data(), v.size(), false);
+}
+
+void attr_vlstring(hid_t o, const std::string& n, const std::string& v) {
+  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+  if (t.id() < 0 || H5Tset_size(t, H5T_VARIABLE) < 0 || H5Tset_cset(t, H5T_CSET_ASCII) < 0)
+    throw RunError("cannot make the string type of attribute " + n);
+  const char* p = v.c_str();
+  attr_any(o, n, t, &p, 1, true);
 }
 
 bool has_attr(hid_t o, const std::string& n) {

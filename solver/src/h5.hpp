@@ -47,6 +47,11 @@ bool exists(hid_t parent, const std::string& path);
 void write(hid_t parent, const std::string& name, const std::vector<double>& v, const std::vector<hsize_t>& dims);
 void write(hid_t parent, const std::string& name, const std::vector<int64_t>& v, const std::vector<hsize_t>& dims);
 void write(hid_t parent, const std::string& name, const std::vector<uint64_t>& v, const std::vector<hsize_t>& dims);
+// The same with an HDF5 fill value set on the dataset (H5Pset_fill_value): H5MD's marker of absent slots.
+void write_filled(hid_t parent, const std::string& name, const std::vector<int64_t>& v, const std::vector<hsize_t>& dims,
+                  int64_t fill);
+// A hard link `link` to the existing object `target`, both paths relative to `loc` (H5MD shares step/time so).
+void hard_link(hid_t loc, const std::string& target, const std::string& link);
 void write_string(hid_t parent, const std::string& name, const std::string& s);
 
 std::vector<double> read_doubles(hid_t parent, const std::string& name, std::vector<hsize_t>* dims = nullptr);
@@ -60,6 +65,9 @@ void attr(hid_t obj, const std::string& name, const std::string& v);
 void attr(hid_t obj, const std::string& name, const std::vector<int64_t>& v);
 void attr(hid_t obj, const std::string& name, const std::vector<double>& v);
 void attr(hid_t obj, const std::string& name, const std::vector<std::string>& v);
+// A scalar variable-length ASCII string attribute: the type H5MD's units module prescribes for `unit`
+// and `system` (every other string this program writes is fixed-length).
+void attr_vlstring(hid_t obj, const std::string& name, const std::string& v);
 bool has_attr(hid_t obj, const std::string& name);
 double attr_double(hid_t obj, const std::string& name);
 int64_t attr_int(hid_t obj, const std::string& name);

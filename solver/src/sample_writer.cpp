@@ -1,7 +1,11 @@
 #include "sample_writer.hpp"
 
+#include <pwd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "h5.hpp"
 
@@ -45,14 +49,72 @@ void SampleWriter::record(const Simulation& sim) {
 }
 
 namespace {
-// H5MD time series: group/step, group/time, group/value.
+// Units (H5MD units module 1.0, docs/output-format.md): the scene's reduced units. Symbols: d the mean
+// grain diameter, tau = sqrt(d/g), rho the grains' density (mass unit rho d^3).
+constexpr const char* kUnitSystem = "silo-reduced";
+constexpr const char* kLength = "d";
+constexpr const char* kTime = "tau";
+constexpr const char* kVelocity = "d tau-1";
+constexpr const char* kMass = "rho d+3";
+constexpr const char* kEnergy = "rho d+5 tau-2";
+
+void unit(hid_t obj, const std::string& name, const char* u) {
+  h5::Handle ds(H5Dopen2(obj, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (ds.id() < 0) throw RunError("internal: no dataset " + name + " to give a unit");
+  h5::attr_vlstring(ds, "unit", u);
+}
+
+// H5MD time series: group/step, group/time, group/value; `u` is the unit of value (nullptr: none).
 template <class T>
 void series(hid_t parent, const std::string& name, const std::vector<int64_t>& step, const std::vector<double>& time,
-            const std::vector<T>& value, std::vector<hsize_t> value_dims) {
+            const std::vector<T>& value, std::vector<hsize_t> value_dims, const char* u) {
   auto g = h5::group(parent, name);
   h5::write(g, "step", step, {(hsize_t)step.size()});
   h5::write(g, "time", time, {(hsize_t)time.size()});
+  unit(g, "time", kTime);
   h5::write(g, "value", value, value_dims);
+  if (u) unit(g, "value", u);
+}
+
+// The box every particles subgroup must hold (H5MD 1.1, "Simulation box"): a cuboid, walls across x
+// and z (boundary none, the edges there the wall distances), periodic along y (the recirculation).
+// With a time-dependent position the edges are a time-dependent element too, its step and time hard
+// links to those of position (as the spec requires of a box that has them); MDAnalysis' reader, for
+// one, opens only that form. Without one (the obstacle) they are a plain dataset [3].
+void box(hid_t group, const Scene& sc, hsize_t frames, bool time_dependent) {
+  auto b = h5::group(group, "box");
+  h5::attr(b, "dimension", (int64_t)3);
+  h5::attr(b, "boundary", std::vector<std::string>{"none", "periodic", "none"});
+  const std::vector<double> e{sc.silo.width, sc.recirculation.height(), sc.silo.thickness};
+  if (!time_dependent) {
+    h5::write(b, "edges", e, {3});
+    unit(b, "edges", kLength);
+    return;
+  }
+  auto edges = h5::group(b, "edges");
+  h5::hard_link(group, "position/step", "box/edges/step");
+  h5::hard_link(group, "position/time", "box/edges/time");
+  std::vector<double> v;
+  v.reserve(3 * frames);
+  for (hsize_t k = 0; k < frames; ++k) v.insert(v.end(), e.begin(), e.end());
+  h5::write(edges, "value", v, {frames, 3});
+  unit(edges, "value", kLength);
+}
+
+// h5md/author/name: the person responsible, from the environment (H5MD_AUTHOR, else the full name
+// of the user's passwd entry, else the login name).
+std::string author_name() {
+  if (const char* a = std::getenv("H5MD_AUTHOR"); a && *a) return a;
+  struct passwd pw {};
+  struct passwd* found = nullptr;
+  std::vector<char> buf(1 << 14);
+  if (getpwuid_r(getuid(), &pw, buf.data(), buf.size(), &found) == 0 && found) {
+    std::string gecos = pw.pw_gecos ? pw.pw_gecos : "";
+    gecos = gecos.substr(0, gecos.find(','));
+    if (!gecos.empty()) return gecos;
+    if (pw.pw_name && *pw.pw_name) return pw.pw_name;
+  }
+  return "unknown";
 }
 }  // namespace
 
@@ -69,14 +131,16 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
     h5::attr(c, "name", std::string("silo"));
     h5::attr(c, "version", std::string(SILO_VERSION));
     auto a = h5::group(h, "author");
-    h5::attr(a, "name", std::string("silo"));
+    h5::attr(a, "name", author_name());
+    if (const char* mail = std::getenv("H5MD_EMAIL"); mail && *mail) h5::attr(a, "email", std::string(mail));
+    auto u = h5::group(h, "modules/units");
+    h5::attr(u, "version", std::vector<int64_t>{1, 0});
+    h5::attr_vlstring(u, "system", kUnitSystem);
+    h5::attr(u, "symbols", std::vector<std::string>{"d: mean grain diameter", "tau: sqrt(d/g), g the gravity",
+                                                    "rho: grain density (mass unit rho d+3)"});
   }
   {
     auto exit = h5::group(f, "particles/exit");
-    auto box = h5::group(exit, "box");
-    h5::attr(box, "dimension", (int64_t)3);
-    h5::attr(box, "boundary", std::vector<std::string>{"none", "periodic", "none"});
-    h5::write(box, "edges", std::vector<double>{sc.silo.width, sc.recirculation.height(), sc.silo.thickness}, {3});
     const double nan = std::nan("");
     std::vector<double> pos(F * C * 3, nan), vel(F * C * 3, nan), dia(F * C, nan);
     std::vector<int64_t> ids(F * C, -1);
@@ -89,19 +153,29 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
         dia[o] = w.d;
         ids[o] = w.id;
       }
-    series(exit, "position", step_, time_, pos, {F, C, 3});
-    series(exit, "velocity", step_, time_, vel, {F, C, 3});
-    series(exit, "diameter", step_, time_, dia, {F, C});
-    series(exit, "id", step_, time_, ids, {F, C});
+    series(exit, "position", step_, time_, pos, {F, C, 3}, kLength);
+    series(exit, "velocity", step_, time_, vel, {F, C, 3}, kVelocity);
+    series(exit, "diameter", step_, time_, dia, {F, C}, kLength);
+    {
+      // id/value's HDF5 fill value is -1, the marker of an empty slot (H5MD 1.1, `id`)
+      auto g = h5::group(exit, "id");
+      h5::write(g, "step", step_, {F});
+      h5::write(g, "time", time_, {F});
+      unit(g, "time", kTime);
+      h5::write_filled(g, "value", ids, {F, C}, -1);
+    }
+    box(exit, sc, F, true);
   }
   if (!snap_step_.empty()) {
     auto all = h5::group(f, "particles/all");
     const hsize_t S = snap_step_.size(), N = sim.grain_count();
-    series(all, "position", snap_step_, snap_time_, snap_pos_, {S, N, 3});
-    series(all, "velocity", snap_step_, snap_time_, snap_vel_, {S, N, 3});
+    series(all, "position", snap_step_, snap_time_, snap_pos_, {S, N, 3}, kLength);
+    series(all, "velocity", snap_step_, snap_time_, snap_vel_, {S, N, 3}, kVelocity);
     std::vector<double> d(N);
     for (hsize_t id = 0; id < N; ++id) d[id] = 2 * sim.grains().radius[sim.index_of((int64_t)id)];
     h5::write(all, "diameter", d, {N});
+    unit(all, "diameter", kLength);
+    box(all, sc, S, true);
   }
   if (sim.effects().obstacle) {
     auto ob = h5::group(f, "particles/obstacle");
@@ -109,28 +183,31 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
     std::vector<double> p;
     for (size_t i = 0; i < b.size(); ++i) p.insert(p.end(), {b.pos.x(i), b.pos.y(i), b.pos.z(i)});
     h5::write(ob, "position", p, {(hsize_t)b.size(), 3});
+    unit(ob, "position", kLength);
     h5::write(ob, "diameter", std::vector<double>(b.size(), 2 * b.radius), {(hsize_t)b.size()});
+    unit(ob, "diameter", kLength);
+    box(ob, sc, 0, false);
   }
   {
     auto obs = h5::group(f, "observables");
-    series(obs, "exit_count", step_, time_, count_, {F});
-    series(obs, "outflow_mass", step_, time_, outflow_mass_, {F});
+    series(obs, "exit_count", step_, time_, count_, {F}, nullptr);
+    series(obs, "outflow_mass", step_, time_, outflow_mass_, {F}, kMass);
     {
       auto om = h5::open_group(obs, "outflow_mass");
       h5::attr(om, "start_step", (int64_t)start_step_);
       h5::attr(om, "start_time", start_time_);
       h5::attr(om, "start_value", start_mass_);
     }
-    series(obs, "outflow_count", step_, time_, outflow_count_, {F});
+    series(obs, "outflow_count", step_, time_, outflow_count_, {F}, nullptr);
     {
       auto oc = h5::open_group(obs, "outflow_count");
       h5::attr(oc, "start_step", (int64_t)start_step_);
       h5::attr(oc, "start_time", start_time_);
       h5::attr(oc, "start_value", start_count_);
     }
-    series(obs, "kinetic_energy", step_, time_, kinetic_, {F});
-    series(obs, "contacts", step_, time_, contacts_, {F});
-    series(obs, "max_overlap", step_, time_, overlap_, {F});
+    series(obs, "kinetic_energy", step_, time_, kinetic_, {F}, kEnergy);
+    series(obs, "contacts", step_, time_, contacts_, {F}, nullptr);
+    series(obs, "max_overlap", step_, time_, overlap_, {F}, kLength);
   }
   {
     auto p = h5::group(f, "parameters");

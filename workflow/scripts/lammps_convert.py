@@ -9,10 +9,17 @@ Frames: frame k of set s is LAMMPS step (s*F + k)*K from the start of the run (s
 state's step, so steps and times are the solver's). Outflow counters continue the state's.
 Not available from LAMMPS (written as NaN / -1): max_overlap. `contacts` counts pair contacts
 only (grain-grain and grain-obstacle; LAMMPS' compute contact/atom does not see walls).
+
+The files meet H5MD 1.1 as the solver's do: a box in every particles subgroup, id/value with the HDF5
+fill value -1, fixed-length strings (but the units module's VL `unit`/`system`), h5md/creator the
+LAMMPS version read from the run's log.lammps, h5md/author from $H5MD_AUTHOR or the passwd entry.
 """
 import argparse
 import json
 import os
+import pwd
+import re
+import subprocess
 import sys
 
 import h5py
@@ -51,18 +58,92 @@ def read_obs(path):
     return {int(r[0]): r[1:] for r in data}
 
 
-def _series(grp, name, steps, times, value, **attrs):
+# Units (H5MD units module 1.0), as the solver writes them (docs/output-format.md).
+UNIT_SYSTEM = "silo-reduced"
+UNIT_SYMBOLS = ["d: mean grain diameter", "tau: sqrt(d/g), g the gravity", "rho: grain density (mass unit rho d+3)"]
+LENGTH, TIME, VELOCITY, MASS, ENERGY = "d", "tau", "d tau-1", "rho d+3", "rho d+5 tau-2"
+
+
+def _fixed(text):
+    """A fixed-length UTF-8 string (H5MD's String type; h5py would make a Python str variable-length)."""
+    raw = str(text).encode()
+    return np.array(raw, dtype=h5py.string_dtype("utf-8", max(1, len(raw))))
+
+
+def _fixed_list(items):
+    raw = [str(x).encode() for x in items]
+    return np.array(raw, dtype=h5py.string_dtype("utf-8", max([1] + [len(r) for r in raw])))
+
+
+def _unit(ds, unit):
+    """The units module's `unit`: scalar, variable-length, ASCII."""
+    ds.attrs.create("unit", data=unit, dtype=h5py.string_dtype("ascii"))
+
+
+def author_name():
+    """h5md/author/name: $H5MD_AUTHOR, else the full name of the user's passwd entry, else the login."""
+    name = os.environ.get("H5MD_AUTHOR", "")
+    if name:
+        return name
+    try:
+        pw = pwd.getpwuid(os.getuid())
+    except KeyError:
+        return "unknown"
+    return pw.pw_gecos.split(",")[0] or pw.pw_name or "unknown"
+
+
+def lammps_version(run_dir):
+    """LAMMPS' version ("7 Jan 2022") from the run's log.lammps, else from `lmp -h`, else "unknown"."""
+    pat = re.compile(r"LAMMPS \(([^)]*)\)")
+    log = os.path.join(run_dir, "log.lammps")
+    if os.path.exists(log):
+        with open(log, errors="replace") as fh:
+            m = pat.search(fh.read(4096))
+        if m:
+            return m.group(1)
+    try:
+        out = subprocess.run(["lmp", "-h"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    m = re.search(r"Simulator - (.+)", out) or pat.search(out)
+    return m.group(1).strip() if m else "unknown"
+
+
+def _series(grp, name, steps, times, value, unit=None, fillvalue=None, **attrs):
     g = grp.create_group(name)
     g.create_dataset("step", data=steps)
     g.create_dataset("time", data=times)
+    _unit(g["time"], TIME)
     kw = dict(compression="gzip", chunks=True) if np.ndim(value) else {}
+    if fillvalue is not None:
+        kw["fillvalue"] = fillvalue
     g.create_dataset("value", data=value, **kw)
+    if unit:
+        _unit(g["value"], unit)
     for k, v in attrs.items():
         g.attrs[k] = v
     return g
 
 
-def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_rel, obstacle):
+def _box(group, edges, time_dependent):
+    """H5MD 1.1's box, as the solver writes it: y periodic, walls across x and z; with a time-dependent
+    position the edges are a time series whose step and time are hard links to position's."""
+    b = group.create_group("box")
+    b.attrs["dimension"] = np.int64(3)
+    b.attrs["boundary"] = _fixed_list(["none", "periodic", "none"])
+    edges = np.asarray(edges, dtype=float)
+    if not time_dependent:
+        b.create_dataset("edges", data=edges)
+        _unit(b["edges"], LENGTH)
+        return
+    e = b.create_group("edges")
+    e["step"] = group["position/step"]   # hard links
+    e["time"] = group["position/time"]
+    e.create_dataset("value", data=np.tile(edges, (len(group["position/step"]), 1)))
+    _unit(e["value"], LENGTH)
+
+
+def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_rel, obstacle, version="unknown"):
     step0, time0, dt = int(meta["start_step"]), float(meta["start_time"]), float(meta["dt"])
     F = len(steps_rel)
     steps = np.array([step0 + s for s in steps_rel], dtype=np.int64)
@@ -94,35 +175,44 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
     W, t = float(scene["silo"]["width"]), float(scene["silo"]["thickness"])
     rc = scene["recirculation"]
     tmp = path + ".tmp"
+    edges = [W, float(rc["top_y"]) - float(rc["exit_y"]), t]
     with h5py.File(tmp, "w") as f:
         h = f.create_group("h5md")
-        h.attrs["version"] = np.array([1, 1])
+        h.attrs["version"] = np.array([1, 1], dtype=np.int64)
         c = h.create_group("creator")
-        c.attrs["name"] = "lammps"
-        c.attrs["version"] = "lmp via workflow/scripts/lammps_convert.py"
-        h.create_group("author").attrs["name"] = "silo"
+        c.attrs["name"] = _fixed("LAMMPS")
+        c.attrs["version"] = _fixed(version)
+        c.attrs["converter"] = _fixed("silo workflow/scripts/lammps_convert.py")
+        a = h.create_group("author")
+        a.attrs["name"] = _fixed(author_name())
+        if os.environ.get("H5MD_EMAIL"):
+            a.attrs["email"] = _fixed(os.environ["H5MD_EMAIL"])
+        u = h.create_group("modules/units")
+        u.attrs["version"] = np.array([1, 0], dtype=np.int64)
+        u.attrs.create("system", data=UNIT_SYSTEM, dtype=h5py.string_dtype("ascii"))
+        u.attrs["symbols"] = _fixed_list(UNIT_SYMBOLS)
         ex = f.create_group("particles/exit")
-        b = ex.create_group("box")
-        b.attrs["dimension"] = 3
-        b.attrs["boundary"] = np.array([b"none", b"periodic", b"none"])
-        b.create_dataset("edges", data=np.array([W, float(rc["top_y"]) - float(rc["exit_y"]), t]))
-        _series(ex, "position", steps, times, pos)
-        _series(ex, "velocity", steps, times, vel)
-        _series(ex, "diameter", steps, times, dia)
-        _series(ex, "id", steps, times, ids)
+        _series(ex, "position", steps, times, pos, LENGTH)
+        _series(ex, "velocity", steps, times, vel, VELOCITY)
+        _series(ex, "diameter", steps, times, dia, LENGTH)
+        _series(ex, "id", steps, times, ids, fillvalue=np.int64(-1))
+        _box(ex, edges, True)
         if len(obstacle[0]):
             og = f.create_group("particles/obstacle")
             og.create_dataset("position", data=obstacle[0])
+            _unit(og["position"], LENGTH)
             og.create_dataset("diameter", data=obstacle[1])
+            _unit(og["diameter"], LENGTH)
+            _box(og, edges, False)
         o = f.create_group("observables")
         _series(o, "exit_count", steps, times, np.array(counts, dtype=np.int64))
-        _series(o, "outflow_mass", steps, times, om, start_step=start_step, start_time=start_time,
-                start_value=start_m)
-        _series(o, "outflow_count", steps, times, oc, start_step=start_step, start_time=start_time,
-                start_value=start_n)
-        _series(o, "kinetic_energy", steps, times, ke)
+        _series(o, "outflow_mass", steps, times, om, MASS, start_step=np.int64(start_step),
+                start_time=start_time, start_value=start_m)
+        _series(o, "outflow_count", steps, times, oc, start_step=np.int64(start_step), start_time=start_time,
+                start_value=np.int64(start_n))
+        _series(o, "kinetic_energy", steps, times, ke, ENERGY)
         _series(o, "contacts", steps, times, nc)
-        _series(o, "max_overlap", steps, times, np.full(F, np.nan))
+        _series(o, "max_overlap", steps, times, np.full(F, np.nan), LENGTH)
         p = f.create_group("parameters")
         ex_r = scene["sample"]["exit_region"]
         has_ob = ld.has_obstacle(scene)
@@ -137,8 +227,8 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
             mu_front=float(scene["walls"]["front"]), mu_rear=float(scene["walls"]["rear"]),
         )
         for k, v in pa.items():
-            p.attrs[k] = v
-        p.create_dataset("scene", data=scene_text)
+            p.attrs[k] = _fixed(v) if isinstance(v, str) else v
+        p.create_dataset("scene", data=_fixed(scene_text))
     os.replace(tmp, path)
 
 
@@ -154,6 +244,7 @@ def convert(run_dir, out_pattern):
         body = [ln for ln in fh if ln.strip() and not ln.startswith("#")]
     ob = np.loadtxt(body, ndmin=2).reshape(-1, 4) if body else np.zeros((0, 4))
     obstacle = (ob[:, :3], ob[:, 3])
+    version = lammps_version(run_dir)
     out = []
     for s in range(S):
         steps_rel = [(s * F + k) * K for k in range(1, F + 1)]
@@ -161,7 +252,7 @@ def convert(run_dir, out_pattern):
         if missing:
             raise ValueError(f"{run_dir}: obs.txt lacks steps {missing[:3]}... (run incomplete?)")
         path = out_pattern.format(s)
-        write_set(path, scene, text, meta, frames_dump, obs, steps_rel, s * F * K, obstacle)
+        write_set(path, scene, text, meta, frames_dump, obs, steps_rel, s * F * K, obstacle, version)
         out.append(path)
     return out
 
