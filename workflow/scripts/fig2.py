@@ -3,12 +3,12 @@ from analysis import plotstyle
 from analysis.tables import read
 
 runs = read(snakemake.input.runs)
+systems = plotstyle.config_systems(snakemake)
 fig, (a, b) = plotstyle.panel_pair()
-plotstyle.versus_h_o(a, runs, "Q", reference="Q")
+handles = plotstyle.versus_h_o(a, runs, "Q", reference="Q", systems=systems)
 a.set_ylabel(r"$Q\ /\ \rho d^{3}\sqrt{g/d}$")
-a.legend(loc="lower right")
-plotstyle.versus_h_o(b, runs, "Q_ratio")
+plotstyle.versus_h_o(b, runs, "Q_ratio", systems=systems)
 b.axhline(1.0, color="black", linestyle=":", linewidth=1.0)
 b.set_ylabel("$Q/Q_n$")
-b.legend(loc="lower right")
+plotstyle.legend_below(fig, handles)
 plotstyle.save(fig, snakemake.output, snakemake.params.dpi)

@@ -1,6 +1,7 @@
-"""Fig. 3: exit-plane vertical velocity against x/R, (a) smooth and (b) rough walls."""
+"""Fig. 3: exit-plane vertical velocity against x/R, one panel per wall system ((a) smooth, (b) rough)."""
 from analysis import plotstyle
 from analysis.tables import read
 
-fig, axes = plotstyle.profile_panels(read(snakemake.input.profiles), "v_y", r"$v_y\ /\ \sqrt{gd}$")
+fig, axes = plotstyle.profile_panels(read(snakemake.input.profiles), "v_y", r"$v_y\ /\ \sqrt{gd}$",
+                                     systems=plotstyle.config_systems(snakemake))
 plotstyle.save(fig, snakemake.output, snakemake.params.dpi)

@@ -1,6 +1,7 @@
-"""Fig. 4: exit-plane solid fraction against x/R, (a) smooth and (b) rough walls."""
+"""Fig. 4: exit-plane solid fraction against x/R, one panel per wall system ((a) smooth, (b) rough)."""
 from analysis import plotstyle
 from analysis.tables import read
 
-fig, axes = plotstyle.profile_panels(read(snakemake.input.profiles), "phi", r"solid fraction $\phi$")
+fig, axes = plotstyle.profile_panels(read(snakemake.input.profiles), "phi", r"solid fraction $\phi$",
+                                     systems=plotstyle.config_systems(snakemake))
 plotstyle.save(fig, snakemake.output, snakemake.params.dpi)
