@@ -20,6 +20,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)  # the command line (header-only, Debian's libcli11-dev)
 
 add_compile_options(-Wall -Wextra)
 # Bitwise reproducibility whatever the thread count or vector lane: no fused multiply-add contraction.

@@ -22,6 +22,7 @@ add_dependencies(test_faults silo)
 add_test(NAME python_analysis COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/tests/python
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(python_analysis PROPERTIES LABELS python TIMEOUT 900)
+set_tests_properties(python_analysis PROPERTIES ENVIRONMENT SILO_BINARY=$<TARGET_FILE:silo>)  # the binary test_cli.py etc. run
 
 # The whole DAG on the CI config, in a temporary folder.
 add_test(NAME pipeline_ci COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/pipeline/run_ci.py --cores 2

@@ -1,18 +1,23 @@
-// build/bin/silo: the stages of the silo pipeline (docs/cli.md).
+// build/bin/silo: the stages of the silo pipeline. The command line is CLI11's; docs/cli.md is made
+// from the help this file prints (tests/python/test_cli.py checks that the two agree).
 #include <omp.h>
 
-#include <cstdio>
-#include <cstring>
-#include <csignal>
+#include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
-#include <unistd.h>
 #include <map>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 #include "output.hpp"
 #include "progress.hpp"
+#include "silo_revision.hpp"  // generated at build time (solver/cmake/git_revision.cmake)
 #include "simulation.hpp"
 #include "stages.hpp"
 
@@ -20,89 +25,94 @@ using namespace silo;
 
 namespace {
 
-const char* usage = R"(silo: discrete-element silo with an obstacle (linear spring-dashpot with tangential history)
+// `silo --version`: the version, the git revision of the build (", dirty" when tracked files differed
+// from it) and the clone of the pair pass the loader picks (solver/src/forces.cpp; the same bits on each).
+std::string version_line() {
+  __builtin_cpu_init();
+  const char* lanes = __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";
+  return std::string("silo ") + SILO_VERSION + " (git " + SILO_REVISION + ") (contact law on " + lanes + " lanes)";
+}
 
-usage:
-  silo fill        --scene S.yaml --out STATE.h5
-  silo equilibrate --scene S.yaml --state IN.h5 --out STATE.h5
-  silo sample      --scene S.yaml --state IN.h5 --out STATE.h5 --frames-out SET.h5
-                   [--frames N] [--frame-interval K] [--snapshot-every M]
-  silo run         --scene S.yaml --state IN.h5 --steps N [--out STATE.h5]
-  silo check       --scene S.yaml
-  silo info        --state STATE.h5
+// The options, each with its value's name and its help; every command takes a subset.
+struct OptionSpec {
+  const char* name;
+  const char* value;
+  const char* help;
+};
+const OptionSpec option_specs[] = {
+    {"scene", "FILE", "scene file (YAML, docs/scene.md)"},
+    {"state", "FILE", "input state file (written by an earlier stage)"},
+    {"out", "FILE", "state file to write"},
+    {"frames-out", "FILE", "sample-set file to write (H5MD, docs/output-format.md)"},
+    {"frames", "N", "frames per sample set, N >= 1 (overrides sample.frames)"},
+    {"frame-interval", "K", "steps between frames, K >= 1 (overrides sample.frame_interval)"},
+    {"snapshot-every", "M", "a full snapshot every M frames, 0 = none (overrides sample.snapshot_every)"},
+    {"steps", "N", "steps to run, N >= 1"},
+    {"threads", "N", "OpenMP threads, 1 to 1024 (default: OMP_NUM_THREADS or all cores);\nthe results do not depend on it"},
+};
 
-commands:
-  fill         place the scene's grains on a loose lattice in the closed silo and settle them until the
-               mean kinetic energy per grain is below fill.kinetic_energy_per_grain
-  equilibrate  open the outlet and run until the flow is steady (scene section equilibrate:); carves in
-               the scene's obstacle if the state was made without it (grains inside move above the fill)
-  sample       run one sample set of N frames, K steps apart; write the frames (H5MD) and the state
-  run          plain steps, no output but the state; prints ns_per_particle_step (for benchmarks)
-  check        validate a scene; print the collision time, restitution, steps per collision and the
-               effects the scene switches on
-  info         print a JSON summary of a state file
+struct CommandSpec {
+  const char* name;
+  const char* summary;  // one line, in `silo --help`
+  const char* details;  // below the options, in `silo NAME --help`
+  std::vector<std::string> required, optional;
+};
+const CommandSpec command_specs[] = {
+    {"fill", "place the scene's grains in the closed silo and settle them",
+     "Places grains.count grains on a loose lattice in the closed silo (base closed over the aperture) and\n"
+     "settles them until the mean kinetic energy per grain is below fill.kinetic_energy_per_grain; prints\n"
+     "the fill height and the maximum overlap. The scene's obstacle (if any) is in place during the fill.",
+     {"scene", "out"},
+     {"threads"}},
+    {"equilibrate", "open the outlet and run until the flow is steady",
+     "Opens the outlet and runs until steady (scene section equilibrate:), discarding the transient. If the\n"
+     "state was made with a different obstacle (e.g. a fill without obstacle), the new obstacle is carved in:\n"
+     "grains overlapping it are moved, without velocity, onto free lattice sites above the free surface, so\n"
+     "the grain count is kept. Any other difference between the state's scene and the given scene is an error.",
+     {"scene", "state", "out"},
+     {"threads"}},
+    {"sample", "run one sample set; write its frames (H5MD) and the state",
+     "Runs N frames of K steps each and writes one sample set (H5MD, docs/output-format.md) and the state to\n"
+     "continue from. Ten calls in a row, each from the state the last wrote, give ten consecutive sets.\n"
+     "The options --frames, --frame-interval and --snapshot-every override the scene's sample: values.",
+     {"scene", "state", "out", "frames-out"},
+     {"frames", "frame-interval", "snapshot-every", "threads"}},
+    {"run", "plain steps, no output but the state; prints ns_per_particle_step",
+     "Runs N steps from the state (for benchmarks) and writes the state to --out if given. The last line\n"
+     "printed is: seconds=S steps=N grains=G threads=T ns_per_particle_step=X",
+     {"scene", "state", "steps"},
+     {"out", "threads"}},
+    {"check", "validate a scene; print t_c, e_n, steps per collision, the effects",
+     "Validates the scene (keys, ranges, whether the grains fit) and prints the collision time and\n"
+     "restitution of grain-grain and grain-wall contacts, the steps per stiffest collision, the effects the\n"
+     "scene switches on and the obstacle's bumps.",
+     {"scene"},
+     {}},
+    {"info", "print a JSON summary of a state file",
+     "Prints one JSON object: grains, step, time, stage, fill height, maximum overlap, outflow.",
+     {"state"},
+     {"threads"}},
+};
 
-options:
-  --scene FILE         scene file (YAML, docs/scene.md)
-  --state FILE         state file to continue from
-  --out FILE           state file to write (written to FILE.tmp, then renamed)
-  --frames-out FILE    sample-set file to write (H5MD)
-  --frames N           frames per sample set (overrides sample.frames)
-  --frame-interval K   steps between frames (overrides sample.frame_interval)
-  --snapshot-every M   a full snapshot every M frames, 0 = none (overrides sample.snapshot_every)
-  --steps N            steps for `run`
-  --threads N          OpenMP threads (default: OMP_NUM_THREADS or all cores); results do not depend on it
-  -h, --help           this text
-  --version            the solver's version and the vector units the contact law's lanes use
+const char* global_footer =
+    "Each command's options: silo COMMAND --help. An option's value follows it (--out FILE) or an equals\n"
+    "sign (--out=FILE); an option given twice is refused.\n"
+    "Outputs are written to a unique temporary file beside the final name and renamed when complete; an\n"
+    "output naming an input or another output is refused before anything runs.\n"
+    "Exit status: 0 success, 1 failure during the run (instability, I/O), 2 bad input (scene, state,\n"
+    "command line).";
 
-exit status: 0 success, 1 failure during the run, 2 bad input.
-)";
-
+// What the command line asked for: the command and each option given, by name (without the dashes).
 struct Args {
   std::string command;
   std::map<std::string, std::string> opt;
+  bool has(const std::string& k) const { return opt.count(k) != 0; }
+  const std::string& at(const std::string& k) const { return opt.at(k); }
 };
-
-Args parse(int argc, char** argv) {
-  static const std::map<std::string, std::vector<std::string>> allowed = {
-      {"fill", {"scene", "out", "threads"}},
-      {"equilibrate", {"scene", "state", "out", "threads"}},
-      {"sample", {"scene", "state", "out", "frames-out", "frames", "frame-interval", "snapshot-every", "threads"}},
-      {"run", {"scene", "state", "out", "steps", "threads"}},
-      {"check", {"scene"}},
-      {"info", {"state", "threads"}},
-  };
-  Args a;
-  if (argc < 2) throw InputError("no command given (silo --help lists them)");
-  a.command = argv[1];
-  auto it = allowed.find(a.command);
-  if (it == allowed.end()) throw InputError("unknown command '" + a.command + "' (silo --help lists them)");
-  for (int i = 2; i < argc; ++i) {
-    std::string k = argv[i];
-    if (k == "-h" || k == "--help") {
-      a.opt["help"] = "1";
-      continue;
-    }
-    if (k.rfind("--", 0) != 0) throw InputError("unexpected argument '" + k + "'");
-    k = k.substr(2);
-    if (std::find(it->second.begin(), it->second.end(), k) == it->second.end())
-      throw InputError("silo " + a.command + ": unknown option --" + k);
-    if (i + 1 >= argc) throw InputError("option --" + k + " needs a value");
-    if (a.opt.count(k)) throw InputError("silo " + a.command + ": option --" + k + " given twice");
-    a.opt[k] = argv[++i];
-  }
-  return a;
-}
-
-const std::string& need(const Args& a, const std::string& k) {
-  auto it = a.opt.find(k);
-  if (it == a.opt.end()) throw InputError("silo " + a.command + ": missing option --" + k);
-  return it->second;
-}
 
 // An integer option in [min_value, max_value]; refuses text, overflow and values out of range.
 long number(const Args& a, const std::string& k, long min_value, long max_value = std::numeric_limits<long>::max()) {
-  const std::string& v = need(a, k);
+  const std::string& v = a.at(k);
   char* end = nullptr;
   errno = 0;
   const long x = std::strtol(v.c_str(), &end, 10);
@@ -112,6 +122,138 @@ long number(const Args& a, const std::string& k, long min_value, long max_value 
                      std::to_string(max_value) + ", got '" + v + "'");
   return x;
 }
+
+// The integer options: name, lowest and highest value.
+struct IntegerSpec {
+  const char* name;
+  long min_value, max_value;
+};
+const IntegerSpec integer_specs[] = {
+    {"frames", 1, std::numeric_limits<long>::max()},
+    {"frame-interval", 1, std::numeric_limits<long>::max()},
+    {"snapshot-every", 0, std::numeric_limits<long>::max()},
+    {"steps", 1, std::numeric_limits<long>::max()},
+    {"threads", 1, 1024},
+};
+
+bool listed(const std::vector<std::string>& names, const char* name) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+bool requires(const CommandSpec& c, const char* option) { return listed(c.required, option); }
+bool takes(const CommandSpec& c, const char* option) { return requires(c, option) || listed(c.optional, option); }
+
+// The command line of `silo`; `silo --help` and `silo COMMAND --help` are made from it.
+class CommandLine {
+ public:
+  CommandLine() : app_("silo: discrete-element silo with an obstacle (linear spring-dashpot with tangential history)", "silo") {
+    app_.get_formatter()->column_width(30);
+    app_.get_formatter()->label("SUBCOMMAND", "COMMAND");
+    app_.set_help_flag("-h,--help", "this help (silo COMMAND --help: that command's)");
+    app_.set_version_flag("-V,--version", version_line,
+                          "the version, the git revision of the build (\", dirty\": with\nuncommitted changes) and "
+                          "the vector units of the contact law");
+    app_.footer(synopsis() + "\n" + global_footer);
+    // Unknown arguments are kept by CLI11 and refused below by name, before a missing option is named
+    // (CLI11 would report a missing --scene before the unknown option that was probably meant for it).
+    app_.allow_extras();
+    app_.require_subcommand(0, 1);  // none is refused below, with its message
+    for (const CommandSpec& c : command_specs) {
+      CLI::App* sub = app_.add_subcommand(c.name, c.summary);
+      sub->group("Commands");
+      sub->footer(c.details);
+      sub->set_help_flag("-h,--help", "this help");
+      sub->allow_extras();
+      for (const OptionSpec& o : option_specs) {
+        if (!takes(c, o.name)) continue;
+        const bool required = requires(c, o.name);
+        std::string& value = values_[c.name][o.name];
+        CLI::Option* opt = sub->add_option(std::string("--") + o.name, value, o.help);
+        opt->type_name(o.value)->option_text(std::string(o.value) + (required ? " REQUIRED" : ""));
+        // Every occurrence is counted, so that a second one is refused by name below.
+        opt->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+        options_[c.name].push_back({o.name, opt, required});
+      }
+    }
+  }
+
+  // One line per command, made from the tables above (wrapped at 100 columns):
+  //   silo fill        --scene FILE --out FILE [--threads N]
+  static std::string synopsis() {
+    std::string text = "Synopsis:\n";
+    for (const CommandSpec& c : command_specs) {
+      std::string line = "  silo " + std::string(c.name) + std::string(12 - std::strlen(c.name), ' ');
+      const size_t indent = line.size();
+      size_t width = line.size();
+      for (const OptionSpec& o : option_specs) {
+        if (!takes(c, o.name)) continue;
+        const bool required = requires(c, o.name);
+        const std::string word = std::string(required ? "" : "[") + "--" + o.name + " " + o.value + (required ? "" : "]");
+        if (width + 1 + word.size() > 100) {
+          line += "\n" + std::string(indent, ' ');
+          width = indent;
+        } else if (width > indent) {
+          line += ' ';
+          ++width;
+        }
+        line += word;
+        width += word.size();
+      }
+      text += line + "\n";
+    }
+    return text;
+  }
+
+  // Throws CLI::ParseError (help and version included: CLI::Success) or InputError.
+  Args parse(int argc, char** argv) {
+    if (argc < 2) throw InputError("no command given (silo --help lists them)");
+    app_.parse(argc, argv);
+    const std::vector<std::string> before = app_.remaining();  // arguments not taken before the command
+    if (app_.get_subcommands().empty()) {
+      if (before.empty()) throw InputError("no command given (silo --help lists them)");
+      if (before[0].rfind("-", 0) == 0) throw InputError("unknown option " + option_name(before[0]) + " (silo --help lists them)");
+      throw InputError("unknown command '" + before[0] + "' (silo --help lists them)");
+    }
+    Args a;
+    CLI::App* sub = app_.get_subcommands().at(0);
+    a.command = sub->get_name();
+    const std::string prefix = "silo " + a.command + ": ";
+    std::vector<std::string> extra = before;
+    for (const std::string& x : sub->remaining()) extra.push_back(x);
+    if (!extra.empty()) {
+      if (extra[0].rfind("-", 0) == 0)
+        throw InputError(prefix + "unknown option " + option_name(extra[0]) + " (silo " + a.command + " --help lists them)");
+      throw InputError(prefix + "unexpected argument '" + extra[0] + "'");
+    }
+    for (const Declared& o : options_.at(a.command)) {
+      if (o.option->count() > 1) throw InputError(prefix + "option --" + o.name + " given twice");
+      if (o.option->count() == 1) a.opt[o.name] = values_.at(a.command).at(o.name);
+    }
+    for (const Declared& o : options_.at(a.command))
+      if (o.required && !a.has(o.name)) throw InputError(prefix + "missing option --" + o.name);
+    return a;
+  }
+
+  // The command a failed parse had reached ("" for none), to name it in the message.
+  std::string command_reached() const {
+    const auto subs = app_.get_subcommands();
+    return subs.empty() ? "" : subs.front()->get_name();
+  }
+
+  // Prints the help or the version a CLI::Success asks for; returns the exit status.
+  int exit(const CLI::Error& e) { return app_.exit(e); }
+
+ private:
+  CLI::App app_;
+  std::map<std::string, std::map<std::string, std::string>> values_;
+  struct Declared {
+    std::string name;
+    CLI::Option* option;
+    bool required;
+  };
+  std::map<std::string, std::vector<Declared>> options_;  // in the order of option_specs
+
+  static std::string option_name(const std::string& arg) { return arg.substr(0, arg.find('=')); }
+};
 
 // libgomp's threads spin 300 000 times at every barrier before they sleep: with another job on the
 // cores, each of a step's barriers burns whole time slices (2 threads ran at 21 736 ns per
@@ -143,54 +285,56 @@ void print_check(const Scene& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc >= 2 && (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help"))) {
-    std::fputs(usage, stdout);
-    return 0;
-  }
-  if (argc >= 2 && !std::strcmp(argv[1], "--version")) {
-    // the clone of the pair pass the loader picks (solver/src/forces.cpp): the same bits on each
-    __builtin_cpu_init();
-    const char* lanes = __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";
-    std::printf("silo %s (contact law on %s lanes)\n", SILO_VERSION, lanes);
-    return 0;
-  }
   // A file-size limit (ulimit -f) makes a write fail with EFBIG, reported like a full disk, instead
   // of killing the solver halfway through a file.
   std::signal(SIGXFSZ, SIG_IGN);
   try {
-    Args a = parse(argc, argv);
-    if (a.opt.count("help")) {
-      std::fputs(usage, stdout);
-      return 0;
+    CommandLine cli;
+    Args a;
+    try {
+      a = cli.parse(argc, argv);
+    } catch (const CLI::Success& e) {
+      return cli.exit(e);  // --help (the command's, after a command) or --version, on stdout
+    } catch (const CLI::ParseError& e) {
+      const std::string command = cli.command_reached(), prefix = command.empty() ? "" : "silo " + command + ": ";
+      // Every option takes one value: CLI11's "--scene: 1 required FILE missing" is a value left out.
+      const std::string what = e.what();
+      if (dynamic_cast<const CLI::ArgumentMismatch*>(&e) && what.rfind("--", 0) == 0 && what.find(':') != std::string::npos)
+        throw InputError(prefix + "option " + what.substr(0, what.find(':')) + " needs a value");
+      throw InputError(prefix + what);
     }
-    if (a.opt.count("threads")) omp_set_num_threads((int)number(a, "threads", 1, 1024));
+    // Every integer before anything is read or run.
+    std::map<std::string, long> n;
+    for (const IntegerSpec& i : integer_specs)
+      if (a.has(i.name)) n[i.name] = number(a, i.name, i.min_value, i.max_value);
+    if (a.has("threads")) omp_set_num_threads((int)n.at("threads"));
     if (a.command != "check" && a.command != "info") bound_openmp_spinning(argv);
     // Outputs must not overwrite inputs or each other (checked before anything is read or run).
     std::vector<std::pair<std::string, std::string>> files;
     for (const char* k : {"scene", "state", "out", "frames-out"})
-      if (a.opt.count(k)) files.push_back({std::string("--") + k, a.opt.at(k)});
+      if (a.has(k)) files.push_back({std::string("--") + k, a.at(k)});
     output::check_distinct(files);
     if (a.command == "info") {
-      std::printf("%s\n", state_info_json(need(a, "state")).c_str());
+      std::printf("%s\n", state_info_json(a.at("state")).c_str());
       return 0;
     }
-    Scene scene = Scene::from_file(need(a, "scene"));
+    Scene scene = Scene::from_file(a.at("scene"));
     if (a.command == "check") {
       check_feasible(scene);
       print_check(scene);
     } else if (a.command == "fill") {
-      run_fill(scene, need(a, "out"));
+      run_fill(scene, a.at("out"));
     } else if (a.command == "equilibrate") {
-      run_equilibrate(scene, need(a, "state"), need(a, "out"));
+      run_equilibrate(scene, a.at("state"), a.at("out"));
     } else if (a.command == "sample") {
-      if (a.opt.count("frames")) scene.sample.frames = number(a, "frames", 1);
-      if (a.opt.count("frame-interval")) scene.sample.frame_interval = number(a, "frame-interval", 1);
-      if (a.opt.count("snapshot-every")) scene.sample.snapshot_every = number(a, "snapshot-every", 0);
+      if (a.has("frames")) scene.sample.frames = n.at("frames");
+      if (a.has("frame-interval")) scene.sample.frame_interval = n.at("frame-interval");
+      if (a.has("snapshot-every")) scene.sample.snapshot_every = n.at("snapshot-every");
       scene.check_sample_length();
-      run_sample(scene, need(a, "state"), need(a, "out"), need(a, "frames-out"));
+      run_sample(scene, a.at("state"), a.at("out"), a.at("frames-out"));
     } else if (a.command == "run") {
-      const long steps = number(a, "steps", 1);
-      const double secs = run_steps(scene, need(a, "state"), a.opt.count("out") ? a.opt.at("out") : "", steps);
+      const long steps = n.at("steps");
+      const double secs = run_steps(scene, a.at("state"), a.has("out") ? a.at("out") : "", steps);
       std::printf("seconds=%.6f steps=%ld grains=%ld threads=%d ns_per_particle_step=%.3f\n", secs, steps,
                   scene.grains.count, threads_for(scene.grains.count), 1e9 * secs / (double(steps) * scene.grains.count));
     }
