@@ -113,3 +113,31 @@ def test_one_figure_makes_only_what_it_needs(tmp_path):
     assert re.search(r"^figure_fig3\s+1", r.stdout, re.M)
     for rule in ("figure_fig1", "figure_fig2", "snapshot", "claims", "report_md", "export_vtu"):
         assert not re.search(rf"^{rule}\s+\d+", r.stdout, re.M), rule
+
+
+def test_optional_sections_take_their_defaults_from_the_schema():
+    """validate(..., set_default=True), as the Snakefile does: the defaults live in the schema alone."""
+    from snakemake.utils import validate
+    schema = str(REPO / "workflow/schemas/config.schema.yaml")
+    cfg = load("config.yaml")
+    assert not {"validation", "accuracy_cost", "resources"} & set(cfg)
+    validate(cfg, schema, set_default=True)
+    assert cfg["validation"] == {"count_fraction": 0.3, "top_y": 150, "sets": 5, "frames": 100,
+                                 "frame_interval": None, "lammps_ranks": 1, "nsigma": 2.0,
+                                 "runs": [["smooth", "none"], ["smooth", 5], ["rough", "none"], ["rough", 5]]}
+    assert cfg["accuracy_cost"] == {"reference": {"walls": "smooth", "h_o": 5}, "dt": [5.0e-5, 2.0e-4],
+                                    "k_n": [1.0e5, 1.0e4], "fill": [0.43, 0.7], "frames": [0.1, 0.25, 0.5],
+                                    "interval": [2, 5], "w": [0.5, 2.0]}
+    assert cfg["resources"]["solver_ns_per_particle_step"] == 150 and cfg["resources"]["margin"] == 1.5
+    ci = load("ci.yaml")
+    validate(ci, schema, set_default=True)
+    assert ci["validation"]["sets"] == 3 and ci["validation"]["lammps_ranks"] == 1   # given, and filled in
+    assert ci["accuracy_cost"]["dt"] == [2.0e-4]
+
+
+def test_the_snakefile_includes_every_rule_file_by_name():
+    text = (REPO / "Snakefile").read_text()
+    included = re.findall(r'^include: "workflow/rules/([\w.]+)"', text, re.M)
+    assert included[:2] == ["config.smk", "common.smk"]
+    assert sorted(included) == sorted(p.name for p in (REPO / "workflow/rules").glob("*.smk"))
+    assert "glob" not in text

@@ -13,8 +13,10 @@ rule coarse_grain:
         BENCHMARK["coarse_grain"]
     params:
         cg=" ".join(f"--{k.replace('_', '-')} {v}" for k, v in config["coarse_graining"].items()),
+    resources:
+        **analysis_resources(FRAMES),
     shell:
-        "{PYTHON} {input.code[0]} {input.frames} {output.profile} {output.scalars} --walls {wildcards.walls}"
+        "$SILO_PYTHON {input.code[0]} {input.frames} {output.profile} {output.scalars} --walls {wildcards.walls}"
         " --h-o {wildcards.h_o} --set {wildcards.k} {params.cg} > {log} 2>&1"
 
 
@@ -34,5 +36,7 @@ rule combine_sets:
         f"{LOGS}/combine_sets.log",
     benchmark:
         BENCHMARK["combine_sets"]
+    resources:
+        **ANALYSIS_RESOURCES,
     script:
         "../scripts/combine_sets.py"

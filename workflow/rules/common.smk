@@ -1,22 +1,30 @@
-# Paths, run lists and helpers shared by the rule files. REPO comes from the Snakefile.
+# Paths, run lists, the scenes of every study, the cost model behind `resources:`, and every helper
+# function the rule files use (they define none). REPO and the validated config come before it.
+import importlib.util
 import itertools
-import sys
+import math
+import shutil
 from pathlib import Path
+from types import SimpleNamespace
 
 from snakemake.common import Mode
 
-from analysis.config_check import H_O_LABEL_PATTERN, SceneCheck, check_scenes
+from analysis.config_check import (H_O_LABEL_PATTERN, SceneCheck, check_accuracy_cost, check_scenes,
+                                   check_validation)
 from analysis.scene import build_scene, dump_scene, h_o_label
 
-# Scripts run as separate Python processes; they import the analysis package from the repository.
-os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (REPO, os.environ.get("PYTHONPATH")) if p)
+PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with numpy, h5py, ...)
+# Scripts run as separate Python processes: they import the analysis package from the repository, and
+# a `shell:` calls them with $SILO_PYTHON, PYTHON (in the environment rather than in `params:`, where
+# another path to the same interpreter would redo the jobs).
+os.environ.update(PYTHONPATH=os.pathsep.join(p for p in (REPO, os.environ.get("PYTHONPATH")) if p),
+                  SILO_PYTHON=PYTHON)
 
 RUN = config["run"]
 RES = f"results/{RUN}"
 LOGS = f"logs/{RUN}"
 BENCH = f"benchmarks/{RUN}"
 SOLVER = f"{REPO}/build/bin/silo"
-PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with numpy, h5py, ...)
 
 WALLS = ["smooth", "rough"]
 H_O = [h_o_label(h) for h in config["h_o"]]
@@ -27,12 +35,15 @@ SNAPSHOT_RUNS = [(s["walls"], h_o_label(s["h_o"])) for s in config["snapshot"]["
 
 wildcard_constraints:
     walls="smooth|rough",
-    h_o="none|" + H_O_LABEL_PATTERN,
-    k=r"\d+",
+    h_o=f"none|{H_O_LABEL_PATTERN}",
+    k="[0-9]+",
+    knob="dt|k_n|fill",
+    value=r"[0-9.eE+-]+",
 
 # Where everything lies (docs/pipeline.md). Wildcards name the physics.
 RUN_DIR = "walls={walls}/h_o={h_o}"
 SCENE = f"{RES}/scenes/walls={{walls}}/h_o={{h_o}}.yaml"
+FILL_SCENE = f"{RES}/scenes/walls={{walls}}/h_o=none.yaml"
 FILL_STATE = f"{RES}/states/walls={{walls}}/fill.h5"
 EQUIL_STATE = f"{RES}/states/{RUN_DIR}/equilibrate.h5"
 SET_STATE = f"{RES}/states/{RUN_DIR}/set={{k}}.h5"
@@ -55,32 +66,139 @@ BENCHMARK = {   # one file per job, read back by the report's cost table
     "figure": f"{BENCH}/figures/{{fig}}.tsv",
 }
 
-# A rebuilt solver does not by itself redo the simulations (it would throw away hours of runs for a
-# refactoring); force them with `-R fill` after a change of physics. See docs/pipeline.md.
-SOLVER_INPUT = ancient(SOLVER)
+# ------------------------------------------------------------------------------ the solver and its key
+# The solver's sources by content (workflow/scripts/solver_key.py): SOLVER_KEY is rewritten at parse
+# time only when a source changed, and is the input of build_solver, which copies it next to the
+# binary (SOLVER_STAMP: what the binary was built from). Every job that runs the solver takes the
+# stamp as an input: a rebuild after a source change redoes them in the same invocation, while a
+# touch or a checkout with the same content rebuilds and redoes nothing. The binary itself is an
+# ancient() input of those jobs: a missing binary is built first, and one rebuilt by hand
+# (cmake --build build) from the same sources does not by itself redo hours of simulations.
+# Not the binary alone: Snakemake 7.21 schedules nothing downstream of a job whose outputs reach
+# the next jobs only through ancient() inputs, even jobs that must run for reasons of their own.
+SOLVER_KEY = f"{RES}/solver.sha256"
+SOLVER_STAMP = f"{SOLVER}.sha256"
+SOLVER_INPUT = {"solver": ancient(SOLVER), "solver_stamp": SOLVER_STAMP}
+_spec = importlib.util.spec_from_file_location("solver_key", f"{REPO}/workflow/scripts/solver_key.py")
+solver_key = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(solver_key)
 
 
-def warn_if_solver_is_stale():
-    """build_solver runs when the binary is missing (a fresh clone). It has no source inputs on
-    purpose: Snakemake 7.21 schedules nothing downstream of an ancient() input in the run that
-    rebuilds it, so an automatic rebuild would stop the pipeline after the build. Say so instead."""
-    if not os.path.exists(SOLVER):
-        return
-    root, built = Path(REPO), os.path.getmtime(SOLVER)
-    sources = [root / "CMakeLists.txt", *(p for p in (root / "solver").rglob("*") if p.is_file())]
-    newer = [str(p.relative_to(root)) for p in sources if p.exists() and p.stat().st_mtime > built]
-    if newer:
-        logger.warning(f"{SOLVER} is older than {', '.join(newer[:3])}{' ...' if len(newer) > 3 else ''}: "
-                       "rebuild it (cmake --build build, or snakemake -R build_solver) if that matters")
+def refresh_solver_key():
+    """In the Snakemake the user started (not in a cluster job's own Snakemake, which reads this file
+    again): rewrite the key when the sources changed; say so."""
+    if workflow.mode == Mode.default and solver_key.refresh(SOLVER_KEY, REPO):
+        logger.info(f"{SOLVER_KEY}: the solver's sources changed (or a new run): what uses the solver is redone")
 
 
-warn_if_solver_is_stale()
+def solver_shell(stage, args):
+    """One solver call; its progress lines and errors go to the job's log."""
+    return f"{{input.solver}} {stage} {args} --threads {{threads}} > {{log}} 2>&1"
+
+
+# --------------------------------------------------------------------------------------- the studies
+# Optional sections: every key has a default in the schema (validate(..., set_default=True)).
+VAL_CFG = config["validation"]
+ACC_CFG = config["accuracy_cost"]
+RES_CFG = config["resources"]
+
+
+def study_on(name):
+    """validation / accuracy_cost: in the DAG's default target (report.<name>) or configured by the user."""
+    return bool(config["report"][name]) or name in USER_SECTIONS
+
+
+VAL = f"{RES}/validation"
+VAL_SETS = list(range(int(VAL_CFG["sets"])))
+VAL_RUNS = [(str(w), h_o_label(h)) for w, h in VAL_CFG["runs"]]
+LMP = shutil.which("lmp")
+
+ACC = f"{RES}/accuracy-cost"
+ACC_REF = (str(ACC_CFG["reference"]["walls"]), h_o_label(ACC_CFG["reference"]["h_o"]))
+ACC_SIM_KNOBS = ("dt", "k_n", "fill")
+ACC_VARIANTS = [(k, repr(float(v))) for k in ACC_SIM_KNOBS for v in ACC_CFG[k]]
+ACC_DIR = "knob={knob}/value={value}"
+
+
+def run_scene(wildcards, h_o=None):
+    """The scene of one run of the main DAG (h_o="none": its fill)."""
+    return build_scene(config, wildcards.walls, h_o or wildcards.h_o)
+
+
+def validation_scene(wildcards, h_o=None):
+    """A run of the cross-validation: the main scene with a lower fill and its own sampling."""
+    sc = build_scene(config, wildcards.walls, h_o or wildcards.h_o)
+    sc["grains"]["count"] = int(round(float(VAL_CFG["count_fraction"]) * sc["grains"]["count"]))
+    sc["recirculation"]["top_y"] = VAL_CFG["top_y"]
+    sc["name"] = f"{sc['name']}-validation"
+    sc["sample"]["frames"] = int(VAL_CFG["frames"])
+    if VAL_CFG["frame_interval"]:
+        sc["sample"]["frame_interval"] = int(VAL_CFG["frame_interval"])
+    sc["sample"]["snapshot_every"] = 0
+    return sc
+
+
+def acc_scene(wildcards, h_o=None):
+    """The accuracy-cost reference scene with one knob changed (h_o="none": its fill)."""
+    walls, ref_h_o = ACC_REF
+    sc = build_scene(config, walls, h_o or ref_h_o)
+    v = float(wildcards.value)
+    integ, c = sc["integration"], sc["contact"]
+    if wildcards.knob == "dt":
+        integ["dt"] = v
+    elif wildcards.knob == "k_n":
+        s = v / float(c["k_n"])
+        integ["dt"] = float(integ["dt"]) / math.sqrt(s)
+        c["k_t"] = float(c["k_t"]) * s
+        c["gamma_n"] = float(c["gamma_n"]) * math.sqrt(s)
+        c["gamma_t"] = float(c["gamma_t"]) * math.sqrt(s)
+        c["k_n"] = v
+        integ["max_overlap"] = float(integ["max_overlap"]) / math.sqrt(s)
+    elif wildcards.knob == "fill":
+        sc["grains"]["count"] = int(round(v * sc["grains"]["count"]))
+        rc = sc["recirculation"]
+        rc["top_y"] = float(rc["exit_y"]) + v * (float(rc["top_y"]) - float(rc["exit_y"])) + 20.0
+    # a coarser step must not be refused by the solver's guard (the knob is what we measure)
+    m1 = math.pi / 6 * float(sc["grains"]["diameter_min"]) ** 3 * float(sc["grains"]["density"])
+    w2 = float(c["k_n"]) / (m1 / 2) - float(c["gamma_n"]) ** 2 / 4
+    steps = math.pi / math.sqrt(w2) / float(integ["dt"])
+    integ["min_steps_per_collision"] = min(int(integ["min_steps_per_collision"]), max(1, int(steps * 0.9)))
+    sc["name"] = f"{sc['name']}-acc-{wildcards.knob}"
+    return sc
+
+
+def fill_of(scene_of):
+    """The fill scene (no obstacle) of a study's scene function."""
+    return lambda wildcards: scene_of(wildcards, h_o="none")
+
+
+def write_scene(output, params, log):
+    """The `run:` of the scene rules: a scene is a parameter of its job (so a config change redoes
+    exactly the scenes it alters), written in Snakemake's own process: a `script:` would be redone
+    whenever the script file is newer (a checkout), and every simulation after it."""
+    Path(output[0]).write_text(dump_scene(params.scene))
+    Path(log[0]).write_text(f"{output[0]}: {params.scene['name']}, {params.scene['grains']['count']} grains\n")
+
+
+def chained_state(equilibrated, set_state, sets):
+    """The input state of sample set k: set k continues from the state set k-1 left (set 0 from the
+    equilibrated state), so the sets are consecutive stretches of one steady run and a killed set is
+    redone alone."""
+    def state(wildcards):
+        k = int(wildcards.k)
+        if k >= len(sets):
+            raise WorkflowError(f"set={k} is beyond the {len(sets)} sample sets of this study")
+        if k == 0:
+            return equilibrated.format(**wildcards)
+        return set_state.format(**{**wildcards, "k": k - 1})
+    return state
 
 
 def code(*paths):
     """Code a rule's output depends on, as inputs, so that a job reruns when it changes: Snakemake 7.21
     compares the mtime of a rule's own `script:` file, but not of the modules it imports, nor of a
-    script called from `shell:` or named through a placeholder."""
+    script called from `shell:` or named through a placeholder. Small files: a touch or a checkout
+    with the same content reruns nothing (their content is recorded)."""
     return [f"{REPO}/{p}" for p in paths]
 
 
@@ -93,18 +211,7 @@ def per_run(pattern):
     return [pattern.format(walls=w, h_o=h) for w, h in RUNS]
 
 
-def previous_state(wildcards):
-    """Set k continues from the state set k-1 left (set 0 from the equilibrated state), so the sets
-    are consecutive stretches of one steady run and a killed set is redone alone."""
-    k = int(wildcards.k)
-    if k >= len(SETS):
-        raise WorkflowError(f"set={k} is beyond sampling.sets={len(SETS)}")
-    if k == 0:
-        return EQUIL_STATE.format(walls=wildcards.walls, h_o=wildcards.h_o)
-    return SET_STATE.format(walls=wildcards.walls, h_o=wildcards.h_o, k=k - 1)
-
-
-def stage_benchmarks(wildcards=None):
+def stage_benchmarks():
     """The benchmark file of every job the report prices, by stage. The build is priced only when
     this pipeline ran it (see report_md): requiring its benchmark would force a rebuild."""
     return {
@@ -118,21 +225,115 @@ def stage_benchmarks(wildcards=None):
     }
 
 
-def solver_cmd(stage, args):
-    """One solver call; its progress lines and errors go to the job's log."""
-    return f"{SOLVER} {stage} {args} --threads {{threads}} > {{log}} 2>&1"
+def report_sections(wildcards):
+    """The optional sections of REPORT.md (config `report:`): their tables and figure."""
+    files = {}
+    if config["report"]["validation"]:
+        files["validation"] = f"{RES}/validation/lammps.csv"
+    if config["report"]["accuracy_cost"]:
+        files["accuracy_csv"] = f"{ACC}/accuracy-cost.csv"
+        files["accuracy_png"] = f"{ACC}/accuracy-cost.png"
+    return files
 
 
 def all_targets(wildcards):
     figures = [f"{FIGURES}/{f}.{ext}" for f in FIGURE_NAMES for ext in ("png", "pdf")]
     vtu = [VTU_DIR.format(walls=w, h_o=h) for w, h in SNAPSHOT_RUNS]
-    return figures + vtu + [f"{TABLES}/claims.csv", f"{RES}/REPORT.md"]
+    return figures + vtu + [f"{TABLES}/claims.csv", f"{RES}/REPORT.md", f"{RES}/REPORT.html"]
 
 
-# Every scene the DAG builds (the rule files add theirs: validation.smk, accuracy.smk), checked by the
-# solver itself (`silo check`) before any job: at parse time when build/bin/silo exists (the Snakefile
-# calls check_scenes_now after including the rule files; scenes it accepted are cached by content in
-# .snakemake/silo-check/), else by the check_scenes rule, on which every first simulation depends.
+def validation_inputs(wildcards):
+    """Both engines' sets of every validation run; nothing where `lmp` is absent (the table says so)."""
+    if LMP is None:
+        return []
+    return [f"{VAL}/{eng}/walls={w}/h_o={h}/set={k}.h5"
+            for w, h in VAL_RUNS for eng in ("ours", "lammps") for k in VAL_SETS]
+
+
+def acc_reference():
+    """The reference run of the accuracy-cost study: its sets, its fill and equilibrated states and
+    the benchmark files of fill, equilibrate and each set."""
+    w, h = ACC_REF
+    return {
+        "sets": [SET_FRAMES.format(walls=w, h_o=h, k=k) for k in SETS],
+        "states": [FILL_STATE.format(walls=w), EQUIL_STATE.format(walls=w, h_o=h)],
+        "bench": [BENCHMARK["fill"].format(walls=w), BENCHMARK["equilibrate"].format(walls=w, h_o=h)]
+        + [BENCHMARK["sample"].format(walls=w, h_o=h, k=k) for k in SETS],
+    }
+
+
+# ----------------------------------------------------------------------------------- resources
+# What a job asks a cluster for (mem_mb, runtime in minutes), from the config's sizes and the cost
+# model in the config's `resources:` section (defaults in the schema, from the README's measured
+# costs): overhead_minutes + margin x the estimated seconds. A solver job's time is grains x steps x
+# solver_ns_per_particle_step at one thread (more threads only shorten it), its steps the bound of
+# its stage: fill.max_time / dt (it stops earlier once at rest), equilibrate's time (fixed_time) or
+# max_time (steady_flow) / dt, a set's frames x frame_interval.
+
+def minutes(seconds):
+    return int(math.ceil(float(RES_CFG["overhead_minutes"]) + float(RES_CFG["margin"]) * seconds / 60.0))
+
+
+def stage_steps(scene, stage):
+    dt = float(scene["integration"]["dt"])
+    if stage == "fill":
+        return float(scene["fill"]["max_time"]) / dt
+    if stage == "equilibrate":
+        eq = scene["equilibrate"]
+        return float(eq["time"] if eq["criterion"] == "fixed_time" else eq["max_time"]) / dt
+    if stage == "sample":
+        return float(scene["sample"]["frames"]) * float(scene["sample"]["frame_interval"])
+    if stage == "snapshot":
+        return float(config["snapshot"]["frames"]) * float(config["snapshot"]["frame_interval"])
+    raise ValueError(stage)
+
+
+def solver_runtime(stage, scene_of):
+    """runtime (minutes) of a solver job of `stage`, whose scene is scene_of(wildcards)."""
+    def runtime(wildcards):
+        sc = scene_of(wildcards)
+        particle_steps = float(sc["grains"]["count"]) * stage_steps(sc, stage)
+        return minutes(particle_steps * float(RES_CFG["solver_ns_per_particle_step"]) * 1e-9)
+    return runtime
+
+
+def solver_mem_mb(scene_of):
+    return lambda wildcards: int(math.ceil(float(RES_CFG["solver_mem_mb"])
+                                           + float(RES_CFG["solver_kb_per_grain"]) * scene_of(wildcards)["grains"]["count"] / 1000.0))
+
+
+def solver_resources(stage, scene_of):
+    return {"mem_mb": solver_mem_mb(scene_of), "runtime": solver_runtime(stage, scene_of)}
+
+
+def analysis_resources(frames=0):
+    """An analysis job that coarse-grains `frames` frames (0: tables, figures, the report)."""
+    return {"mem_mb": int(RES_CFG["analysis_mem_mb"]),
+            "runtime": minutes(frames * float(RES_CFG["analysis_ms_per_frame"]) * 1e-3)}
+
+
+ANALYSIS_RESOURCES = analysis_resources()
+BUILD_RESOURCES = {"mem_mb": int(RES_CFG["build_mem_mb"]) * int(config["solver"]["build_jobs"]),
+                   "runtime": int(RES_CFG["build_minutes"])}
+FRAMES = int(config["scene"]["sample"]["frames"])
+VAL_FRAMES = len(VAL_RUNS) * len(VAL_SETS) * int(VAL_CFG["frames"]) * 2    # both engines' sets
+ACC_FRAMES = len(SETS) * FRAMES * (1 + sum(len(ACC_CFG[k]) for k in ("frames", "interval", "w")) + len(ACC_VARIANTS))
+
+
+def lammps_resources(wildcards):
+    """validation_lammps: every set of one run in LAMMPS (one rank's time), then their conversion."""
+    sc = validation_scene(wildcards)
+    particle_steps = float(sc["grains"]["count"]) * len(VAL_SETS) * stage_steps(sc, "sample")
+    frames = len(VAL_SETS) * int(sc["sample"]["frames"])
+    return minutes(particle_steps * float(RES_CFG["lammps_ns_per_particle_step"]) * 1e-9
+                   + frames * float(RES_CFG["analysis_ms_per_frame"]) * 1e-3)
+
+
+# ------------------------------------------------------------------------------- the solver's check
+# Every scene the DAG builds (validation.smk and accuracy.smk add theirs), checked by the solver
+# itself (`silo check`) before any job: at parse time when build/bin/silo exists (the Snakefile calls
+# check_scenes_now after including the rule files; scenes it accepted are cached by content in
+# .snakemake/silo-check/), else by the check_scenes job, on which every first simulation depends.
 SCENE_CHECKS = [
     SceneCheck(SCENE.format(walls=w, h_o=h), build_scene(config, w, h), w,
                "h_o" if h == "none" else f"h_o[{H_O.index(h)}]")
@@ -147,7 +348,19 @@ SCENE_CHECK_CACHE = ".snakemake/silo-check"
 
 
 def check_scenes_now():
-    """At parse time, in the Snakemake the user started: a job's own Snakemake (a run: job, a cluster
-    job) reads this file again, and check_scenes must then report into its log."""
+    """At parse time, in the Snakemake the user started: a job's own Snakemake (a cluster job) reads
+    this file again, and check_scenes must then report into its log."""
     if os.path.exists(SOLVER) and workflow.mode == Mode.default:
         check_scenes(SCENE_CHECKS, SOLVER, SCENE_CHECK_CACHE)
+
+
+def check_scenes_job(input, output, log):
+    """The `run:` of check_scenes: every scene through the freshly built solver; a refusal names the
+    config key, in the log and on the terminal."""
+    try:
+        checked, cached = check_scenes(SCENE_CHECKS, input.solver, SCENE_CHECK_CACHE)
+    except ConfigError as e:
+        Path(log[0]).write_text(f"{e}\n")
+        raise WorkflowError(str(e)) from None
+    Path(log[0]).write_text(f"{len(SCENE_CHECKS)} scenes: {checked} checked by {input.solver}, {cached} cached\n")
+    Path(output[0]).write_text("".join(f"{c.label}\n" for c in SCENE_CHECKS))

@@ -28,5 +28,7 @@ for _fig, _inputs in FIGURE_INPUTS.items():
         params:
             dpi=config["figures"]["dpi"],
             options=config["figures"].get(_fig, {}),  # this figure's own settings only
+        resources:
+            **ANALYSIS_RESOURCES,
         script:
             "../scripts/figure.py"

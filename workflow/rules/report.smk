@@ -1,4 +1,7 @@
-# Claims table, REPORT.md (the page a person reads first) and the VTU export of the snapshot runs.
+# Claims table, REPORT.md (the page a person reads first), REPORT.html (the same page with its
+# figures inside, for a browser, offline) and the VTU export of the snapshot runs.
+
+localrules: report_html
 
 rule claims:
     input:
@@ -12,25 +15,17 @@ rule claims:
         f"{LOGS}/claims.log",
     params:
         claims=config["claims"],
+    resources:
+        **ANALYSIS_RESOURCES,
     script:
         "../scripts/claims.py"
-
-
-def report_sections(wildcards):
-    """The optional sections of REPORT.md (config `report:`): their tables and figure."""
-    files = {}
-    if config["report"]["validation"]:
-        files["validation"] = f"{RES}/validation/lammps.csv"
-    if config["report"]["accuracy_cost"]:
-        files["accuracy_csv"] = f"{RES}/accuracy-cost/accuracy-cost.csv"
-        files["accuracy_png"] = f"{RES}/accuracy-cost/accuracy-cost.png"
-    return files
 
 
 rule report_md:
     input:
         unpack(lambda wildcards: {f"bench_{k}": v for k, v in stage_benchmarks().items()}),
         unpack(report_sections),
+        script=code("workflow/scripts/report_md.py")[0],
         runs=f"{TABLES}/runs.csv",
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
@@ -38,14 +33,46 @@ rule report_md:
         captions=code(*(f"workflow/report/{f}.rst" for f in FIGURE_NAMES)),
     output:
         f"{RES}/REPORT.md",
+    log:
+        f"{LOGS}/report_md.log",
     params:
         config=config,
         stages=list(stage_benchmarks()),
-        validation=lambda wildcards: VAL_CFG,  # validation.smk is included after this file
-        accuracy=lambda wildcards: ACC_CFG,
+        validation=VAL_CFG,
+        accuracy=ACC_CFG,
         optional={"build_solver": BENCHMARK["build_solver"]},
+    resources:
+        **ANALYSIS_RESOURCES,
     script:
-        "../scripts/report_md.py"
+        "../scripts/logged.py"
+
+
+# REPORT.md as one HTML file with its figures embedded (pandoc, Debian's package: `--self-contained`
+# in Debian 12's pandoc 2.17, `--embed-resources --standalone` from 2.19 on): it works offline, moved
+# anywhere. `snakemake --report` makes Snakemake's own report, which downloads its scripts.
+rule report_html:
+    input:
+        unpack(report_sections),
+        md=f"{RES}/REPORT.md",
+        figures=[f"{FIGURES}/{f}.png" for f in FIGURE_NAMES],
+    output:
+        f"{RES}/REPORT.html",
+    log:
+        f"{LOGS}/report_html.log",
+    params:
+        title=f"Reproduction report: run {RUN}",
+        # pandoc's page is a 36em column of 20px text: wider here, for the tables
+        style="<style>body { max-width: 60em; font-size: 16px } table { border-collapse: collapse }"
+        " th, td { border-bottom: 1px solid #ccc; padding: 0.1em 0.6em }</style>",
+    resources:
+        **ANALYSIS_RESOURCES,
+    shell:
+        "(command -v pandoc > /dev/null || {{ echo 'pandoc is missing: bash .ci/install-deps.sh' >&2; exit 1; }}; "
+        "if pandoc --help | grep -q -- --embed-resources; then embed='--embed-resources --standalone';"
+        " else embed=--self-contained; fi; "
+        "pandoc --from=markdown --to=html5 $embed --resource-path=$(dirname {input.md})"
+        " --metadata pagetitle='{params.title}' --variable header-includes='{params.style}'"
+        " --output={output} {input.md}) > {log} 2>&1"
 
 
 rule export_vtu:
@@ -56,5 +83,7 @@ rule export_vtu:
         directory(VTU_DIR),
     log:
         f"{LOGS}/export_vtu/{RUN_DIR}.log",
+    resources:
+        **ANALYSIS_RESOURCES,
     script:
         "../scripts/export_vtu.py"

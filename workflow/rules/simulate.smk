@@ -1,39 +1,56 @@
-# The solver's stages: build, scenes, fill, equilibrate, ten consecutive sample sets, a snapshot run.
+# The solver's stages: build, scenes, fill, equilibrate, consecutive sample sets, a snapshot run.
+# fill, equilibrate, sample and scene are the one rule per stage: validation.smk and accuracy.smk
+# reuse them (`use rule ... as ... with:`) with their own scenes and paths.
 
 localrules: build_solver, scene, check_scenes
 
 
-# Runs when build/bin/silo is missing; see warn_if_solver_is_stale in common.smk for why it has no inputs.
+# Builds build/bin/silo when it is missing or its sources' key changed (SOLVER_KEY, common.smk), and
+# copies the key next to it (SOLVER_STAMP): the simulations depend on that copy. Its input is the
+# key, not the sources: a touch or a checkout that changes no content rebuilds nothing. The source
+# and build folders are the binary's grandparent and parent (build/bin/silo).
 rule build_solver:
+    input:
+        solver_key=SOLVER_KEY,
     output:
-        SOLVER,
+        solver=SOLVER,
+        stamp=SOLVER_STAMP,
     log:
         f"{LOGS}/build_solver.log",
     benchmark:
         BENCHMARK["build_solver"]
     params:
         build_type=config["solver"]["build_type"],
+        source=lambda wildcards, output: Path(output.solver).parents[2],
+        build=lambda wildcards, output: Path(output.solver).parents[1],
     threads: config["solver"]["build_jobs"]
+    resources:
+        **BUILD_RESOURCES,
     shell:
-        "(cmake -S {REPO} -B {REPO}/build -DCMAKE_BUILD_TYPE={params.build_type}"
-        " && cmake --build {REPO}/build -j{threads}) > {log} 2>&1"
+        "(cmake -S {params.source} -B {params.build} -DCMAKE_BUILD_TYPE={params.build_type}"
+        " && cmake --build {params.build} -j{threads} && cp {input.solver_key} {output.stamp}) > {log} 2>&1"
 
 
 # The scene is a parameter of its rule, so a config change redoes exactly the scenes it alters (and
-# what follows from them), not every scene. A `run:` block rather than a script: Snakemake reruns a
-# script rule whenever the script's mtime is newer (a checkout does that), and a new scene file would
-# redo every simulation after it.
+# what follows from them), not every scene; analysis/scene.py (which builds and writes it) is an
+# input, so a change of its content redoes them all. write_scene (common.smk) says why `run:`.
 rule scene:
+    input:
+        code=code("analysis/scene.py"),
     output:
         SCENE,
+    log:
+        f"{LOGS}/scenes/{RUN_DIR}.log",
     params:
-        scene=lambda wildcards: build_scene(config, wildcards.walls, wildcards.h_o),
+        scene=run_scene,
+    resources:
+        **ANALYSIS_RESOURCES,
     run:
-        Path(output[0]).write_text(dump_scene(params.scene))
+        write_scene(output, params, log)
 
 
 # Every scene of the DAG through `silo check` (SCENE_CHECKS, common.smk) before the first simulation.
-# At parse time the Snakefile does the same when the solver exists; this rule is for a fresh clone,
+# At parse time the Snakefile does the same when the solver exists; this job is for a fresh clone,
 # where build_solver makes the solver first, and it is an input of the first simulations only then
 # (or once it has been: see SCENE_CHECK_INPUT). A refusal names the config key, in the log and here.
 rule check_scenes:
@@ -46,17 +63,9 @@ rule check_scenes:
     benchmark:
         f"{BENCH}/check_scenes.tsv"
     resources:
-        mem_mb=200,
-        runtime=5,
+        **ANALYSIS_RESOURCES,
     run:
-        from analysis.config_check import ConfigError
-        try:
-            checked, cached = check_scenes(SCENE_CHECKS, input.solver, SCENE_CHECK_CACHE)
-        except ConfigError as e:
-            Path(log[0]).write_text(f"{e}\n")
-            raise WorkflowError(str(e)) from None
-        Path(log[0]).write_text(f"{len(SCENE_CHECKS)} scenes: {checked} checked by {input.solver}, {cached} cached\n")
-        Path(output[0]).write_text("".join(f"{c.label}\n" for c in SCENE_CHECKS))
+        check_scenes_job(input, output, log)
 
 
 # The fill is done once per wall type, without the obstacle; equilibrate carves each obstacle in and
@@ -64,8 +73,8 @@ rule check_scenes:
 # keeps the paper's grain count.
 rule fill:
     input:
-        solver=SOLVER_INPUT,
-        scene=SCENE.replace("{h_o}", "none"),
+        **SOLVER_INPUT,
+        scene=FILL_SCENE,
         checked=SCENE_CHECK_INPUT,
     output:
         state=FILL_STATE,
@@ -74,13 +83,15 @@ rule fill:
     benchmark:
         BENCHMARK["fill"]
     threads: config["solver"]["threads"]
+    resources:
+        **solver_resources("fill", fill_of(run_scene)),
     shell:
-        solver_cmd("fill", "--scene {input.scene} --out {output.state}")
+        solver_shell("fill", "--scene {input.scene} --out {output.state}")
 
 
 rule equilibrate:
     input:
-        solver=SOLVER_INPUT,
+        **SOLVER_INPUT,
         scene=SCENE,
         state=FILL_STATE,
     output:
@@ -90,15 +101,19 @@ rule equilibrate:
     benchmark:
         BENCHMARK["equilibrate"]
     threads: config["solver"]["threads"]
+    resources:
+        **solver_resources("equilibrate", run_scene),
     shell:
-        solver_cmd("equilibrate", "--scene {input.scene} --state {input.state} --out {output.state}")
+        solver_shell("equilibrate", "--scene {input.scene} --state {input.state} --out {output.state}")
 
 
+# One job per set: its benchmark file measures that set (a loop of solver calls in one job would hide
+# the CPU time of the calls that have ended), and a killed set is redone alone.
 rule sample:
     input:
-        solver=SOLVER_INPUT,
+        **SOLVER_INPUT,
         scene=SCENE,
-        state=previous_state,
+        state=chained_state(EQUIL_STATE, SET_STATE, SETS),
     output:
         state=SET_STATE,
         frames=SET_FRAMES,
@@ -107,16 +122,18 @@ rule sample:
     benchmark:
         BENCHMARK["sample"]
     threads: config["solver"]["threads"]
+    resources:
+        **solver_resources("sample", run_scene),
     shell:
-        solver_cmd("sample", "--scene {input.scene} --state {input.state} --out {output.state}"
-                   " --frames-out {output.frames}")
+        solver_shell("sample", "--scene {input.scene} --state {input.state} --out {output.state}"
+                     " --frames-out {output.frames}")
 
 
 # A short side run from the equilibrated state with full snapshots, for Fig. 1 and the VTU export;
 # it branches off the steady run, so the sample sets are not disturbed.
 rule snapshot:
     input:
-        solver=SOLVER_INPUT,
+        **SOLVER_INPUT,
         scene=SCENE,
         state=EQUIL_STATE,
     output:
@@ -130,7 +147,9 @@ rule snapshot:
         frames=config["snapshot"]["frames"],
         interval=config["snapshot"]["frame_interval"],
     threads: config["solver"]["threads"]
+    resources:
+        **solver_resources("snapshot", run_scene),
     shell:
-        solver_cmd("sample", "--scene {input.scene} --state {input.state} --out {output.state}"
-                   " --frames-out {output.frames} --frames {params.frames}"
-                   " --frame-interval {params.interval} --snapshot-every 1")
+        solver_shell("sample", "--scene {input.scene} --state {input.state} --out {output.state}"
+                     " --frames-out {output.frames} --frames {params.frames}"
+                     " --frame-interval {params.interval} --snapshot-every 1")

@@ -1,7 +1,10 @@
 $schema: "http://json-schema.org/draft-07/schema#"
 description: >
-  Config of the reproduction pipeline. Every key is required and unknown keys are errors, like the
-  solver's scene files (docs/scene.md): a typo must stop Snakemake before any job, naming the key.
+  Config of the reproduction pipeline. Every key of the main sections is required and unknown keys are
+  errors, like the solver's scene files (docs/scene.md): a typo must stop Snakemake before any job,
+  naming the key. The optional sections (validation, accuracy_cost, resources) take every key they do
+  not give from the `default:` entries here: the Snakefile validates with set_default=True, so the
+  defaults live in this file alone.
 type: object
 additionalProperties: false
 required: [run, solver, systems, h_o, scene, sampling, snapshot, coarse_graining, figures, claims, report]
@@ -32,11 +35,15 @@ properties:
   validation:
     type: object
     additionalProperties: false
-    description: optional; LAMMPS cross-validation settings (workflow/rules/validation.smk has the defaults)
+    default: {}
+    description: optional; the LAMMPS cross-validation (workflow/rules/validation.smk)
     properties:
-      count_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
-      top_y: {$ref: "#/definitions/positive"}
+      count_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.3,
+                       description: "grains as a fraction of systems.<walls>.count (a lower fill)"}
+      top_y: {$ref: "#/definitions/positive", default: 150, description: top of the periodic box of the reduced silo}
       runs:
+        description: "[walls, h_o] pairs both engines run"
+        default: [[smooth, none], [smooth, 5], [rough, none], [rough, 5]]
         type: array
         minItems: 1
         items:
@@ -44,29 +51,60 @@ properties:
           minItems: 2
           maxItems: 2
           items: [{enum: [smooth, rough]}, {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}]
-      sets: {type: integer, minimum: 2}
-      frames: {$ref: "#/definitions/posint"}
-      frame_interval: {anyOf: [{type: "null"}, {$ref: "#/definitions/posint"}]}
-      lammps_ranks: {$ref: "#/definitions/posint"}
-      nsigma: {$ref: "#/definitions/positive"}
+      sets: {type: integer, minimum: 2, default: 5, description: sample sets per engine and run}
+      frames: {$ref: "#/definitions/posint", default: 100, description: frames per set}
+      frame_interval: {anyOf: [{type: "null"}, {$ref: "#/definitions/posint"}], default: null,
+                       description: "steps between frames; null: the scene's (scene.sample.frame_interval)"}
+      lammps_ranks: {$ref: "#/definitions/posint", default: 1, description: MPI ranks for LAMMPS}
+      nsigma: {$ref: "#/definitions/positive", default: 2.0, description: agreement threshold in combined standard errors}
   accuracy_cost:
     type: object
     additionalProperties: false
-    description: optional; accuracy-cost knobs (workflow/rules/accuracy.smk has the defaults)
+    default: {}
+    description: optional; what accuracy costs in time (workflow/rules/accuracy.smk)
     properties:
       reference:
         type: object
         additionalProperties: false
         required: [walls, h_o]
+        default: {walls: smooth, h_o: 5}
+        description: the run of the main DAG the knobs are compared with
         properties:
           walls: {enum: [smooth, rough]}
           h_o: {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}
-      dt: {type: array, items: {$ref: "#/definitions/positive"}}
-      k_n: {type: array, items: {$ref: "#/definitions/positive"}}
-      fill: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
-      frames: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
-      interval: {type: array, items: {type: integer, minimum: 2}}
-      w: {type: array, items: {$ref: "#/definitions/positive"}}
+      dt: {type: array, items: {$ref: "#/definitions/positive"}, default: [5.0e-5, 2.0e-4], description: time steps (simulated)}
+      k_n: {type: array, items: {$ref: "#/definitions/positive"}, default: [1.0e+5, 1.0e+4],
+            description: "stiffnesses, dt scaled to keep the collision resolved (simulated)"}
+      fill: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}, default: [0.43, 0.7],
+             description: "fill: grains as a fraction of the reference's (simulated)"}
+      frames: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}, default: [0.1, 0.25, 0.5],
+               description: "the first fraction of each set's frames (analysis)"}
+      interval: {type: array, items: {type: integer, minimum: 2}, default: [2, 5], description: "every m-th frame (analysis)"}
+      w: {type: array, items: {$ref: "#/definitions/positive"}, default: [0.5, 2.0], description: "coarse-graining widths (analysis)"}
+  resources:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      optional; the cost model behind every rule's `resources:` (mem_mb, runtime in minutes: what a
+      cluster job asks for; workflow/rules/common.smk). A job is given
+      overhead_minutes + margin x (its estimated seconds) / 60. Raise the rates for slower nodes.
+    properties:
+      solver_ns_per_particle_step:
+        {$ref: "#/definitions/positive", default: 150,
+         description: "our solver, one thread: 62-70 ns measured on one idle core at paper scale (README), ~2x for a shared or slower core"}
+      lammps_ns_per_particle_step:
+        {$ref: "#/definitions/positive", default: 350, description: "LAMMPS, one rank: 113-149 ns measured (README), ~2.5x"}
+      analysis_ms_per_frame:
+        {$ref: "#/definitions/positive", default: 20, description: "coarse graining one frame of the exit region (an upper bound from the default run's analysis jobs)"}
+      margin: {type: number, minimum: 1, default: 1.5, description: factor on every estimated time}
+      overhead_minutes: {$ref: "#/definitions/positive", default: 5, description: start-up, reading and writing of a job}
+      solver_mem_mb: {$ref: "#/definitions/positive", default: 200, description: "a solver job's memory: this ..."}
+      solver_kb_per_grain: {$ref: "#/definitions/positive", default: 10,
+                            description: "... plus this per grain (max RSS measured: 30-48 MB at 18 860 grains, ~2.5 kB per grain)"}
+      analysis_mem_mb: {$ref: "#/definitions/positive", default: 1000, description: "analysis, figures, report, LAMMPS conversion (132 MB measured)"}
+      build_mem_mb: {$ref: "#/definitions/positive", default: 1500, description: "per compile job of build_solver (g++ on Eigen)"}
+      build_minutes: {$ref: "#/definitions/positive", default: 30, description: build_solver from scratch}
   run:
     type: string
     pattern: "^[A-Za-z0-9_.-]+$"

@@ -2,15 +2,12 @@
 
 For every setting: Q, v_c, phi_c (mean and sem over the sets), their relative deviation from the
 reference with its combined error, and the CPU seconds the setting costs: the cpu_time of the
-benchmark: files of its fill and its equilibrate, plus its sampling. The sampling is not read from
-its own benchmark: a rule that runs the sets one after the other in a shell loop starts a solver
-per set, and Snakemake's benchmark misses the CPU time of children that have ended (it reports a
-few seconds for minutes of work). It is priced at the setting's own equilibrate CPU seconds per
-step, times its sampling steps (from the sets' files), times the ratio of sampling to equilibrate
-cost per step measured on the reference (whose sets are one solver per job, so their benchmark
-files are right): a flowing silo has fewer contacts per grain than one just opened. The log gives
-that ratio. For the analysis knobs: the reference's fill and equilibrate plus the share of its
-sampling they use. One CSV, one figure.
+benchmark: files of its fill, its equilibrate and each of its sample sets (one solver per job, so
+each file measures its job). The log also gives what the sampling would cost at the setting's own
+equilibrate CPU seconds per step scaled by the reference's ratio of sampling to equilibrate cost per
+step (the estimate used while the sets ran in one shell loop, whose benchmark missed the ended
+children's CPU time), as a cross-check. For the analysis knobs: the reference's fill and equilibrate
+plus the share of its sampling they use. One CSV, one figure.
 """
 import math
 import os
@@ -99,9 +96,13 @@ print(f"reference: sampling costs {calibration:.3f} of the equilibrate's CPU sec
       f"({ref_sample:.1f} CPU s measured in its per-set benchmark files)", file=log)
 
 
-def priced(fill_bench, eq_bench, fill_state, eq_state, sets):
-    """CPU seconds of fill + equilibrate (benchmark files) + sampling priced as above."""
-    sample_cpu = calibration * eq_rate(eq_bench, fill_state, eq_state) * sampling_steps(sets)
+def priced(fill_bench, eq_bench, fill_state, eq_state, sets, sample_bench):
+    """CPU seconds of fill + equilibrate + every sample set (benchmark files); the log compares the
+    sampling with its estimate at the reference's calibration."""
+    sample_cpu = cpu_seconds(sample_bench)
+    estimate = calibration * eq_rate(eq_bench, fill_state, eq_state) * sampling_steps(sets)
+    print(f"{os.path.dirname(sets[0])}: sampling {sample_cpu:.1f} CPU s measured, {estimate:.1f} estimated",
+          file=log)
     return cpu_seconds([fill_bench, eq_bench]) + sample_cpu
 
 
@@ -114,7 +115,8 @@ for knob, value in sm.params.variants:
     st = f"{sm.params.acc}/states/knob={knob}/value={value}"
     paths = [f"{d}/set={k}.h5" for k in sm.params.sets]
     b = [f"{sm.params.bench}/{stage}/knob={knob}/value={value}.tsv" for stage in ("fill", "equilibrate")]
-    cpu = priced(*b, f"{st}/fill.h5", f"{st}/equilibrate.h5", paths)
+    sb = [f"{sm.params.bench}/sample/knob={knob}/value={value}/set={k}.tsv" for k in sm.params.sets]
+    cpu = priced(*b, f"{st}/fill.h5", f"{st}/equilibrate.h5", paths, sb)
     rows.append({"knob": knob, "value": value, "cpu_s": cpu, **summarise(paths, w_ref)})
 for f in cfg["frames"]:
     f = float(f)
@@ -137,19 +139,59 @@ df["cpu_rel"] = df["cpu_s"] / ref_cpu
 df.to_csv(sm.output.csv, index=False)
 print(df.to_string(), file=log)
 
-fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharex=True)
-for ax, q, label in zip(axes, ("Q", "v_c", "phi_c"), ("flow rate Q", "v_c", "phi_c")):
-    for knob, g in df[df.knob != "reference"].groupby("knob", sort=False):
-        g = pd.concat([g, df[df.knob == "reference"]]).sort_values("cpu_s")
-        ax.errorbar(g["cpu_s"], 100 * g[f"{q}_rel_dev"], yerr=100 * g[f"{q}_rel_dev_err"], marker="o",
-                    capsize=2, label=knob)
-    ax.axhline(0, color="k", lw=0.5)
-    ax.plot([ref_cpu], [0], "k*", ms=12)
-    ax.set_xscale("log")
-    ax.set_xlabel("CPU seconds")
-    ax.set_ylabel(f"{label}: deviation from reference (%)")
-axes[0].legend(title="knob", fontsize=8)
-fig.suptitle(f"What accuracy costs: reference walls={cfg['reference']['walls']}, h_o={cfg['reference']['h_o']} (star)")
-fig.tight_layout()
-fig.savefig(sm.output.png, dpi=150)
-fig.savefig(sm.output.pdf)
+# -- the figure ------------------------------------------------------------------------------
+KNOB_LABELS = {"dt": "time step dt", "k_n": "stiffness k_n (dt scaled)", "fill": "fill height",
+               "frames": "frames per set", "interval": "frame interval", "w": "coarse-graining width w"}
+QUANTITY_LABELS = {"Q": "flow rate $Q$", "v_c": "exit velocity $v_c$", "phi_c": r"exit solid fraction $\phi_c$"}
+
+
+def _value_text(v):
+    try:
+        return f"{float(v):g}"
+    except (TypeError, ValueError):
+        return str(v)
+
+
+def plot_accuracy_cost(df, ref_cpu, reference, paths, dpi, systems=None):
+    """Deviation of Q, v_c, phi_c from the reference (%) against CPU seconds, one curve per knob
+    (reference to its values), in the shared figure style; the x axis is logarithmic only where the
+    CPU seconds span more than a decade, the legend sits below the panels."""
+    from matplotlib.lines import Line2D
+
+    from analysis import plotstyle
+
+    fig, axes = plotstyle.panels(3, width_each=3.6, height=3.2)
+    knobs = [k for k in dict.fromkeys(df.loc[df.knob != "reference", "knob"])]
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    markers = ("o", "s", "^", "D", "v", "P", "<", ">")
+    scale = plotstyle.data_scale(df["cpu_s"])
+    ref_rows = df[df.knob == "reference"]
+    handles = []
+    for j, knob in enumerate(knobs):
+        g = df[df.knob == knob]
+        values = ", ".join(_value_text(v) for v in g["value"])
+        style = {"color": colours[j % len(colours)], "marker": markers[j % len(markers)]}
+        handles.append(Line2D([], [], label=f"{KNOB_LABELS.get(knob, knob)}: {values}", **style))
+        for ax, q in zip(axes, QUANTITY_LABELS):
+            c = pd.concat([g, ref_rows]).sort_values("cpu_s")
+            plotstyle.errorbar(ax, c["cpu_s"], 100 * c[f"{q}_rel_dev"], 100 * c[f"{q}_rel_dev_err"], **style)
+    for ax, (q, label) in zip(axes, QUANTITY_LABELS.items()):
+        ax.axhline(0, color="black", linewidth=0.6)
+        ax.plot([ref_cpu], [0], linestyle="none", marker="*", color="black", markersize=11, zorder=5)
+        ax.set_xscale(scale)
+        ax.set_xlabel("CPU seconds")
+        ax.set_title(label)
+    axes[0].set_ylabel("deviation from the reference (%)")
+    handles.append(Line2D([], [], linestyle="none", marker="*", color="black", markersize=9,
+                          label=f"reference ({ref_cpu:.3g} CPU s)"))
+    plotstyle.legend_below(fig, handles, rows=-(-len(handles) // 3))
+    walls = plotstyle.system_label(str(reference["walls"]), systems)
+    h_o = reference["h_o"]
+    where = "no obstacle" if h_o is None or str(h_o) == "none" else f"$h_o = {float(h_o):g}\\,d$"
+    fig.suptitle(f"What accuracy costs: each setting against the reference ({walls}, {where})")
+    plotstyle.save(fig, paths, dpi)
+
+
+_dpi = getattr(sm.params, "dpi", None) or (sm.config.get("figures") or {}).get("dpi", 200)
+plot_accuracy_cost(df, ref_cpu, cfg["reference"], [sm.output.png, sm.output.pdf], _dpi,
+                   systems=(sm.config.get("systems") or {}))

@@ -3,25 +3,16 @@
 #   snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml \
 #             --default-resources slurm_account=ACCOUNT slurm_partition=PARTITION
 #
-# (a --default-resources on the command line replaces the list below, so repeat runtime and mem_mb
-# there if you give it.) build_solver and scene run on the submitting node (localrules); every other
-# job is one sbatch job with --cpus-per-task = its threads (solver.threads in the config).
+# Every rule declares its own mem_mb and runtime (minutes), computed from the config's sizes (grains,
+# steps of each stage, frames) and the cost model in the config's optional `resources:` section
+# (workflow/rules/common.smk, defaults in workflow/schemas/config.schema.yaml): no default-resources
+# are needed here, so a --default-resources on the command line (which replaces this profile's
+# list) loses nothing. build_solver, the scenes and the small tables run on the submitting node
+# (localrules); every other job is one sbatch job with --cpus-per-task = its threads
+# (solver.threads in the config).
 slurm: true
-jobs: 200                 # jobs queued at once; a run's ten sets are serial by construction
+jobs: 200                 # jobs queued at once; a run's sets are serial by construction
 latency-wait: 120         # shared file systems show a finished job's files late
 rerun-incomplete: true
 keep-going: true          # a failed run does not stop the others
 printshellcmds: true
-default-resources:
-  - runtime=30            # minutes
-  - mem_mb=2000
-# Minutes per job at the paper's protocol (config/paper.yaml, ~1 ms per step for 18 860 grains on one
-# core, dt = 1e-4): a set is 2e6 steps ~ 35 min; fill and equilibrate are bounded by their max_time
-# (200 time units = 2e6 steps). Raise these for slower nodes or lower solver.threads.
-set-resources:
-  - fill:runtime=120
-  - equilibrate:runtime=120
-  - sample:runtime=90
-  - snapshot:runtime=30
-  - coarse_grain:runtime=20
-  - combine_sets:mem_mb=8000

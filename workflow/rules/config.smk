@@ -1,0 +1,45 @@
+# The config, before anything else: the default file (only without --configfile), the schema with its
+# defaults, and what the schema cannot say. The Snakefile includes this file first; it has no rules.
+import os
+import sys
+
+from analysis.config_check import ConfigError, check_config, load_yaml
+
+
+def refuse(message):
+    """Stop on a refused config with one line and exit status 1. Snakemake 7.21 prints an exception
+    raised while the Snakefile is read with its class, file, line and a traceback line; from the
+    command line we print the message alone (logger.error: the terminal and the run's log) and exit
+    before any job. Called from Python (the snakemake() API), it raises instead."""
+    if os.path.basename(sys.argv[0]) in ("snakemake", "__main__.py"):
+        logger.error(str(message))
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(1)
+    raise WorkflowError(str(message))
+
+
+def refusing(check, *args):
+    """check(*args), with a ConfigError turned into refuse()."""
+    try:
+        return check(*args)
+    except ConfigError as e:
+        refuse(e)
+
+
+# The default config is read only when no --configfile is given: merging a user's config over the
+# default would hide a key the user's file lacks, and the schema must see exactly what will run.
+# (A --configfile is read by Snakemake itself before this file runs: docs/pipeline.md, "Refusals".)
+if not workflow.overwrite_configfiles:
+    _default_config = os.path.join(REPO, "config", "config.yaml")
+    refusing(load_yaml, _default_config)   # a syntax error in one line, with its line and column
+    workflow.configfile(_default_config)
+
+# The optional sections the user's config gives itself: validation and accuracy_cost add their
+# scenes to the solver's check when given or in the default target (study_on in common.smk),
+# whereas validate() below fills every optional section in from the schema's defaults.
+USER_SECTIONS = frozenset(name for name in ("validation", "accuracy_cost") if name in config)
+validate(config, "../schemas/config.schema.yaml", set_default=True)
+# What the schema cannot say (analysis/config_check.py): NaN and infinities, h_o path labels,
+# snapshot runs, the coarse-graining kernel against the exit region. One line naming the key.
+refusing(check_config, config)
