@@ -31,7 +31,7 @@ grains=$(build/bin/silo info --state "$cache/$name.steady.h5" | sed -E 's/.*"gra
 # Warm-up (first neighbour build, page faults), then the timed window; best of three.
 best=""
 for rep in 1 2 3; do
-  line=$(OMP_NUM_THREADS=$threads OMP_PROC_BIND=true build/bin/silo run --scene "$scene" --state "$cache/$name.steady.h5" --steps "$steps" --threads "$threads" 2>/dev/null | tail -n 1)
+  line=$(SILO_FIXED_THREADS=1 OMP_NUM_THREADS=$threads OMP_PROC_BIND=true build/bin/silo run --scene "$scene" --state "$cache/$name.steady.h5" --steps "$steps" --threads "$threads" 2>/dev/null | tail -n 1)
   ns=$(echo "$line" | sed -E 's/.*ns_per_particle_step=([0-9.]+).*/\1/')
   echo "run $rep: $line" >&2
   if [ -z "$best" ] || awk -v a="$ns" -v b="$best" 'BEGIN{exit !(a<b)}'; then best=$ns; fi

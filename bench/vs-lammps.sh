@@ -19,6 +19,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 SILO="${SILO:-$ROOT/build/bin/silo}"
+export SILO_FIXED_THREADS=1   # time the thread count asked for (no adaptive switch to one thread)
 PY=/usr/bin/python3
 STEPS="${STEPS:-2000}"
 WARM="${WARM:-200}"

@@ -12,6 +12,7 @@ endfunction()
 silo_test(test_physics physics)
 silo_test(test_stability stability)
 silo_test(test_determinism stability)
+silo_test(test_governor stability)
 silo_test(test_input physics)
 silo_test(test_faults input)
 # The fault tests run the real binary (as a user would), under the same build flags.

@@ -309,6 +309,8 @@ int main(int argc, char** argv) {
       if (a.has(i.name)) n[i.name] = number(a, i.name, i.min_value, i.max_value);
     if (a.has("threads")) omp_set_num_threads((int)n.at("threads"));
     if (a.command != "check" && a.command != "info") bound_openmp_spinning(argv);
+    // Benchmarks time a fixed thread count; runs otherwise use one thread where it is faster.
+    if (std::getenv("SILO_FIXED_THREADS")) set_adaptive_threads(false);
     // Outputs must not overwrite inputs or each other (checked before anything is read or run).
     std::vector<std::pair<std::string, std::string>> files;
     for (const char* k : {"scene", "state", "out", "frames-out"})

@@ -23,6 +23,23 @@ std::string Effects::describe() const {
   return s.str();
 }
 
+namespace {
+bool adaptive_ = true;
+}
+bool adaptive_threads() { return adaptive_; }
+void set_adaptive_threads(bool on) { adaptive_ = on; }
+
+std::string Simulation::thread_use() const {
+  const long serial = governor_.serial_steps(), parallel = governor_.parallel_steps();
+  if (!parallel_ || serial + parallel == 0 || governor_.all_threads() == 1) return threading();
+  std::ostringstream m;
+  m.precision(3);
+  m << governor_.all_threads() << " threads for " << 100.0 * parallel / double(serial + parallel) << " % of the steps, 1 for "
+    << 100.0 * serial / double(serial + parallel) << " %";
+  if (serial > parallel) m << " (the cores are busy with other work: one thread was faster)";
+  return m.str();
+}
+
 int threads_for(long grains) { return grains >= parallel_threshold() ? omp_get_max_threads() : 1; }
 
 std::string Simulation::threading() const {
@@ -82,6 +99,7 @@ void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>&
   index_of_id_.resize(n);
   for (size_t i = 0; i < n; ++i) index_of_id_[i] = (uint32_t)i;
   parallel_ = (long)n >= parallel_threshold();
+  governor_.reset(omp_get_max_threads(), adaptive_threads());
   for (int w = 0; w < wall_count; ++w) {
     if (!effects_.wall_friction[w]) {
       wall_shear_[w] = VecArray();
@@ -224,9 +242,12 @@ std::vector<Simulation::Timing> Simulation::timings() const {
 void Simulation::step(long n) {
   const double half_skin = 0.5 * scene_.integration.skin;
   for (long s = 0; s < n; ++s) {
+    // The thread count of this step (thread_governor.hpp): the result does not depend on it.
+    if (parallel_) omp_set_num_threads(governor_.threads());
+    const double step_start = omp_get_wtime();
     // Within one call, a step's second half-kick is done in the next step's first loop; velocities
     // are whole-step values again when step() returns (and before a stability report).
-    double t0 = omp_get_wtime();
+    double t0 = step_start;
     if (!(this->*(s == 0 ? kick_drift_ : kick_carry_drift_))()) report_bad_grain();
     ++step_;
     double t1 = omp_get_wtime();
@@ -243,7 +264,9 @@ void Simulation::step(long n) {
       integrate_seconds_ += omp_get_wtime() - t0;
       check_stability();
     }
+    if (parallel_) governor_.record(omp_get_wtime() - step_start);
   }
+  if (parallel_) omp_set_num_threads(governor_.all_threads());
 }
 
 double Simulation::kinetic_energy() const {

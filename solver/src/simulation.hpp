@@ -10,6 +10,7 @@
 #include "grains.hpp"
 #include "neighbour.hpp"
 #include "scene.hpp"
+#include "thread_governor.hpp"
 
 namespace silo {
 
@@ -32,6 +33,10 @@ struct PairHistory {
 
 // The threads a scene of `grains` grains runs on: all of OpenMP's, or one below the parallel threshold.
 int threads_for(long grains);
+// Whether step() may run on one thread where that is faster (thread_governor.hpp); on by default,
+// off for benchmarks that time a fixed thread count (silo: SILO_FIXED_THREADS in the environment).
+bool adaptive_threads();
+void set_adaptive_threads(bool on);
 
 class Simulation {
  public:
@@ -43,6 +48,8 @@ class Simulation {
   const Effects& effects() const { return effects_; }
   // The threads the passes use, and why fewer than asked (a small scene runs serial).
   std::string threading() const;
+  // How the steps so far were shared between all threads and one (the governor's choice).
+  std::string thread_use() const;
 
   // Replace all grains; arrays in id order (ids 0..N-1). Forces are computed unless given.
   struct GrainState {
@@ -142,6 +149,7 @@ class Simulation {
   double max_overlap_ = 0;
   bool need_rebuild_ = true;
   bool parallel_ = false;  // grain_count() >= parallel_threshold
+  ThreadGovernor governor_;
 };
 
 }  // namespace silo

@@ -192,7 +192,7 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
   std::ostringstream m;
   m << "[fill] at rest: " << n << " grains, fill height " << r.fill_height << " (free surface, median of columns), "
     << "highest grain top " << r.max_height << ", max overlap " << r.max_overlap << ", " << r.simulated_time
-    << " time units, " << format_duration(r.wall_seconds) << " wall";
+    << " time units, " << format_duration(r.wall_seconds) << " wall; threads: " << sim.thread_use();
   log(m.str());
   return r;
 }
@@ -294,6 +294,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
     }
     progress.update(done, sim, true);
   }
+  log("[equilibrate] threads: " + sim.thread_use());
   write_state(out_file, sim, "equilibrate", st.rng);
   out_file.commit();
 }
@@ -314,6 +315,7 @@ void log_timings(const char* stage, const Simulation& sim, long steps, double ou
     << double(sim.neighbour_pairs()) / sim.grain_count() << " listed pairs and "
     << double(sim.contact_count()) / sim.grain_count() << " contacts per grain):";
   for (const auto& t : sim.timings()) m << "\n  " << t.part << ": " << per * t.seconds << " ns per particle-step";
+  m << "\n  threads: " << sim.thread_use();
   if (output_seconds >= 0) m << "\n  output (frames): " << per * output_seconds << " ns per particle-step";
   log(m.str());
 }

@@ -74,6 +74,7 @@ class Determinism : public ::testing::Test {
   static void TearDownTestSuite() { delete dir; }
   void TearDown() override {
     set_parallel_threshold(2000);
+    set_adaptive_threads(true);
     omp_set_num_threads(2);
   }
   static inline TempDir* dir = nullptr;
@@ -85,6 +86,7 @@ class Determinism : public ::testing::Test {
 
 TEST_F(Determinism, OneAndTwoThreadsGiveBitwiseEqualResults) {
   set_parallel_threshold(1);  // threads even on this small silo, or the test proves nothing
+  set_adaptive_threads(false);  // and two of them on every step
   omp_set_num_threads(1);
   run_sample(scene, *dir / "eq.h5", *dir / "s1.h5", *dir / "f1.h5");
   omp_set_num_threads(2);
@@ -106,4 +108,25 @@ TEST_F(Determinism, StopAndContinueEqualsOneLongRun) {
 TEST_F(Determinism, SameSeedSameFill) {
   run_fill(scene, *dir / "fill2.h5");
   expect_same_state(*dir / "fill.h5", *dir / "fill2.h5");
+}
+
+TEST_F(Determinism, SwitchingThreadCountsBetweenStepsGivesTheSameBits) {
+  // What the thread governor does on a busy machine: 1 and 2 threads alternating every few steps.
+  set_parallel_threshold(1);
+  set_adaptive_threads(false);
+  omp_set_num_threads(1);
+  const std::string eq = *dir / "eq.h5";
+  const State st = read_state(eq);
+  Simulation steady = resume(scene, st, eq), switching = resume(scene, st, eq);
+  steady.step(300);
+  for (int k = 0; k < 30; ++k) {
+    omp_set_num_threads(k % 2 ? 2 : 1);
+    switching.step(10);
+  }
+  omp_set_num_threads(2);
+  const auto a = steady.grains_by_id(), b = switching.grains_by_id();
+  EXPECT_EQ(a.position, b.position);
+  EXPECT_EQ(a.velocity, b.velocity);
+  EXPECT_EQ(a.omega, b.omega);
+  EXPECT_EQ(steady.outflow_count(), switching.outflow_count());
 }
