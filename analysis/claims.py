@@ -17,6 +17,11 @@ Criteria (n = claims.n_sigma, s = combined standard error sqrt(s_a^2 + s_b^2) of
                 p < alpha / m (alpha = two-sided n-sigma level, m = number of profile pairs in the claim,
                 a Bonferroni correction) and D > tol; else unresolved.
 
+Roles: the claims compare the paper's smooth and rough front/rear walls. Which systems of the config play
+those roles is `claims.roles` (analysis.config_check.resolve_roles); evaluate() takes them as
+roles={"smooth": name, "rough": name}. A claim whose role no system plays (None, or a system without
+runs) is not resolved, with one test saying so; systems that play no role do not enter the claims.
+
 Two tables come out (docs/tables.md): one row per elementary test with its numbers as numbers
 (long_frame, tables/claims_tests.csv), and one row per claim with its verdict and a short reason
 (summary_frame, tables/claims.csv). to_frame keeps the numbers as text, for the report's Markdown table.
@@ -29,10 +34,25 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from .config_check import ROLES
 from .stats import chi2_difference, two_sided_p
 
 YES, NO, UNRESOLVED = "yes", "no", "unresolved"
 VERDICT = {YES: "holds", NO: "fails", UNRESOLVED: "not resolved at these error bars"}
+# The verdict of a claim whose role no system plays (roles: "rough role", "smooth and rough roles")
+UNPLAYED = "not resolved: no system plays the {roles}"
+# The roles each claim compares (claim 3 is about smooth walls alone)
+CLAIM_ROLES = {1: ROLES, 2: ROLES, 3: ("smooth",), 4: ROLES, 5: ROLES, 6: ROLES, 7: ROLES}
+
+
+def unplayed_verdict(roles) -> str:
+    roles = list(roles)
+    return UNPLAYED.format(roles=f"{' and '.join(roles)} role{'s' * (len(roles) > 1)}")
+
+
+def is_verdict(text) -> bool:
+    """One of the verdicts a claim can have (VERDICT's, or an unplayed role's)."""
+    return text in VERDICT.values() or str(text).startswith(UNPLAYED.split("{")[0])
 
 STATEMENTS = {
     1: "The flow rate is lower with rough front/rear walls than with smooth ones.",
@@ -115,6 +135,8 @@ class Claim:
     number: int
     tests: list = field(default_factory=list)
     note: str = ""
+    roles: dict = field(default_factory=dict)     # role -> the system that played it (None: none did)
+    unplayed: list = field(default_factory=list)  # the roles it needs that no system played
 
     @property
     def outcome(self) -> str:
@@ -122,7 +144,12 @@ class Claim:
 
     @property
     def verdict(self) -> str:
-        return VERDICT[self.outcome]
+        return unplayed_verdict(self.unplayed) if self.unplayed else VERDICT[self.outcome]
+
+    @property
+    def roles_text(self) -> str:
+        """'smooth: smooth; rough: rough': the systems that played this claim's roles ('none')."""
+        return "; ".join(f"{r}: {self.roles.get(r) or 'none'}" for r in CLAIM_ROLES[self.number])
 
     def numbers(self) -> str:
         parts, groups = [], set()
@@ -145,6 +172,8 @@ class Claim:
         """Why the verdict: the tests that decide it, by number and name (their numbers are in the long
         table)."""
         n = len(self.tests)
+        if self.unplayed:
+            return "; ".join(f"{t.text} (config {t.note})" for t in self.tests)
         if self.outcome == YES:
             text = f"all {n} tests yes"
         else:
@@ -284,24 +313,38 @@ def _hlab(h):
 
 
 # -- the claims ----------------------------------------------------------------------------------
-def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> list[Claim]:
+def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings, roles=None) -> list[Claim]:
+    """The seven claims; roles: {role: system} (default: the systems named smooth and rough)."""
     t = Tables(runs, profiles)
     if not t.h:
         raise ValueError("claims need at least one obstacle placement")
-    n, labels = settings.n_sigma, [None] + t.h
-    lo, hi = t.h[0], t.h[-1]
-    L = _hlab
+    have = set(runs["walls"])
+    given = roles or {}
+    roles = {r: (w if w in have else None) for r, w in ((r, given.get(r, r)) for r in ROLES)}
     claims = []
+    for number, claim in enumerate(CLAIMS, 1):
+        unplayed = [r for r in CLAIM_ROLES[number] if roles[r] is None]
+        c = Claim(number, roles={r: roles[r] for r in CLAIM_ROLES[number]}, unplayed=unplayed)
+        if unplayed:
+            c.tests = [Test(UNRESOLVED, f"no system plays the {r} role", note=f"claims.roles.{r}") for r in unplayed]
+        else:
+            claim(c, t, settings, roles["smooth"], roles["rough"])
+        claims.append(c)
+    return claims
 
-    c = Claim(1)
+
+def _claim1(c, t, settings, S, R):
+    n, labels, L = settings.n_sigma, [None] + t.h, _hlab
     for h in labels:
-        (qs, ss), (qr, sr) = t.value("smooth", h, "Q"), t.value("rough", h, "Q")
-        c.tests.append(compare(">", "Q", ("smooth", L(h)), qs, ss, ("rough", L(h)), qr, sr, n,
-                               f"h_o={L(h)}: Q_smooth={pm(qs, ss)} > Q_rough={pm(qr, sr)}"))
-    claims.append(c)
+        (qs, ss), (qr, sr) = t.value(S, h, "Q"), t.value(R, h, "Q")
+        c.tests.append(compare(">", "Q", (S, L(h)), qs, ss, (R, L(h)), qr, sr, n,
+                               f"h_o={L(h)}: Q_{S}={pm(qs, ss)} > Q_{R}={pm(qr, sr)}"))
 
-    c = Claim(2)
-    for w in ("smooth", "rough"):
+
+def _claim2(c, t, settings, S, R):
+    n, L = settings.n_sigma, _hlab
+    lo, hi = t.h[0], t.h[-1]
+    for w in (S, R):
         (a, sa), (b, sb) = t.value(w, hi, "Q"), t.value(w, lo, "Q")
         c.tests.append(compare(">", "Q", (w, L(hi)), a, sa, (w, L(lo)), b, sb, n,
                                f"{w}: Q(h_o={hi:g})={pm(a, sa)} > Q(h_o={lo:g})={pm(b, sb)}"))
@@ -315,41 +358,44 @@ def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> 
             test = Test(YES, text, quantity="Q", relation="not >", walls=w)
         test.note = "drops at h_o " + ", ".join(f"{x:g} -> {y:g}" for x, y in drops) if drops else ""
         c.tests.append(test)
-    (a, sa), (b, sb) = t.value("rough", hi, "Q"), t.value("rough", None, "Q")
+    (a, sa), (b, sb) = t.value(R, hi, "Q"), t.value(R, None, "Q")
     c.tests.append(Test(equal(a, sa, b, sb, n, settings.tolerance),
-                        f"rough: Q(h_o={hi:g})={pm(a, sa)} = Q_n={pm(b, sb)} within {settings.tolerance:.0%}",
-                        quantity="Q", relation="=", walls="rough", h_o=L(hi), value=a, error=sa,
-                        reference_quantity="Q", reference_walls="rough", reference_h_o="none", reference=b,
+                        f"{R}: Q(h_o={hi:g})={pm(a, sa)} = Q_n={pm(b, sb)} within {settings.tolerance:.0%}",
+                        quantity="Q", relation="=", walls=R, h_o=L(hi), value=a, error=sa,
+                        reference_quantity="Q", reference_walls=R, reference_h_o="none", reference=b,
                         reference_error=sb, tolerance=settings.tolerance * abs(b)))
-    claims.append(c)
 
-    c = Claim(3)
-    r, s = t.value("smooth", hi, "Q_ratio")
-    c.tests.append(Test(greater(1.0, 0.0, r, s, n), f"smooth: Q/Q_n(h_o={hi:g})={pm(r, s)} < 1",
-                        quantity="Q_ratio", relation="<", walls="smooth", h_o=L(hi), value=r, error=s,
+
+def _claim3(c, t, settings, S, R):
+    n, L, hi = settings.n_sigma, _hlab, t.h[-1]
+    r, s = t.value(S, hi, "Q_ratio")
+    c.tests.append(Test(greater(1.0, 0.0, r, s, n), f"{S}: Q/Q_n(h_o={hi:g})={pm(r, s)} < 1",
+                        quantity="Q_ratio", relation="<", walls=S, h_o=L(hi), value=r, error=s,
                         reference=1.0, reference_error=0.0))
     target = settings.smooth_deficit
     dev = abs((1 - r) - target)
     out = (YES if dev + n * _finite(s) <= settings.smooth_deficit_tolerance else
            NO if dev > n * _finite(s) and dev > settings.smooth_deficit_tolerance else UNRESOLVED)
     c.tests.append(Test(out, f"deficit 1-Q/Q_n={1 - r:.3f} is {target:.2f}±{settings.smooth_deficit_tolerance:.2f}",
-                        quantity="1 - Q_ratio", relation="=", walls="smooth", h_o=L(hi), value=1 - r, error=s,
+                        quantity="1 - Q_ratio", relation="=", walls=S, h_o=L(hi), value=1 - r, error=s,
                         reference=target, reference_error=0.0, tolerance=settings.smooth_deficit_tolerance))
     if hi < 25:
         c.note = f"highest placement here is {hi:g} d (paper: 25 d)"
-    claims.append(c)
 
-    c = Claim(4)
-    (rr, sr), (rs, ss) = t.value("rough", lo, "Q_ratio"), t.value("smooth", lo, "Q_ratio")
-    c.tests.append(compare(">", "Q_ratio", ("rough", L(lo)), rr, sr, ("smooth", L(lo)), rs, ss, n,
-                           f"h_o={lo:g}: Q/Q_n rough={pm(rr, sr)} > smooth={pm(rs, ss)}"))
-    (ds, sds), (dr, sdr) = t.mean_deficit("smooth", "Q_ratio"), t.mean_deficit("rough", "Q_ratio")
-    c.tests.append(compare(">", "mean 1 - Q_ratio", ("smooth", "all"), ds, sds, ("rough", "all"), dr, sdr, n,
-                           f"mean deficit 1-Q/Q_n over h_o: smooth={pm(ds, sds)} > rough={pm(dr, sdr)}"))
-    claims.append(c)
 
-    c = Claim(5)
-    for w in ("smooth", "rough"):
+def _claim4(c, t, settings, S, R):
+    n, L, lo = settings.n_sigma, _hlab, t.h[0]
+    (rr, sr), (rs, ss) = t.value(R, lo, "Q_ratio"), t.value(S, lo, "Q_ratio")
+    c.tests.append(compare(">", "Q_ratio", (R, L(lo)), rr, sr, (S, L(lo)), rs, ss, n,
+                           f"h_o={lo:g}: Q/Q_n {R}={pm(rr, sr)} > {S}={pm(rs, ss)}"))
+    (ds, sds), (dr, sdr) = t.mean_deficit(S, "Q_ratio"), t.mean_deficit(R, "Q_ratio")
+    c.tests.append(compare(">", "mean 1 - Q_ratio", (S, "all"), ds, sds, (R, "all"), dr, sdr, n,
+                           f"mean deficit 1-Q/Q_n over h_o: {S}={pm(ds, sds)} > {R}={pm(dr, sdr)}"))
+
+
+def _claim5(c, t, settings, S, R):
+    n, labels, L, hi = settings.n_sigma, [None] + t.h, _hlab, t.h[-1]
+    for w in (S, R):
         for h in labels:
             x, v, s = t.profile(w, h, "v_y")
             pos = x > 1e-9
@@ -361,11 +407,11 @@ def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> 
             test.reference_quantity = "v_y(-x)"
             c.tests.append(test)
     for h in labels:
-        (vs, ss), (vr, sr) = t.value("smooth", h, "v_c"), t.value("rough", h, "v_c")
+        (vs, ss), (vr, sr) = t.value(S, h, "v_c"), t.value(R, h, "v_c")
         # grains leave downward (v_c < 0): faster with smooth walls is v_c smooth < v_c rough
-        c.tests.append(compare("<", "v_c", ("smooth", L(h)), vs, ss, ("rough", L(h)), vr, sr, n,
-                               f"h_o={L(h)}: -v_c smooth={pm(-vs, ss)} > rough={pm(-vr, sr)}"))
-    for w, want in (("rough", YES), ("smooth", NO)):
+        c.tests.append(compare("<", "v_c", (S, L(h)), vs, ss, (R, L(h)), vr, sr, n,
+                               f"h_o={L(h)}: -v_c {S}={pm(-vs, ss)} > {R}={pm(-vr, sr)}"))
+    for w, want in ((R, YES), (S, NO)):
         _, vn, sn = t.profile(w, None, "v_y")
         eq = {h: profile_comparison(*t.profile(w, h, "v_y")[1:], vn, sn, settings, m=2 * len(t.h)) for h in t.h}
         out_hi, num_hi = eq[hi]
@@ -377,11 +423,12 @@ def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> 
                             settings, differ=want == NO)
         test.note = thr.lstrip(", ")
         c.tests.append(test)
-    claims.append(c)
 
-    c = Claim(6)
+
+def _claim6(c, t, settings, S, R):
+    n, labels, L = settings.n_sigma, [None] + t.h, _hlab
     above = [h for h in t.h if h > settings.unchanged_above]
-    for w in ("smooth", "rough"):
+    for w in (S, R):
         _, pn, sn = t.profile(w, None, "phi")
         for h in above:
             out, num = profile_comparison(*t.profile(w, h, "phi")[1:], pn, sn, settings, m=2 * len(above))
@@ -391,30 +438,33 @@ def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings) -> 
         c.tests.append(Test(UNRESOLVED, f"no placement above {settings.unchanged_above:g} d in this config",
                             quantity="phi profile"))
     for h in labels:
-        (ps, ss), (pr, sr) = t.value("smooth", h, "phi_mean"), t.value("rough", h, "phi_mean")
-        c.tests.append(compare(">", "phi_mean", ("smooth", L(h)), ps, ss, ("rough", L(h)), pr, sr, n,
-                               f"h_o={L(h)}: aperture-mean phi smooth={pm(ps, ss)} > rough={pm(pr, sr)}"))
-    claims.append(c)
+        (ps, ss), (pr, sr) = t.value(S, h, "phi_mean"), t.value(R, h, "phi_mean")
+        c.tests.append(compare(">", "phi_mean", (S, L(h)), ps, ss, (R, L(h)), pr, sr, n,
+                               f"h_o={L(h)}: aperture-mean phi {S}={pm(ps, ss)} > {R}={pm(pr, sr)}"))
 
-    c = Claim(7)
-    for w in ("smooth", "rough"):
+
+def _claim7(c, t, settings, S, R):
+    n, lo, hi = settings.n_sigma, t.h[0], t.h[-1]
+    L = _hlab
+    for w in (S, R):
         (a, sa), (b, sb) = t.value(w, hi, "v_c_ratio"), t.value(w, lo, "v_c_ratio")
         qa, qb = t.value(w, hi, "Q_ratio")[0], t.value(w, lo, "Q_ratio")[0]
         c.tests.append(compare(">" if qa > qb else "<", "v_c_ratio", (w, L(hi)), a, sa, (w, L(lo)), b, sb, n,
                                f"{w}: v_c/v_cn moves like Q/Q_n from h_o={lo:g} to {hi:g}: {pm(b, sb)} -> {pm(a, sa)}"))
-    (ds, sds), (dr, sdr) = t.mean_deficit("smooth", "v_c_ratio"), t.mean_deficit("rough", "v_c_ratio")
-    c.tests.append(compare(">", "mean 1 - v_c_ratio", ("smooth", "all"), ds, sds, ("rough", "all"), dr, sdr, n,
-                           f"mean deficit 1-v_c/v_cn: smooth={pm(ds, sds)} > rough={pm(dr, sdr)}"))
-    (ps, sps), (pr, spr) = (t.mean_deficit(w, "phi_c_ratio", absolute=True) for w in ("smooth", "rough"))
-    c.tests.append(compare(">", "mean |1 - phi_c_ratio|", ("rough", "all"), pr, spr, ("smooth", "all"), ps, sps, n,
-                           f"mean |1-phi_c/phi_cn|: rough={pm(pr, spr)} > smooth={pm(ps, sps)}"))
-    for w in ("smooth", "rough"):
+    (ds, sds), (dr, sdr) = t.mean_deficit(S, "v_c_ratio"), t.mean_deficit(R, "v_c_ratio")
+    c.tests.append(compare(">", "mean 1 - v_c_ratio", (S, "all"), ds, sds, (R, "all"), dr, sdr, n,
+                           f"mean deficit 1-v_c/v_cn: {S}={pm(ds, sds)} > {R}={pm(dr, sdr)}"))
+    (ps, sps), (pr, spr) = (t.mean_deficit(w, "phi_c_ratio", absolute=True) for w in (S, R))
+    c.tests.append(compare(">", "mean |1 - phi_c_ratio|", (R, "all"), pr, spr, (S, "all"), ps, sps, n,
+                           f"mean |1-phi_c/phi_cn|: {R}={pm(pr, spr)} > {S}={pm(ps, sps)}"))
+    for w in (S, R):
         (dv, sv), (dp, sp) = t.mean_deficit(w, "v_c_ratio", absolute=True), t.mean_deficit(w, "phi_c_ratio", absolute=True)
         c.tests.append(compare(">", "mean |1 - v_c_ratio|", (w, "all"), dv, sv, (w, "all"), dp, sp, n,
                                f"{w}: mean |1-v_c/v_cn|={pm(dv, sv)} > |1-phi_c/phi_cn|={pm(dp, sp)}",
                                reference_quantity="mean |1 - phi_c_ratio|"))
-    claims.append(c)
-    return claims
+
+
+CLAIMS = (_claim1, _claim2, _claim3, _claim4, _claim5, _claim6, _claim7)
 
 
 def _z(a, sa, b, sb) -> float:
@@ -473,7 +523,7 @@ def to_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
     ])
 
 
-SUMMARY_COLUMNS = ["claim", "statement", "criterion", "verdict", "tests", "tests_yes", "tests_no",
+SUMMARY_COLUMNS = ["claim", "statement", "criterion", "roles", "verdict", "tests", "tests_yes", "tests_no",
                    "tests_unresolved", "reason"]
 
 
@@ -483,7 +533,7 @@ def summary_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
     for c in claims:
         outcomes = [t.outcome for t in c.tests]
         rows.append({"claim": c.number, "statement": STATEMENTS[c.number], "criterion": _criterion(c, settings),
-                     "verdict": c.verdict, "tests": len(outcomes), "tests_yes": outcomes.count(YES),
+                     "roles": c.roles_text, "verdict": c.verdict, "tests": len(outcomes), "tests_yes": outcomes.count(YES),
                      "tests_no": outcomes.count(NO), "tests_unresolved": outcomes.count(UNRESOLVED),
                      "reason": c.reason()})
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)

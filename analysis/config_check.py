@@ -6,12 +6,15 @@ one line naming the config key, e.g. `config h_o[1]: expected a finite number, g
 - `load_yaml`: a YAML syntax error as `FILE, line L, column C: ...`.
 - `check_config`: every number finite (jsonschema lets NaN through every bound), h_o path labels
   (`h_o_label`) that are plain decimals at the placement resolution and distinct, `snapshot.runs`
-  among the runs, the coarse-graining kernel inside the exit region the sample sets record.
+  among the runs and systems, a system's `scene:` overrides not setting what the system, the run or
+  h_o set, the claims' roles (`resolve_roles`), the coarse-graining kernel inside the exit region the
+  sample sets of every system record.
 - `check_validation`, `check_accuracy_cost`: the same for those optional sections, after their defaults.
 - `check_scenes`: every scene the DAG builds, checked by the solver itself (`silo check --scene`,
-  exit 2 with `FILE: key: what`), the scene key mapped back to the config key that set it. Scenes
-  the solver accepted are remembered by content (and solver) hash, so a repeated call costs only the
-  hashing.
+  exit 2 with `FILE: key: what`), the scene key mapped back to the config key that set it (a key a
+  system's `scene:` overrides: `systems.<walls>.scene.<key>`). Scenes the solver accepted are
+  remembered by content (and solver) hash, so a repeated call costs only the hashing.
+- `author_env`: the environment (H5MD_AUTHOR, H5MD_EMAIL) of the config's `author:`.
 
 `python3 -m analysis.config_check FILE...` runs the checks that need neither the DAG nor the solver
 (YAML syntax, finite numbers, labels, coarse graining) on config files, one line per refusal.
@@ -33,13 +36,19 @@ from pathlib import Path
 import yaml
 
 from . import scene as _scene_module
-from .scene import dump_scene, h_o_label, h_o_value
+from .scene import SET_ELSEWHERE, dump_scene, h_o_label, h_o_value, system_scene
 
 # h_o path labels (results/.../h_o=<label>/...): the Snakefile's wildcard constraint is "none|" + this.
 H_O_LABEL_PATTERN = r"\d+(\.\d+)?"
 # Placements are given to a thousandth of a grain diameter: a finer h_o would be a label like
 # 1e-09 (no path matches it) or a digit string nobody can read back from a results folder.
 H_O_DECIMALS = 3
+
+
+# The roles of the claims that compare two systems (analysis/claims.py): the paper's smooth and rough
+# front/rear walls. `claims.roles.<role>` names the system that plays each (schema default: the system
+# of the same name).
+ROLES = ("smooth", "rough")
 
 
 class ConfigError(ValueError):
@@ -130,11 +139,11 @@ def outermost_bins(aperture, spacing, x_range):
     return n_full, max(n_full, n_shown)
 
 
-def check_kernel(cg, scene, width, key):
+def check_kernel(cg, scene, width, key, where=lambda k: f"scene.{k}"):
     """The kernel of width `width` against the exit region the solver writes (scene.sample.exit_region):
     the bound analysis.coarse.check_support applies to every set at coarse-graining time, with the
     bins coarse_grain_set uses (those shown, and those tiling the whole aperture); and no wider than
-    the aperture, whose profile it is."""
+    the aperture, whose profile it is. where(scene key): the config key that set it."""
     aperture = float(scene["silo"]["aperture"])
     region = scene["sample"]["exit_region"]
     half_height, margin = float(region["half_height"]), float(region["margin"])
@@ -142,12 +151,12 @@ def check_kernel(cg, scene, width, key):
     if not width > 0:
         raise ConfigError(f"config {key}: expected a positive kernel width, got {width:g}")
     if width > aperture:
-        raise ConfigError(f"config {key}: {width:g} is wider than the aperture (scene.silo.aperture = {aperture:g})")
+        raise ConfigError(f"config {key}: {width:g} is wider than the aperture ({where('silo.aperture')} = {aperture:g})")
     reach = kernel_reach(cg["kernel"], width, float(cg["gaussian_cutoff"]))
     if reach > half_height:
         raise ConfigError(
             f"config {key}: {width:g}: the kernel reaches |y| = {reach:g}, beyond the exit region the "
-            f"sample sets record (scene.sample.exit_region.half_height = {half_height:g})")
+            f"sample sets record ({where('sample.exit_region.half_height')} = {half_height:g})")
     spacing, x_range = float(cg["spacing"]), float(cg["x_range"])
     n_full, n = outermost_bins(aperture, spacing, x_range)
     edge = aperture / 2.0 + margin
@@ -156,37 +165,132 @@ def check_kernel(cg, scene, width, key):
         if reach_x > edge + 1e-12:
             raise ConfigError(
                 f"config {culprit}: the outermost bin reaches |x| = {reach_x:g}, beyond the exit region the "
-                f"sample sets record (|x| <= aperture/2 + scene.sample.exit_region.margin = {edge:g})")
+                f"sample sets record (|x| <= aperture/2 + {where('sample.exit_region.margin')} = {edge:g})")
 
 
 # ---------------------------------------------------------------------------------------- sections
 
-def check_config(config):
-    """What validate() cannot see in the config itself. Returns the h_o labels."""
+def overridden(overrides, scene_key):
+    """Whether a system's `scene:` overrides (a mapping) set scene_key, a part of it or a key in it."""
+    node = overrides or {}
+    for part in scene_key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+        if not isinstance(node, dict):
+            return True
+    return True
+
+
+def scene_config_key(config, walls, scene_key):
+    """The config key that sets scene_key of the scenes of system `walls`: its override, else `scene:`."""
+    if overridden(config["systems"][walls].get("scene"), scene_key):
+        return f"systems.{walls}.scene.{scene_key}"
+    return f"scene.{scene_key}"
+
+
+def _leaves(mapping, prefix=""):
+    for k, v in mapping.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            yield from _leaves(v, f"{key}.")
+        else:
+            yield key
+
+
+def check_system_overrides(config):
+    """A system's `scene:` may set any key of the scene but those the system, the run and h_o set."""
+    for walls, system in config["systems"].items():
+        for leaf in _leaves(system.get("scene") or {}):
+            for key, by in SET_ELSEWHERE.items():
+                if leaf == key or leaf.startswith(f"{key}."):
+                    raise ConfigError(f"config systems.{walls}.scene.{leaf}: set by {by.replace('<walls>', walls)}, "
+                                      "not by a scene override")
+
+
+def check_system(config, walls, key):
+    """`walls` names a system of the config."""
+    if walls not in config["systems"]:
+        raise ConfigError(f"config {key}: {walls!r} is not a system of the config "
+                          f"(systems: {', '.join(config['systems'])})")
+
+
+def resolve_roles(config, given=None):
+    """{role: the system that plays it, or None} for the claims' roles (ROLES). `claims.roles.<role>`
+    names a system; null, or a default (the system of the role's name) that the config lacks, leaves
+    the role unplayed: the claims that need it are not resolved. A role the config itself names
+    (`given`: the roles the user's file gives; None: all of those in it) must be one of its systems,
+    and the two roles must be two systems."""
+    roles = (config.get("claims") or {}).get("roles") or {}
+    given = set(roles) if given is None else set(given)
+    resolved = {}
+    for role in ROLES:
+        name = roles.get(role, role)
+        if name is None:
+            resolved[role] = None
+        elif name in config["systems"]:
+            resolved[role] = name
+        elif role in given:
+            raise ConfigError(f"config claims.roles.{role}: {name!r} is not a system of the config "
+                              f"(systems: {', '.join(config['systems'])}; null: no system plays the role)")
+        else:
+            resolved[role] = None
+    played = [r for r in ROLES if resolved[r] is not None]
+    for i, a in enumerate(played):
+        for b in played[i + 1:]:
+            if resolved[a] == resolved[b]:
+                raise ConfigError(f"config claims.roles.{b}: {resolved[b]!r} already plays the {a} role "
+                                  "(the claims compare two systems)")
+    return resolved
+
+
+def author_env(author):
+    """The environment of the sample sets' author (docs/output-format.md): `author:` as "Name <email>",
+    "Name" or {name, email} -> {"H5MD_AUTHOR": name[, "H5MD_EMAIL": email]}; {} for none (the solver
+    then takes the passwd entry)."""
+    if not author:
+        return {}
+    if isinstance(author, dict):
+        name, email = str(author.get("name") or "").strip(), str(author.get("email") or "").strip()
+    else:
+        m = re.fullmatch(r"\s*(.*?)\s*<\s*([^<>]*?)\s*>\s*", str(author))
+        name, email = (m.group(1), m.group(2)) if m else (str(author).strip(), "")
+    if not name:
+        raise ConfigError(f"config author: {author!r} gives no name")
+    return {"H5MD_AUTHOR": name, **({"H5MD_EMAIL": email} if email else {})}
+
+
+def check_config(config, given_roles=None):
+    """What validate() cannot see in the config itself. Returns the h_o labels. given_roles: the
+    `claims.roles` the user's file gives (before the schema's defaults; None: those in `config`)."""
     check_finite(config)
     labels = _labels(config["h_o"], "h_o")
     runs = ["none"] + labels
     for i, s in enumerate(config["snapshot"]["runs"]):
+        check_system(config, s["walls"], f"snapshot.runs[{i}].walls")
         label = check_h_o_label(s["h_o"], f"snapshot.runs[{i}].h_o")
         if label not in runs:
             raise ConfigError(f"config snapshot.runs[{i}].h_o: h_o={label} is not one of the runs "
                               f"(none and h_o: {', '.join(labels)})")
+    check_system_overrides(config)
+    resolve_roles(config, given_roles)
+    author_env(config.get("author"))
     cg = config["coarse_graining"]
-    check_kernel(cg, config["scene"], cg["width"], "coarse_graining.width")
+    for walls in config["systems"]:   # each system's exit region and aperture (a scene override may change them)
+        check_kernel(cg, system_scene(config, walls), cg["width"], "coarse_graining.width",
+                     lambda k, w=walls: scene_config_key(config, w, k))
     return labels
 
 
-def section_on(config, name):
-    """validation / accuracy_cost: in the DAG's default target (report.<name>) or configured."""
-    return bool(config["report"][name]) or name in config
-
-
 def check_validation(config, val_cfg):
-    for i, (_walls, h) in enumerate(val_cfg["runs"]):
+    for i, (walls, h) in enumerate(val_cfg["runs"]):
+        check_system(config, walls, f"validation.runs[{i}][0]")
         check_h_o_label(h, f"validation.runs[{i}][1]")
 
 
 def check_accuracy_cost(config, acc_cfg):
+    walls = acc_cfg["reference"]["walls"]
+    check_system(config, walls, "accuracy_cost.reference.walls")
     runs = ["none"] + [h_o_label(h) for h in config["h_o"]]
     label = check_h_o_label(acc_cfg["reference"]["h_o"], "accuracy_cost.reference.h_o")
     if label not in runs:
@@ -202,7 +306,8 @@ def check_accuracy_cost(config, acc_cfg):
             seen[label] = i
     cg = config["coarse_graining"]
     for i, w in enumerate(acc_cfg["w"]):
-        check_kernel(cg, config["scene"], w, f"accuracy_cost.w[{i}]")
+        check_kernel(cg, system_scene(config, walls), w, f"accuracy_cost.w[{i}]",
+                     lambda k: scene_config_key(config, walls, k))
 
 
 # ------------------------------------------------------------------------------------------ scenes
@@ -215,10 +320,12 @@ class SceneCheck:
     walls: str
     h_o_key: str = "h_o"       # the config key that placed the obstacle
     keys: dict = field(default_factory=dict)   # scene key -> config key, where not the usual one
+    overrides: dict = field(default_factory=dict)   # the system's `scene:` overrides (systems.<walls>.scene)
 
 
 def config_key(item: SceneCheck, scene_key: str) -> str:
-    """The config key that produced scene_key (build_scene's mapping, then the item's own)."""
+    """The config key that produced scene_key (the item's own mapping, then build_scene's: the
+    system, h_o, the run, the system's `scene:` overrides, the config's `scene:`)."""
     if scene_key in item.keys:
         return item.keys[scene_key]
     if scene_key == "grains.count":
@@ -229,6 +336,8 @@ def config_key(item: SceneCheck, scene_key: str) -> str:
         return item.h_o_key
     if scene_key == "name":
         return "run"
+    if overridden(item.overrides, scene_key):
+        return f"systems.{item.walls}.scene.{scene_key}"
     return f"scene.{scene_key}"
 
 

@@ -1,10 +1,11 @@
 """Scene files (docs/scene.md) from the pipeline config.
 
 The config's `scene:` section holds everything a scene says except what varies between runs:
-`systems.<walls>` gives the grain count and the front/rear friction, the run's h_o places the obstacle
-and names the scene (free text that the solver copies into its output). The scenes of one wall type
-differ only in the obstacle and the name, so that `silo equilibrate` accepts the fill state made with
-the no-obstacle scene.
+`systems.<walls>` gives the grain count and the front/rear friction, and may override any other key
+of `scene:` for that system alone (its optional `scene:` mapping, deep-merged over the config's:
+`system_scene`); the run's h_o places the obstacle and names the scene (free text that the solver
+copies into its output). The scenes of one system differ only in the obstacle and the name, so that
+`silo equilibrate` accepts the fill state made with the no-obstacle scene.
 """
 from __future__ import annotations
 
@@ -33,22 +34,51 @@ def h_o_value(label: str):
     return int(v) if v.is_integer() else v
 
 
+# Scene keys a system's `scene:` override cannot set: the system itself, the run and h_o set them.
+SET_ELSEWHERE = {"name": "run", "grains.count": "systems.<walls>.count", "walls.front": "systems.<walls>.front",
+                 "walls.rear": "systems.<walls>.rear", "obstacle.h_o": "h_o"}
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """A copy of `base` with `over` merged in: a mapping into a mapping key by key, anything else
+    replacing what was there (new keys come last, in their order)."""
+    merged = copy.deepcopy(base)
+    for key, value in (over or {}).items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = deep_merge(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def system_scene(config: dict, walls: str) -> dict:
+    """The config's `scene:` section as system `walls` sees it: its `scene:` overrides merged in."""
+    return deep_merge(config["scene"], config["systems"][walls].get("scene") or {})
+
+
 def build_scene(config: dict, walls: str, h_o) -> dict:
-    base = config["scene"]
+    base = system_scene(config, walls)
     system = config["systems"][walls]
     h_o = h_o_value(h_o) if isinstance(h_o, str) else h_o
     scene = {"name": f"{config['run']}-{walls}-h_o={h_o_label(h_o)}"}
     for key in SECTIONS[1:]:
         if key == "obstacle":
             if h_o is not None:
-                obstacle = copy.deepcopy(base["obstacle"])
+                obstacle = {k: v for k, v in copy.deepcopy(base["obstacle"]).items() if k != "h_o"}
                 # h_o sits right after the diameter, as in docs/scene.md
                 scene["obstacle"] = {"diameter": obstacle.pop("diameter"), "h_o": h_o, **obstacle}
             continue
         scene[key] = copy.deepcopy(base[key])
-    scene["grains"] = {"count": system["count"], **scene["grains"]}
-    scene["walls"] = {"front": system["front"], "rear": system["rear"], **scene["walls"]}
+    # a key no scene has (an override's typo) goes to the solver, whose check refuses it by name
+    scene.update({k: copy.deepcopy(v) for k, v in base.items() if k not in SECTIONS})
+    # what the system and h_o set comes first and wins (check_config refuses an override of it)
+    scene["grains"] = {"count": system["count"], **_without(scene["grains"], "count")}
+    scene["walls"] = {"front": system["front"], "rear": system["rear"], **_without(scene["walls"], "front", "rear")}
     return scene
+
+
+def _without(section: dict, *keys) -> dict:
+    return {k: v for k, v in section.items() if k not in keys}
 
 
 def dump_scene(scene: dict) -> str:

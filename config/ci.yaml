@@ -1,5 +1,5 @@
 # CI run: tiny silos through the whole DAG (fill, equilibrate, 10 sets, figures, claims, report, VTU)
-# in under three minutes on 2 cores once the solver is built. Physics as the paper's except the size:
+# once the solver is built; the measured time is in the README. Physics as the paper's except the size:
 # W = 20, D = d_o = 6, 400 grains (a ~20 d fill), two placements and no obstacle. The numbers are
 # too noisy to decide the claims; the run checks that every stage works.
 run: ci

@@ -1,17 +1,16 @@
 # Default run: the paper's silo, obstacle and grain counts with every figure, and statistics reduced so
-# that the whole DAG takes about an hour on a 2-core machine.
+# that the whole DAG fits a 2-core machine. The measured time is in the README (the one measured time
+# of this config); each stage's measured cost: docs/performance.md.
 #
-# Cost estimate. The solver does about 90 ns per grain-step on one core in a dense flowing packing
-# (README, bench/solver.sh), i.e. ~1.7 ms per step for 18 860 grains. dt = 1e-4, so one time unit
-# = 1e4 steps ~ 17 s of one core:
+# Cost model (what it simulates; dt = 1e-4, so one time unit is 1e4 steps of ~18 700 grains):
 #   fill         2 runs (one per wall type), settling ~25 time units each           50 time units
 #   equilibrate  8 runs x 10 time units                                             80
 #   sample       8 runs x 5 sets x 2.5 time units (50 frames x 500 steps)          100
 #   snapshot     2 side runs x 20 frames x 200 steps                                  1
-#   analysis     coarse graining, tables, figures, report                        ~ 2 min
-# ~ 230 time units = 2.3e6 steps ~ 3900 CPU s, i.e. ~ 35 min with 2 jobs at a time
-# (snakemake -c2, solver.threads = 1). The measured time is in the README. The fill is the least
-# certain term: it lasts until the packing is at rest, bounded by fill.max_time.
+#   analysis     coarse graining, tables, figures, report: 40 sets x 50 frames
+# ~ 230 time units = 2.3e6 steps ~ 4.3e10 grain-steps, 2 jobs at a time (snakemake -c2,
+# solver.threads = 1); a cluster job's runtime prices them with the schema's `resources:` rates. The
+# fill is the least certain term: it lasts until the packing is at rest, bounded by fill.max_time.
 run: default
 
 solver:
@@ -19,7 +18,12 @@ solver:
   build_type: Release
   build_jobs: 2       # cmake --build -j
 
-systems:              # the two wall types of the paper (front/rear wall friction) and their grain counts
+# The simulated systems by name (the path wildcard walls=<name>), in the order of the figures: grain
+# count and front/rear wall friction, an optional `label` (figures, report) and `scene:` overrides of
+# this system alone (deep-merged over `scene:` below). The paper's two wall types; a third, e.g.
+#   mu02: {count: 18700, front: 0.2, rear: 0.2, label: "walls at mu = 0.2"}
+# runs every h_o too. The claims compare the systems of `claims.roles` (default: smooth and rough).
+systems:
   smooth: {count: 18860, front: 0.0, rear: 0.0}
   rough: {count: 18560, front: 0.4, rear: 0.4}
 
@@ -34,7 +38,7 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
   # dt and k_n as the paper: a coarser step (2e-4) or softer grains (k_n = 1e5, dt scaled) raise Q by
-  # ~6 %, beyond the error bars (README "What accuracy costs", results/default/accuracy-cost/)
+  # ~6 %, beyond the error bars (docs/performance.md "What accuracy costs", results/default/accuracy-cost/)
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
   fill: {kinetic_energy_per_grain: 1.0e-5, max_time: 200}
   # fixed time: a predictable cost; 10 time units cover the exit transient and one fall of the
@@ -77,8 +81,8 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
 
-# REPORT.md's sections beyond figures and claims; each adds its simulations (job minutes summed from
-# benchmarks/default/, a shared machine, the solver of before its vector-lane pair pass)
+# REPORT.md's sections beyond figures and claims; each adds its own simulations (the measured time of
+# the run with them is in the README)
 report:
-  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo: ~40 job-minutes
-  accuracy_cost: true # six variants of the reference run (README, "What accuracy costs"): ~95 job-minutes
+  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo
+  accuracy_cost: true # six variants of the reference run (docs/performance.md, "What accuracy costs")

@@ -7,9 +7,10 @@
 # sampling instants. Each set covers 10 000 x 0.02 = 200 time units, ~ 40 exit transit times D / v, so the
 # ten set means are independent samples for the error bars.
 #
-# Cost on this machine (one core per run, ~1 ms per step for 18 860 grains): a set is 2e6 steps ~ 35 min,
-# a run (10 sets) ~ 5.8 h plus equilibration (<= max_time 200 = 2e6 steps ~ 35 min), so 12 runs + 2 fills
-# ~ 75 CPU hours, ~ 38 h with -c2. Frames: ~100 MB per set, ~ 12 GB for the 120 sets.
+# Cost model: a set is 10 000 x 200 = 2e6 steps of ~18 700 grains, a run 10 sets plus equilibration
+# (at most max_time 200 = 2e6 steps), so 12 runs + 2 fills (each at most 2e6 steps) are at most
+# ~2.7e8 steps ~ 5e12 grain-steps, one core per run. The time this takes is in the README (stated
+# there once). Frames: ~100 MB per set, ~ 12 GB for the 120 sets.
 run: paper
 
 solver:
@@ -17,7 +18,8 @@ solver:
   build_type: Release
   build_jobs: 2       # cmake --build -j
 
-systems:              # the two wall types of the paper (front/rear wall friction) and their grain counts
+systems:              # the two wall types of the paper (front/rear wall friction) and their grain counts;
+  # further systems, labels and scene overrides: config/config.yaml, docs/pipeline.md
   smooth: {count: 18860, front: 0.0, rear: 0.0}
   rough: {count: 18560, front: 0.4, rear: 0.4}
 
@@ -31,7 +33,7 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   obstacle: {diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
-  # the paper's dt and k_n; the default run's accuracy-cost study (README "What accuracy costs") finds
+  # the paper's dt and k_n; the default run's accuracy-cost study (docs/performance.md "What accuracy costs") finds
   # that dt = 2e-4 or k_n = 1e5 bias Q by ~6 %, and that a 150 d fill gives the same exit within 4-5 %
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
   fill: {kinetic_energy_per_grain: 1.0e-6, max_time: 200}
@@ -73,10 +75,10 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
 
-# REPORT.md's sections beyond figures and claims; each adds its simulations (cost as measured for the
-# default config: README, "Measured costs")
+# REPORT.md's sections beyond figures and claims; each adds its own simulations (their cost, measured
+# for the default config: docs/performance.md, "Measured costs")
 report:
-  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo: ~40 job-minutes
-  # six variants of a paper-length reference would be six more 6-hour runs: this config cites the
-  # default config's study instead (README, "What accuracy costs")
+  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo
+  # six variants of a paper-length reference would be six more runs as long as a paper run: this config
+  # cites the default config's study instead (docs/performance.md, "What accuracy costs")
   accuracy_cost: false

@@ -3,9 +3,13 @@
 every figure and table exists, every number is finite, every error bar is positive, the ten sample
 sets of each run are distinct consecutive stretches, the claims table is complete, the report, its
 offline HTML (REPORT.html, figures inside) and the VTU export are there, and `snakemake --report`
-builds (offline: without the scripts it downloads). Then, on that finished DAG, what reruns when
-something changes (docs/pipeline.md): nothing for docs or tests, the scenes and what follows for
-analysis/scene.py, the build and every simulation for a solver source.
+builds (offline: without the scripts it downloads). Then a third system: a config derived from
+config/ci.yaml with `mu02` (front/rear mu = 0.2, a label, a scene override, an author), one h_o and
+three sets, run on a copy of the finished folder (the same run name: the smooth and rough jobs are done,
+only mu02's simulations run), checking its rows in the tables, its curves and panels in the figures,
+REPORT.md, the claims (unchanged roles) and the author of its sample sets. Then, on the first finished
+DAG, what reruns when something changes (docs/pipeline.md): nothing for docs or tests, the scenes and
+what follows for analysis/scene.py, the build and every simulation for a solver source.
 
     /usr/bin/python3 tests/pipeline/run_ci.py [--keep] [--workdir DIR] [--cores N]
 
@@ -26,6 +30,7 @@ import sys
 import tempfile
 import time
 import xml.etree.ElementTree as ET
+from copy import deepcopy
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -35,14 +40,22 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
-from analysis.claims import VERDICT  # noqa: E402
+from analysis.claims import is_verdict  # noqa: E402
 from analysis.h5md import read_state_info  # noqa: E402
 from analysis.tables import read  # noqa: E402
 
 CONFIG = REPO / "config" / "ci.yaml"
 FIGURES = [f"fig{i}" for i in range(1, 6)]
 SIGNATURES = {".png": b"\x89PNG", ".pdf": b"%PDF"}
-TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims"]
+TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests"]
+OUTCOMES = {"yes", "no", "unresolved"}
+# The third system of check_third_system (the first system beyond smooth and rough gets this colour:
+# analysis/plotstyle.py SYSTEM_CYCLE[0], tab:green)
+THIRD = "mu02"
+THIRD_SYSTEM = {"count": 400, "front": 0.2, "rear": 0.2, "label": "walls at mu = 0.2",
+                "scene": {"output": {"progress_seconds": 2}}}
+THIRD_AUTHOR = ("CI Pipeline", "ci@example.org")
+THIRD_RGB = (0x2C, 0xA0, 0x2C)
 NAN_ALLOWED = {"h_o"}   # NaN marks the no-obstacle runs
 # A set's velocity is undefined in a bin no grain entered (solid fraction 0 there); nowhere else.
 EMPTY_BIN = {"sets": {"v_c": "phi_c"}, "profiles_sets": {"v_y": "phi"}}
@@ -79,10 +92,10 @@ snakemake.main()
 """
 
 
-def snakemake(copy, run, *args, log, offline_report=False):
+def snakemake(copy, run, *args, log, offline_report=False, config=None):
     entry = ["-c", OFFLINE_REPORT] if offline_report else ["-m", "snakemake"]
-    cmd = [sys.executable, *entry, "-s", str(copy / "Snakefile"), "--configfile", str(copy / "config" / CONFIG.name),
-           "-d", str(run), *args]
+    cmd = [sys.executable, *entry, "-s", str(copy / "Snakefile"),
+           "--configfile", str(config or copy / "config" / CONFIG.name), "-d", str(run), *args]
     with open(log, "w") as f:
         return subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT).returncode
 
@@ -128,6 +141,11 @@ def planned(copy, run, log):
     text = log.read_text()
     if rc != 0:
         raise RuntimeError(f"dry run failed (exit {rc}): {text[-3000:]}")
+    return job_stats(text)
+
+
+def job_stats(text):
+    """{rule: jobs} of the first `Job stats:` table in a Snakemake log."""
     stats = text.split("Job stats:", 1)
     if len(stats) < 2:
         return {}
@@ -151,14 +169,15 @@ def check_stale(check, copy, run, cfg, logs):
         os.utime(p)
     docs = planned(copy, run, logs / "dry-docs.log")
     check(docs == {}, f"an edit of docs/ or tests/ plans {docs}")
-    runs = 2 * (len(cfg["h_o"]) + 1)
+    systems = len(cfg["systems"])
+    runs = systems * (len(cfg["h_o"]) + 1)
     sets = runs * cfg["sampling"]["sets"]
     # the scene builder: every scene and what follows, no rebuild; its old content back: nothing
     scene_py = copy / "analysis" / "scene.py"
     original = scene_py.read_text()
     append(scene_py, "\n# an edit\n")
     scenes = planned(copy, run, logs / "dry-scene.log")
-    check(scenes.get("scene") == runs and scenes.get("fill") == 2 and scenes.get("sample") == sets
+    check(scenes.get("scene") == runs and scenes.get("fill") == systems and scenes.get("sample") == sets
           and "build_solver" not in scenes, f"an edit of analysis/scene.py plans {scenes}")
     scene_py.write_text(original)
     back = planned(copy, run, logs / "dry-scene-back.log")
@@ -167,7 +186,7 @@ def check_stale(check, copy, run, cfg, logs):
     source = sorted((copy / "solver" / "src").glob("*.cpp"))[0]
     append(source, "\n// an edit\n")
     solver = planned(copy, run, logs / "dry-solver.log")
-    want = {"build_solver": 1, "fill": 2, "equilibrate": runs, "sample": sets, "snapshot": len(cfg["snapshot"]["runs"]),
+    want = {"build_solver": 1, "fill": systems, "equilibrate": runs, "sample": sets, "snapshot": len(cfg["snapshot"]["runs"]),
             "coarse_grain": sets, "report_md": 1}
     if cfg["report"]["validation"] and shutil.which("lmp"):
         want.update(validation_fill=len({w for w, _ in cfg["validation"]["runs"]}))
@@ -175,6 +194,119 @@ def check_stale(check, copy, run, cfg, logs):
         want.update(acc_fill=sum(len(cfg["accuracy_cost"][k]) for k in ("dt", "k_n", "fill")), accuracy_cost=1)
     missing = {k: (v, solver.get(k)) for k, v in want.items() if solver.get(k) != v}
     check(not missing, f"an edit of {source.relative_to(copy)} plans {solver}; expected (jobs, planned): {missing}")
+
+
+def check_claims_tables(check, res):
+    """claims.csv and claims_tests.csv agree: per claim as many test rows as its `tests`, outcomes
+    only yes / no / unresolved, the counts of each outcome as claims.csv says; every verdict known."""
+    p, q = res / "tables" / "claims.csv", res / "tables" / "claims_tests.csv"
+    if not (check(p.exists(), f"missing {p}") and check(q.exists(), f"missing {q}")):
+        return None, None
+    c, t = read(p), read(q)
+    check(list(c["claim"]) == list(range(1, 8)), f"{p} does not list claims 1..7")
+    check(all(is_verdict(v) for v in c["verdict"]), f"{p}: unknown verdicts {set(c['verdict'])}")
+    rows = t.groupby("claim").size()
+    check(list(rows.reindex(c["claim"], fill_value=0)) == list(c["tests"]),
+          f"{q}: rows per claim {dict(rows)}, claims.csv says {dict(zip(c['claim'], c['tests']))}")
+    check(set(t["outcome"]) <= OUTCOMES, f"{q}: outcomes {set(t['outcome'])}, expected within {OUTCOMES}")
+    for r in c.itertuples():
+        g = t[t["claim"] == r.claim]["outcome"]
+        counts = ((g == "yes").sum(), (g == "no").sum(), (g == "unresolved").sum())
+        check(counts == (r.tests_yes, r.tests_no, r.tests_unresolved),
+              f"{q}: claim {r.claim} outcomes {counts}, claims.csv says "
+              f"{(r.tests_yes, r.tests_no, r.tests_unresolved)}")
+    return c, t
+
+
+def green_pixels(png):
+    """Pixels of the third system's colour in a PNG (matplotlib reads it: Pillow)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.image as mpimg
+    img = mpimg.imread(str(png))[..., :3]
+    if img.dtype != np.uint8:
+        img = np.round(img * 255)
+    return int((np.abs(img.astype(int) - np.array(THIRD_RGB)).max(axis=-1) <= 12).sum())
+
+
+def third_config(cfg):
+    """config/ci.yaml with the third system, one h_o, three sets, no LAMMPS or accuracy-cost study and
+    an author: the same run name, so the smooth and rough jobs it shares with the first run are done."""
+    third = deepcopy(cfg)   # in its key order: a scene is a parameter of its job, compared in order
+    third["systems"][THIRD] = dict(THIRD_SYSTEM)
+    third["h_o"] = cfg["h_o"][:1]
+    third["sampling"]["sets"] = 3
+    third["report"] = {"validation": False, "accuracy_cost": False}
+    third.pop("validation", None)
+    third.pop("accuracy_cost", None)
+    third["author"] = f"{THIRD_AUTHOR[0]} <{THIRD_AUTHOR[1]}>"
+    return third
+
+
+def check_third_system(check, copy, work, run, cfg, cores):
+    """A config with a third system through the CI-sized pipeline, to figures and report, on a copy
+    of the finished run folder (mtimes and Snakemake's records kept): only the third system's
+    simulations run; its rows, curves, panels and label come out; the claims keep their roles."""
+    third = third_config(cfg)
+    path = work / "ci-third.yaml"
+    path.write_text(yaml.safe_dump(third, sort_keys=False))
+    run3 = work / "run-third"
+    if run3.exists():
+        shutil.rmtree(run3)
+    shutil.copytree(run, run3, symlinks=True)
+    res, res3 = run / "results" / cfg["run"], run3 / "results" / cfg["run"]
+    log = work / "snakemake-third.log"
+    t0 = time.time()
+    rc = snakemake(copy, run3, f"-c{cores}", log=log, config=path)
+    print(f"pipeline: third system: snakemake exited {rc} after {time.time() - t0:.0f} s")
+    if not check(rc == 0, f"third system: snakemake failed (exit {rc}); see {log}"):
+        print(log.read_text()[-6000:])
+        return
+    jobs = job_stats(log.read_text())
+    sets, runs3 = third["sampling"]["sets"], len(third["h_o"]) + 1
+    want = {"fill": 1, "equilibrate": runs3, "sample": runs3 * sets, "coarse_grain": runs3 * sets}
+    check(all(jobs.get(k) == v for k, v in want.items()) and "build_solver" not in jobs and "snapshot" not in jobs,
+          f"third system: ran {jobs}; expected only its own simulations {want} (smooth and rough reused)")
+    scene = yaml.safe_load((res3 / "scenes" / f"walls={THIRD}" / f"h_o={third['h_o'][0]}.yaml").read_text())
+    check(scene["walls"]["front"] == 0.2 and scene["walls"]["rear"] == 0.2 and scene["grains"]["count"] == 400
+          and scene["output"]["progress_seconds"] == 2
+          and scene["contact"] == cfg["scene"]["contact"], f"third system: its scene {scene}")
+    runs, sets_t = read(res3 / "tables" / "runs.csv"), read(res3 / "tables" / "sets.csv")
+    mine = runs[runs["walls"] == THIRD]
+    check(sorted(mine["h_o_label"]) == sorted(["none", *map(str, third["h_o"])]),
+          f"third system: runs.csv has {list(mine['h_o_label'])} for {THIRD}")
+    check(len(mine) and (mine["Q"] > 0).all() and np.isfinite(mine[["Q", "v_c", "phi_c", "Q_ratio"]]).all().all()
+          and (mine["n_sets"] == sets).all(), f"third system: runs.csv rows {mine.to_dict('records')}")
+    check(set(runs["walls"]) == set(third["systems"]) and len(runs) == len(third["systems"]) * runs3,
+          f"third system: runs.csv runs {sorted(zip(runs['walls'], runs['h_o_label']))}")
+    check(sorted(sets_t[sets_t["walls"] == THIRD]["set"].unique()) == list(range(sets)),
+          f"third system: sets.csv sets of {THIRD}")
+    # Figs. 3 and 4: one panel per system (three side by side: ~1.5x the width of the first run's two);
+    # Figs. 2 and 5: the third system's curves in its colour, which the first run's figures lack
+    for fig in ("fig3", "fig4"):
+        import matplotlib.image as mpimg
+        w2, w3 = (mpimg.imread(str(r / "figures" / f"{fig}.png")).shape[1] for r in (res, res3))
+        check(1.3 < w3 / w2 < 1.7, f"third system: {fig}.png is {w3} px wide against {w2} px with two systems")
+    for fig in ("fig2", "fig5"):
+        before, after = green_pixels(res / "figures" / f"{fig}.png"), green_pixels(res3 / "figures" / f"{fig}.png")
+        check(before == 0 and after > 30, f"third system: {fig}.png has {after} pixels of its colour ({before} before)")
+        check((res3 / "figures" / f"{fig}.pdf").stat().st_mtime > (res / "figures" / f"{fig}.pdf").stat().st_mtime,
+              f"third system: {fig}.pdf not redrawn")
+    text = (res3 / "REPORT.md").read_text()
+    for needle in (f"| {THIRD} |", f"`{THIRD}`", THIRD_SYSTEM["label"], "the smooth role: system `smooth`",
+                   f"Not in the claims: `{THIRD}`", "figures/fig3.png"):
+        check(needle in text, f"third system: REPORT.md lacks {needle!r}")
+    c, t = check_claims_tables(check, res3)
+    if c is not None:
+        check(set(t["walls"].dropna()) | set(t["reference_walls"].dropna()) <= {"smooth", "rough", ""},
+              f"third system: the claims' tests use {set(t['walls'])}")
+        check(all(r.startswith("smooth: smooth") for r in c["roles"]), f"third system: roles {list(c['roles'])}")
+    import h5py
+    frames = res3 / "frames" / f"walls={THIRD}" / f"h_o={third['h_o'][0]}" / "set=0.h5"
+    with h5py.File(frames, "r") as f:
+        a = f["h5md/author"].attrs
+        got = tuple(v.decode() if isinstance(v, bytes) else str(v) for v in (a.get("name"), a.get("email")))
+    check(got == THIRD_AUTHOR, f"third system: {frames} author {got}, expected {THIRD_AUTHOR} (config author)")
 
 
 def check_numbers(check, name, df):
@@ -301,13 +433,10 @@ def main():
                 check_numbers(check, name, tables[name])
         if "sets" in tables:
             check_sets(check, tables["sets"], cfg["sampling"]["sets"], res / "states")
-            expected_runs = 2 * (len(cfg["h_o"]) + 1)
+            expected_runs = len(cfg["systems"]) * (len(cfg["h_o"]) + 1)
             check(tables["sets"].groupby(["walls", "h_o_label"]).ngroups == expected_runs,
                   f"expected {expected_runs} runs in sets.csv")
-        if "claims" in tables:
-            c = tables["claims"]
-            check(list(c["claim"]) == list(range(1, 8)), "claims.csv does not list claims 1..7")
-            check(set(c["verdict"]) <= set(VERDICT.values()), f"unknown verdicts {set(c['verdict'])}")
+        check_claims_tables(check, res)
         report = res / "REPORT.md"
         if check(report.exists(), "missing REPORT.md"):
             text = report.read_text()
@@ -328,6 +457,8 @@ def main():
                 files = [e.get("file") for e in ET.parse(pvd).getroot().iter("DataSet")]
                 check(files and all((pvd.parent / f).exists() for f in files), f"{pvd} names missing files")
 
+        if not check.failures:
+            check_third_system(check, copy, work, run, cfg, args.cores)
         if not check.failures:
             check_stale(check, copy, run, cfg, work)
 

@@ -34,7 +34,7 @@ def dry_run(tmp_path, config, snakefile=REPO / "Snakefile"):
     if isinstance(config, str):
         path.write_text(config)
     else:
-        path.write_text(yaml.safe_dump(config))
+        path.write_text(yaml.safe_dump(config, sort_keys=False))   # the systems in the config's order
     work = tmp_path / "work"
     work.mkdir()
     r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(snakefile), "--configfile", str(path),

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from synth import FallingColumns
 from test_stats_claims import paper_like_sets
@@ -86,31 +87,57 @@ class Files(dict):
     __getattr__ = dict.__getitem__
 
 
-@pytest.mark.parametrize("declared", [True, False])
-def test_claims_script_writes_summary_long_table_and_markdown(tmp_path, declared):
-    sets, prof = paper_like_sets()
+def run_claims_script(tmp_path, sets, prof, roles, systems):
     combine_runs(sets).to_csv(tmp_path / "runs.csv", index=False)
     combine_profiles(prof).to_csv(tmp_path / "profiles.csv", index=False)
-    out = Files(csv=str(tmp_path / "claims.csv"), md=str(tmp_path / "claims.md"))
-    tests_path = tmp_path / ("declared_tests.csv" if declared else "claims_tests.csv")
-    if declared:
-        out["tests"] = str(tests_path)
+    out = Files(csv=str(tmp_path / "claims.csv"), tests=str(tmp_path / "claims_tests.csv"),
+                md=str(tmp_path / "claims.md"))
     sm = type("Snakemake", (), {})()
     sm.input = Files(runs=str(tmp_path / "runs.csv"), profiles=str(tmp_path / "profiles.csv"))
     sm.output = out
     sm.params = Files(claims={"n_sigma": 2.0, "tolerance": 0.05, "smooth_deficit": 0.10,
-                              "smooth_deficit_tolerance": 0.05, "unchanged_above": 10})
+                              "smooth_deficit_tolerance": 0.05, "unchanged_above": 10},
+                      roles=roles, systems=systems)
     sm.log = [str(tmp_path / "claims.log")]
     runpy.run_path(str(REPO / "workflow" / "scripts" / "claims.py"), init_globals={"snakemake": sm})
+    return read(tmp_path / "claims.csv"), read(tmp_path / "claims_tests.csv"), (tmp_path / "claims.md").read_text()
 
-    summary = read(tmp_path / "claims.csv")
+
+SYSTEMS = {"smooth": {"count": 18860, "front": 0.0, "rear": 0.0}, "rough": {"count": 18560, "front": 0.4, "rear": 0.4}}
+
+
+def test_claims_script_writes_summary_long_table_and_markdown(tmp_path):
+    sets, prof = paper_like_sets()
+    summary, tests, md = run_claims_script(tmp_path, sets, prof, {"smooth": "smooth", "rough": "rough"}, SYSTEMS)
     assert list(summary.columns) == SUMMARY_COLUMNS and list(summary["claim"]) == list(range(1, 8))
     assert set(summary["verdict"]) == {"holds"}
     assert "numbers" not in summary.columns    # the numbers live in the long table
-    tests = read(tests_path)
     assert list(tests.columns) == TEST_COLUMNS and len(tests) == summary["tests"].sum()
     assert np.issubdtype(tests["value"].dtype, np.floating)
-    md = (tmp_path / "claims.md").read_text().splitlines()
-    assert md[0].startswith("| # | claim |") and len(md) == 2 + 7 and "**holds**" in md[2]
-    log = (tmp_path / "claims.log").read_text()
-    assert ("not an output of the rule" in log) == (not declared)
+    lines = md.splitlines()
+    assert lines[0].startswith("Roles of the systems in the claims") and "the smooth role: system `smooth`" in lines[0]
+    assert "the rough role: system `rough` (18560 grains" in lines[0] and "Not in the claims" not in lines[0]
+    assert lines[2].startswith("| # | claim |") and len(lines) == 4 + 7 and "**holds**" in lines[4]
+    assert summary.loc[summary.claim == 3, "roles"].iloc[0] == "smooth: smooth"
+    assert set(summary.loc[summary.claim != 3, "roles"]) == {"smooth: smooth; rough: rough"}
+
+
+def test_claims_script_with_a_third_system_and_a_missing_role(tmp_path):
+    sets, prof = paper_like_sets()
+    extra_s, extra_p = sets[sets.walls == "rough"].assign(walls="mu02"), prof[prof.walls == "rough"].assign(walls="mu02")
+    systems = {**SYSTEMS, "mu02": {"count": 400, "front": 0.2, "rear": 0.2, "label": "walls at mu = 0.2"}}
+    both = run_claims_script(tmp_path, sets, prof, {"smooth": "smooth", "rough": "rough"}, SYSTEMS)
+    (tmp_path / "three").mkdir()
+    three = run_claims_script(tmp_path / "three", pd.concat([sets, extra_s]), pd.concat([prof, extra_p]),
+                              {"smooth": "smooth", "rough": "rough"}, systems)
+    assert three[0].equals(both[0]) and three[1].equals(both[1])   # an extra system changes no claim
+    assert "Not in the claims: `mu02`." in three[2].splitlines()[0]
+    (tmp_path / "one").mkdir()
+    summary, tests, md = run_claims_script(tmp_path / "one", sets[sets.walls == "smooth"],
+                                           prof[prof.walls == "smooth"], {"smooth": "smooth", "rough": None},
+                                           {"smooth": SYSTEMS["smooth"]})
+    verdicts = dict(zip(summary["claim"], summary["verdict"]))
+    assert verdicts.pop(3) == "holds"
+    assert set(verdicts.values()) == {"not resolved: no system plays the rough role"}
+    assert list(tests.groupby("claim").size()) == list(summary["tests"])
+    assert "the rough role: no system of the config (`claims.roles.rough`), so claims 1, 2, 4, 5, 6, 7" in md

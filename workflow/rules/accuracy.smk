@@ -40,7 +40,7 @@ if study_on("accuracy_cost"):
             for _h, _name in ((None, f"{ACC_DIR}.yaml"), ("none", f"{ACC_DIR}.fill.yaml")):
                 SCENE_CHECKS.append(SceneCheck(
                     f"{ACC}/scenes/{_name}".format(knob=_wc.knob, value=_wc.value), acc_scene(_wc, h_o=_h),
-                    ACC_REF[0], "accuracy_cost.reference.h_o", _keys))
+                    ACC_REF[0], "accuracy_cost.reference.h_o", _keys, system_overrides(ACC_REF[0])))
 
 
 use rule scene as acc_scene with:
@@ -129,6 +129,7 @@ rule accuracy_cost:
     params:
         variants=ACC_VARIANTS,
         sets=SETS,
+        dpi=config["figures"]["dpi"],
         cfg=ACC_CFG,
         cg=config["coarse_graining"],
         # the folders of the variants' frames and benchmark files (accuracy_cost.py composes their paths)

@@ -3,14 +3,15 @@
 import importlib.util
 import itertools
 import math
+import re
 import shutil
 from pathlib import Path
 from types import SimpleNamespace
 
 from snakemake.common import Mode
 
-from analysis.config_check import (H_O_LABEL_PATTERN, SceneCheck, check_accuracy_cost, check_scenes,
-                                   check_validation)
+from analysis.config_check import (H_O_LABEL_PATTERN, SceneCheck, author_env, check_accuracy_cost,
+                                   check_scenes, check_validation, resolve_roles)
 from analysis.scene import build_scene, dump_scene, h_o_label
 
 PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with numpy, h5py, ...)
@@ -19,6 +20,15 @@ PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with num
 # another path to the same interpreter would redo the jobs).
 os.environ.update(PYTHONPATH=os.pathsep.join(p for p in (REPO, os.environ.get("PYTHONPATH")) if p),
                   SILO_PYTHON=PYTHON)
+# The sample sets' author (h5md/author, docs/output-format.md): the config's `author:` as H5MD_AUTHOR
+# and H5MD_EMAIL in every job's environment (an email of the caller's environment does not outlive
+# another name); none: what the caller's environment has, else the solver's passwd entry. Metadata:
+# a change redoes nothing, the sets made from then on carry it.
+AUTHOR_ENV = author_env(config["author"])
+if AUTHOR_ENV:
+    if "H5MD_EMAIL" not in AUTHOR_ENV:
+        os.environ.pop("H5MD_EMAIL", None)
+    os.environ.update(AUTHOR_ENV)
 
 RUN = config["run"]
 RES = f"results/{RUN}"
@@ -26,15 +36,17 @@ LOGS = f"logs/{RUN}"
 BENCH = f"benchmarks/{RUN}"
 SOLVER = f"{REPO}/build/bin/silo"
 
-WALLS = ["smooth", "rough"]
+WALLS = list(config["systems"])               # the systems, in the config's order (names checked by the schema)
 H_O = [h_o_label(h) for h in config["h_o"]]
 H_O_ALL = ["none"] + H_O                       # the no-obstacle reference is always run
 SETS = list(range(config["sampling"]["sets"]))
 RUNS = list(itertools.product(WALLS, H_O_ALL))
 SNAPSHOT_RUNS = [(s["walls"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
+# The systems that play the claims' smooth and rough roles (claims.roles; None: no system plays it)
+CLAIM_ROLES = resolve_roles(config, USER_ROLES)
 
 wildcard_constraints:
-    walls="smooth|rough",
+    walls="|".join(re.escape(w) for w in WALLS),
     h_o=f"none|{H_O_LABEL_PATTERN}",
     k="[0-9]+",
     knob="dt|k_n|fill",
@@ -118,6 +130,11 @@ ACC_REF = (str(ACC_CFG["reference"]["walls"]), h_o_label(ACC_CFG["reference"]["h
 ACC_SIM_KNOBS = ("dt", "k_n", "fill")
 ACC_VARIANTS = [(k, repr(float(v))) for k in ACC_SIM_KNOBS for v in ACC_CFG[k]]
 ACC_DIR = "knob={knob}/value={value}"
+
+
+def system_overrides(walls):
+    """The `scene:` overrides of system `walls` (a refusal of a key they set names systems.<walls>.scene.<key>)."""
+    return config["systems"][walls].get("scene") or {}
 
 
 def run_scene(wildcards, h_o=None):
@@ -264,11 +281,11 @@ def acc_reference():
 
 # ----------------------------------------------------------------------------------- resources
 # What a job asks a cluster for (mem_mb, runtime in minutes), from the config's sizes and the cost
-# model in the config's `resources:` section (defaults in the schema, from the README's measured
-# costs): overhead_minutes + margin x the estimated seconds. A solver job's time is grains x steps x
-# solver_ns_per_particle_step at one thread (more threads only shorten it), its steps the bound of
-# its stage: fill.max_time / dt (it stops earlier once at rest), equilibrate's time (fixed_time) or
-# max_time (steady_flow) / dt, a set's frames x frame_interval.
+# model in the config's `resources:` section (defaults in the schema, from the measured costs of
+# docs/performance.md): overhead_minutes + margin x the estimated seconds. A solver job's time is
+# grains x steps x solver_ns_per_particle_step at one thread (more threads only shorten it), its
+# steps the bound of its stage: fill.max_time / dt (it stops earlier once at rest), equilibrate's
+# time (fixed_time) or max_time (steady_flow) / dt, a set's frames x frame_interval.
 
 def minutes(seconds):
     return int(math.ceil(float(RES_CFG["overhead_minutes"]) + float(RES_CFG["margin"]) * seconds / 60.0))
@@ -336,7 +353,7 @@ def lammps_resources(wildcards):
 # .snakemake/silo-check/), else by the check_scenes job, on which every first simulation depends.
 SCENE_CHECKS = [
     SceneCheck(SCENE.format(walls=w, h_o=h), build_scene(config, w, h), w,
-               "h_o" if h == "none" else f"h_o[{H_O.index(h)}]")
+               "h_o" if h == "none" else f"h_o[{H_O.index(h)}]", overrides=system_overrides(w))
     for w, h in RUNS
 ]
 SCENES_CHECKED = f"{RES}/scenes/checked.txt"

@@ -39,7 +39,12 @@ if not workflow.overwrite_configfiles:
 # scenes to the solver's check when given or in the default target (study_on in common.smk),
 # whereas validate() below fills every optional section in from the schema's defaults.
 USER_SECTIONS = frozenset(name for name in ("validation", "accuracy_cost") if name in config)
+# The claims' roles the user's config names itself: each must be one of its systems, while a default
+# role (the system of the role's name) that the config lacks leaves the claims that need it unresolved.
+_claims = config.get("claims")
+USER_ROLES = frozenset(_claims["roles"]) if isinstance(_claims, dict) and isinstance(_claims.get("roles"), dict) else frozenset()
 validate(config, "../schemas/config.schema.yaml", set_default=True)
 # What the schema cannot say (analysis/config_check.py): NaN and infinities, h_o path labels,
-# snapshot runs, the coarse-graining kernel against the exit region. One line naming the key.
-refusing(check_config, config)
+# snapshot runs, systems' scene overrides, the claims' roles, the author, the coarse-graining kernel
+# against the exit region of every system. One line naming the key.
+refusing(check_config, config, USER_ROLES)

@@ -10,11 +10,14 @@ rule claims:
         code=code("analysis/claims.py", "analysis/stats.py"),
     output:
         csv=report(f"{TABLES}/claims.csv", caption="../report/claims.rst", category="Claims"),
+        tests=f"{TABLES}/claims_tests.csv",
         md=f"{TABLES}/claims.md",
     log:
         f"{LOGS}/claims.log",
     params:
-        claims=config["claims"],
+        claims={k: v for k, v in config["claims"].items() if k != "roles"},   # the thresholds
+        roles=CLAIM_ROLES,          # role -> the system that plays it (None: none does)
+        systems=config["systems"],
     resources:
         **ANALYSIS_RESOURCES,
     script:
@@ -40,6 +43,7 @@ rule report_md:
         stages=list(stage_benchmarks()),
         validation=VAL_CFG,
         accuracy=ACC_CFG,
+        roles=CLAIM_ROLES,
         optional={"build_solver": BENCHMARK["build_solver"]},
     resources:
         **ANALYSIS_RESOURCES,

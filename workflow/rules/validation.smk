@@ -1,7 +1,8 @@
 # Cross-validation against LAMMPS (issue 4, part 2): a reduced silo (the paper's width, aperture
-# and obstacle, a lower fill), both wall types, no obstacle and h_o = 5 d; both engines run the
-# same number of sample sets from the same equilibrated state, and the steady flow rate and the
-# exit v_y and phi profiles are compared with error bars from the sets (docs/lammps.md).
+# and obstacle, a lower fill), the systems and placements of validation.runs (default: both wall
+# types, no obstacle and h_o = 5 d); both engines run the same number of sample sets from the same
+# equilibrated state, and the steady flow rate and the exit v_y and phi profiles are compared with
+# error bars from the sets (docs/lammps.md).
 #
 #   snakemake results/<run>/validation/lammps.csv
 #
@@ -12,7 +13,8 @@
 
 localrules: validation_scene, validation_table
 
-refusing(check_validation, config, VAL_CFG)
+if study_on("validation"):   # its runs name systems of the config (the default names smooth and rough)
+    refusing(check_validation, config, VAL_CFG)
 VAL_RUN_DIR = "walls={walls}/h_o={h_o}"
 
 # The scenes this file builds, for the solver's check before any job (SCENE_CHECKS, common.smk):
@@ -26,7 +28,7 @@ if study_on("validation"):
         SCENE_CHECKS.append(SceneCheck(
             f"{VAL}/scenes/walls={_w}/h_o={_h}.yaml",
             validation_scene(SimpleNamespace(walls=_w, h_o=_h)), _w, _h_key,
-            {k: v.format(walls=_w) for k, v in _val_keys.items()}))
+            {k: v.format(walls=_w) for k, v in _val_keys.items()}, system_overrides(_w)))
 
 
 use rule scene as validation_scene with:

@@ -2,9 +2,9 @@ $schema: "http://json-schema.org/draft-07/schema#"
 description: >
   Config of the reproduction pipeline. Every key of the main sections is required and unknown keys are
   errors, like the solver's scene files (docs/scene.md): a typo must stop Snakemake before any job,
-  naming the key. The optional sections (validation, accuracy_cost, resources) take every key they do
-  not give from the `default:` entries here: the Snakefile validates with set_default=True, so the
-  defaults live in this file alone.
+  naming the key. The optional sections and keys (validation, accuracy_cost, resources, author,
+  claims.roles) take every key they do not give from the `default:` entries here: the Snakefile
+  validates with set_default=True, so the defaults live in this file alone.
 type: object
 additionalProperties: false
 required: [run, solver, systems, h_o, scene, sampling, snapshot, coarse_graining, figures, claims, report]
@@ -19,9 +19,36 @@ definitions:
     additionalProperties: false
     required: [count, front, rear]
     properties:
-      count: {$ref: "#/definitions/posint"}
-      front: {$ref: "#/definitions/friction"}
-      rear: {$ref: "#/definitions/friction"}
+      count: {$ref: "#/definitions/posint", description: grains in the silo}
+      front: {$ref: "#/definitions/friction", description: friction of the front wall (z = 0)}
+      rear: {$ref: "#/definitions/friction", description: friction of the rear wall (z = t)}
+      label: {type: string, description: "its name in the figures and the report (default: smooth walls, rough walls, else the system's name)"}
+      scene:
+        type: object
+        additionalProperties: false
+        description: >
+          optional; keys of the config's `scene:` section this system changes, deep-merged over it
+          (e.g. {contact: {mu: 0.2}}); every scene key but grains.count, walls.front/rear (the system's
+          own keys), obstacle.h_o (h_o) and name (run). The solver's check refuses an unknown key,
+          naming systems.<name>.scene.<key>.
+        properties:
+          grains: {type: object}
+          silo: {type: object}
+          recirculation: {type: object}
+          walls: {type: object}
+          obstacle: {type: object}
+          contact: {type: object}
+          gravity: {$ref: "#/definitions/positive"}
+          integration: {type: object}
+          fill: {type: object}
+          equilibrate: {type: object}
+          sample: {type: object}
+          output: {type: object}
+  system_name:
+    type: string
+    pattern: "^[A-Za-z][A-Za-z0-9_-]*$"
+  role:
+    anyOf: [{$ref: "#/definitions/system_name"}, {type: "null"}]
 
 properties:
   report:
@@ -50,7 +77,7 @@ properties:
           type: array
           minItems: 2
           maxItems: 2
-          items: [{enum: [smooth, rough]}, {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}]
+          items: [{$ref: "#/definitions/system_name"}, {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}]
       sets: {type: integer, minimum: 2, default: 5, description: sample sets per engine and run}
       frames: {$ref: "#/definitions/posint", default: 100, description: frames per set}
       frame_interval: {anyOf: [{type: "null"}, {$ref: "#/definitions/posint"}], default: null,
@@ -70,7 +97,7 @@ properties:
         default: {walls: smooth, h_o: 5}
         description: the run of the main DAG the knobs are compared with
         properties:
-          walls: {enum: [smooth, rough]}
+          walls: {$ref: "#/definitions/system_name"}
           h_o: {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}
       dt: {type: array, items: {$ref: "#/definitions/positive"}, default: [5.0e-5, 2.0e-4], description: time steps (simulated)}
       k_n: {type: array, items: {$ref: "#/definitions/positive"}, default: [1.0e+5, 1.0e+4],
@@ -92,9 +119,9 @@ properties:
     properties:
       solver_ns_per_particle_step:
         {$ref: "#/definitions/positive", default: 150,
-         description: "our solver, one thread: 62-70 ns measured on one idle core at paper scale (README), ~2x for a shared or slower core"}
+         description: "our solver, one thread: 62-70 ns measured on one idle core at paper scale (docs/performance.md), ~2x for a shared or slower core"}
       lammps_ns_per_particle_step:
-        {$ref: "#/definitions/positive", default: 350, description: "LAMMPS, one rank: 113-149 ns measured (README), ~2.5x"}
+        {$ref: "#/definitions/positive", default: 350, description: "LAMMPS, one rank: 113-149 ns measured (docs/performance.md), ~2.5x"}
       analysis_ms_per_frame:
         {$ref: "#/definitions/positive", default: 20, description: "coarse graining one frame of the exit region (an upper bound from the default run's analysis jobs)"}
       margin: {type: number, minimum: 1, default: 1.5, description: factor on every estimated time}
@@ -119,11 +146,29 @@ properties:
       build_jobs: {$ref: "#/definitions/posint"}
   systems:
     type: object
-    additionalProperties: false
-    required: [smooth, rough]
-    properties:
-      smooth: {$ref: "#/definitions/system"}
-      rough: {$ref: "#/definitions/system"}
+    minProperties: 1
+    description: >
+      the simulated systems by name, in the order of the figures and tables: grain count, front/rear
+      wall friction, an optional label and scene overrides. Each runs every h_o and no obstacle. The
+      name is the path wildcard (results/<run>/.../walls=<name>/): a letter, then letters, digits, _ or -.
+      The paper's are smooth and rough; the claims take theirs from claims.roles.
+    propertyNames: {$ref: "#/definitions/system_name"}
+    additionalProperties: {$ref: "#/definitions/system"}
+  author:
+    default: null
+    description: >
+      optional; the person responsible for the sample sets (h5md/author, docs/output-format.md):
+      "Name <email>", "Name" or {name, email}, given to every job as H5MD_AUTHOR (and H5MD_EMAIL).
+      null: the solver takes the full name of the user's passwd entry (or $H5MD_AUTHOR if set).
+    anyOf:
+      - {type: "null"}
+      - {type: string, minLength: 1}
+      - type: object
+        additionalProperties: false
+        required: [name]
+        properties:
+          name: {type: string, minLength: 1}
+          email: {type: string, minLength: 1}
   h_o:
     type: array
     minItems: 1
@@ -256,7 +301,7 @@ properties:
           additionalProperties: false
           required: [walls, h_o]
           properties:
-            walls: {enum: [smooth, rough]}
+            walls: {$ref: "#/definitions/system_name"}
             h_o: {oneOf: [{$ref: "#/definitions/positive"}, {const: none}]}
   coarse_graining:
     type: object
@@ -290,3 +335,14 @@ properties:
       smooth_deficit: {$ref: "#/definitions/nonneg"}
       smooth_deficit_tolerance: {$ref: "#/definitions/positive"}
       unchanged_above: {$ref: "#/definitions/nonneg"}
+      roles:
+        type: object
+        additionalProperties: false
+        default: {smooth: smooth, rough: rough}
+        description: >
+          optional; the systems that play the paper's smooth and rough front/rear walls in the claims
+          that compare them (default: the systems of those names). A role whose system the config lacks
+          (or null) leaves the claims that need it not resolved; a role given here must name a system.
+        properties:
+          smooth: {$ref: "#/definitions/role", default: smooth}
+          rough: {$ref: "#/definitions/role", default: rough}

@@ -192,6 +192,5 @@ def plot_accuracy_cost(df, ref_cpu, reference, paths, dpi, systems=None):
     plotstyle.save(fig, paths, dpi)
 
 
-_dpi = getattr(sm.params, "dpi", None) or (sm.config.get("figures") or {}).get("dpi", 200)
-plot_accuracy_cost(df, ref_cpu, cfg["reference"], [sm.output.png, sm.output.pdf], _dpi,
+plot_accuracy_cost(df, ref_cpu, cfg["reference"], [sm.output.png, sm.output.pdf], sm.params.dpi,
                    systems=(sm.config.get("systems") or {}))

@@ -1,34 +1,52 @@
 """Evaluate the paper's seven claims on the tidy tables (docs/tables.md):
-  claims.csv        one row per claim: verdict, counts of the tests' outcomes, a short reason
+  claims.csv        one row per claim: the systems in its roles, verdict, counts of the tests'
+                    outcomes, a short reason
   claims_tests.csv  one row per elementary test, its numbers as numbers
-  claims.md         the Markdown table of REPORT.md (numbers as text)
-claims_tests.csv goes where the rule's output `tests` says; a rule without that output gets it beside
-claims.csv (the log says so)."""
-from pathlib import Path
-
-from analysis.claims import Settings, evaluate, long_frame, summary_frame, to_frame
+  claims.md         the Markdown table of REPORT.md (numbers as text), after a line saying which
+                    systems played the smooth and rough roles
+params: claims (the config's thresholds), roles ({role: system or None}, from claims.roles),
+systems (the config's, for their labels)."""
+from analysis.claims import CLAIM_ROLES, Settings, evaluate, long_frame, summary_frame, to_frame
+from analysis.config_check import ROLES
 from analysis.tables import read
 
 settings = Settings(**snakemake.params.claims)
-claims = evaluate(read(snakemake.input.runs), read(snakemake.input.profiles), settings)
+roles = dict(snakemake.params.roles)
+systems = dict(snakemake.params.systems)
+claims = evaluate(read(snakemake.input.runs), read(snakemake.input.profiles), settings, roles=roles)
 summary = summary_frame(claims, settings)
 summary.to_csv(snakemake.output.csv, index=False)
-tests_path = snakemake.output.get("tests") or str(Path(snakemake.output.csv).with_name("claims_tests.csv"))
-long_frame(claims, settings).to_csv(tests_path, index=False)
+long_frame(claims, settings).to_csv(snakemake.output.tests, index=False)
 
 
 def cell(text):
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
+def played_by(role):
+    name = roles.get(role)
+    if name is None:
+        needing = [str(n) for n, r in CLAIM_ROLES.items() if role in r]
+        return (f"the {role} role: no system of the config (`claims.roles.{role}`), so claims "
+                f"{', '.join(needing)} are not resolved")
+    s = systems.get(name) or {}
+    label = f", {s['label']}" if s.get("label") else ""
+    return (f"the {role} role: system `{name}` ({s.get('count', '?')} grains{label}, front/rear friction "
+            f"{s.get('front', float('nan')):g} / {s.get('rear', float('nan')):g})")
+
+
+others = [n for n in systems if n not in roles.values()]
+roles_line = ("Roles of the systems in the claims (config `claims.roles`): "
+              + "; ".join(played_by(r) for r in ROLES) + "."
+              + (f" Not in the claims: {', '.join(f'`{n}`' for n in others)}." if others else ""))
 table = to_frame(claims, settings)
-lines = ["| # | claim | criterion | numbers (mean ± sem over sets) | verdict |", "| --- | --- | --- | --- | --- |"]
+lines = [roles_line, "", "| # | claim | criterion | numbers (mean ± sem over sets) | verdict |",
+         "| --- | --- | --- | --- | --- |"]
 lines += [f"| {r.claim} | {cell(r.statement)} | {cell(r.criterion)} | {cell(r.numbers)} | **{r.verdict}** |"
           for r in table.itertuples()]
 with open(snakemake.output.md, "w") as f:
     f.write("\n".join(lines) + "\n")
 with open(snakemake.log[0], "w") as f:
-    counts = summary[["claim", "verdict", "tests", "tests_yes", "tests_no", "tests_unresolved"]]
+    f.write(roles_line + "\n")
+    counts = summary[["claim", "roles", "verdict", "tests", "tests_yes", "tests_no", "tests_unresolved"]]
     f.write(counts.to_string(index=False) + "\n")
-    if not snakemake.output.get("tests"):
-        f.write(f"{tests_path}: not an output of the rule (declare `tests=` in rule claims to track it)\n")

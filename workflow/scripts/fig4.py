@@ -1,4 +1,4 @@
-"""Fig. 4: exit-plane solid fraction against x/R, one panel per wall system ((a) smooth, (b) rough)."""
+"""Fig. 4: exit-plane solid fraction against x/R, one panel per system of the config (its order)."""
 from analysis import plotstyle
 from analysis.tables import read
 

@@ -1,8 +1,12 @@
 """results/<run>/REPORT.md: setup, runs, cost of each stage (from the benchmark files), figures, claims,
-and, where the config's `report:` asks for them, the LAMMPS cross-validation and what accuracy costs."""
+and, where the config's `report:` asks for them, the LAMMPS cross-validation and what accuracy costs.
+The systems are the config's (`systems:`, in its order); the figure captions (workflow/report/*.rst)
+are Jinja templates, as Snakemake's own report renders them, here with the same config."""
 import os
 from pathlib import Path
+from types import SimpleNamespace
 
+import jinja2
 import numpy as np
 import pandas as pd
 
@@ -15,6 +19,34 @@ sc = cfg["scene"]
 smp = sc["sample"]
 runs = read(snakemake.input.runs)
 sets = read(snakemake.input.sets)
+systems = cfg["systems"]
+roles = dict(snakemake.params.roles)
+# the names the figures give the paper's two (analysis/plotstyle.py WALL_STYLE), without importing matplotlib
+PAPER_LABELS = {"smooth": "smooth walls", "rough": "rough walls"}
+
+
+def label(name):
+    return (systems.get(name) or {}).get("label") or PAPER_LABELS.get(name, name)
+
+
+def flat(mapping, prefix=""):
+    """'contact.mu = 0.2, ...' of a system's scene overrides."""
+    items = []
+    for k, v in mapping.items():
+        if isinstance(v, dict):
+            items.append(flat(v, f"{prefix}{k}."))
+        else:
+            items.append(f"{prefix}{k} = {v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool)
+                         else f"{prefix}{k} = {v}")
+    return ", ".join(i for i in items if i)
+
+
+def author_text(author):
+    if not author:
+        return "not set in the config: the solver's passwd entry (or $H5MD_AUTHOR of the caller)"
+    if isinstance(author, dict):
+        return author["name"] + (f" <{author['email']}>" if author.get("email") else "")
+    return str(author)
 
 
 def table(header, rows):
@@ -36,11 +68,19 @@ equilibrate = (f"fixed time {eq['time']:g}" if eq["criterion"] == "fixed_time" e
                f"within {eq['tolerance']:g} (at most {eq['max_time']:g})")
 cg = cfg["coarse_graining"]
 versions = ", ".join(sorted(set(map(str, sets.get("solver_version", pd.Series(["?"])).dropna()))))
+def system_row(name):
+    s = systems[name]
+    played = [r for r, w in roles.items() if w == name]
+    return [f"`{name}`", label(name), s["count"], f"{s['front']:g} / {s['rear']:g}",
+            flat(s.get("scene") or {}) or "none",
+            ", ".join(f"the {r} role" for r in played) or "none (not in the claims)"]
+
+
+systems_md = table(["system", "label", "grains", "front / rear friction", "scene overrides", "in the claims"],
+                   [system_row(n) for n in systems])
 setup = table(["quantity", "value"], [
     ["silo W × t, aperture D", f"{sc['silo']['width']:g} × {sc['silo']['thickness']:g}, D = {sc['silo']['aperture']:g}"],
-    ["grains (smooth / rough)", f"{cfg['systems']['smooth']['count']} / {cfg['systems']['rough']['count']}, "
-                                f"d in [{sc['grains']['diameter_min']:g}, {sc['grains']['diameter_max']:g}]"],
-    ["front/rear friction (smooth / rough)", f"{cfg['systems']['smooth']['front']:g} / {cfg['systems']['rough']['front']:g}"],
+    ["grains", f"d in [{sc['grains']['diameter_min']:g}, {sc['grains']['diameter_max']:g}]; count per system: below"],
     ["obstacle", f"d_o = {sc['obstacle']['diameter']:g}, bumps {sc['obstacle']['bump_diameter']:g}, "
                  f"h_o measured to the {sc['obstacle']['h_o_reference'].replace('_', ' ')}"],
     ["h_o", ", ".join(f"{h:g}" for h in cfg["h_o"]) + " and no obstacle"],
@@ -55,11 +95,14 @@ setup = table(["quantity", "value"], [
                         f"over |x| <= {cg['x_range']:g} R"],
     ["error bars", SEM_NOTE],
     ["solver", versions or "?"],
+    ["author of the sample sets (h5md/author)", author_text(cfg.get("author"))],
 ])
 
 # -- runs ----------------------------------------------------------------------------------------
 run_rows = []
-for r in runs.sort_values(["walls", "h_o"], na_position="first").itertuples():
+order = {name: i for i, name in enumerate(systems)}   # the config's order of the systems
+runs = runs.assign(_order=runs["walls"].map(lambda w: order.get(w, len(order))))
+for r in runs.sort_values(["_order", "walls", "h_o"], na_position="first").itertuples():
     run_rows.append([r.walls, r.h_o_label, r.n_sets, pm(r.Q, r.Q_sem), pm(r.Q_profile, r.Q_profile_sem),
                      pm(r.Q_ratio, r.Q_ratio_sem, 3), pm(r.v_c, r.v_c_sem, 3), pm(r.phi_c, r.phi_c_sem, 3),
                      pm(r.Q_slope, r.Q_slope_sem, 2)])
@@ -128,7 +171,7 @@ def accuracy_section(csv_path, png_path, ns):
     df = pd.read_csv(csv_path, dtype={"value": str})
     ref = df[df["knob"] == "reference"].iloc[0]
     acc_ref = snakemake.params.accuracy["reference"]
-    ref_name = f"{acc_ref['walls']}, h_o = {acc_ref['h_o']}"
+    ref_name = f"`{acc_ref['walls']}` ({label(acc_ref['walls'])}), h_o = {acc_ref['h_o']}"
     rows, relax, keep = [], [], []
     for r in df[df["knob"] != "reference"].itertuples():
         devs = [(q, getattr(r, f"{q}_rel_dev"), getattr(r, f"{q}_rel_dev_err")) for q in ("Q", "v_c", "phi_c")]
@@ -149,11 +192,12 @@ def accuracy_section(csv_path, png_path, ns):
             f"Against the reference run (walls = {ref_name}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
             f"sampling: Q = {pm(ref.Q, ref.Q_sem)}, v_c = {pm(ref.v_c, ref.v_c_sem)}, "
             f"phi_c = {pm(ref.phi_c, ref.phi_c_sem)}): the deviation of each quantity from the reference with its "
-            "combined standard error, and the CPU seconds of each setting: its fill and equilibrate from their "
-            "`benchmark:` files, its sampling at its equilibrate's CPU seconds per step, scaled by the sampling / "
-            "equilibrate ratio measured on the reference (`workflow/scripts/accuracy_cost.py` says why); the "
-            "analysis knobs reuse the reference's sets and are priced at the share of its sampling they use. The "
-            "jobs shared the machine with others: read the CPU seconds to about ±30 %.\n\n"
+            "combined standard error, and the CPU seconds of each setting, read from the `benchmark:` files of its "
+            "own jobs: its fill, its equilibrate and each of its sample sets (one job per set, so each set's CPU "
+            "time is measured; the job's log compares it with the older estimate from the equilibrate's CPU "
+            "seconds per step); the analysis knobs reuse the reference's sets and are priced at the reference's "
+            "fill and equilibrate plus the share of its sampling they use. The jobs shared the machine with "
+            "others: read the CPU seconds to about ±30 %.\n\n"
             + table(["knob", "value", "CPU s", "CPU / ref", "Q", "v_c", "phi_c"], rows)
             + f"\n\n{para}\n\n![accuracy-cost]({os.path.relpath(png_path, out.parent)})\n\n"
             f"Table: `{os.path.relpath(csv_path, out.parent)}`.\n")
@@ -168,10 +212,14 @@ if "accuracy_csv" in snakemake.input.keys():
 extra_md = "\n".join(extra)
 
 # -- figures -------------------------------------------------------------------------------------
+# Snakemake's report renders the captions as Jinja templates with `snakemake.config` (its Environment's
+# settings); the same here, so that both name the config's systems
+captions = jinja2.Environment(trim_blocks=True, lstrip_blocks=True)
 figs = []
 for png, caption in zip(snakemake.input.figures, snakemake.input.captions):
     name = Path(png).stem
-    text = " ".join(Path(caption).read_text().split())
+    text = captions.from_string(Path(caption).read_text()).render(snakemake=SimpleNamespace(config=cfg))
+    text = " ".join(text.split())
     rel = os.path.relpath(png, out.parent)
     figs.append(f"### {name.replace('fig', 'Fig. ')}\n\n![{name}]({rel})\n\n{text} "
                 f"(also as [PDF]({rel[:-4]}.pdf))\n")
@@ -179,13 +227,19 @@ for png, caption in zip(snakemake.input.figures, snakemake.input.captions):
 text = f"""# Reproduction report: run `{cfg['run']}`
 
 Sharma & Bhateja, *Impact of an obstacle on granular flow through apertures* — DEM of a quasi-2D silo
-with an obstacle above the outlet, smooth vs rough front/rear walls. Units: d, rho d^3, sqrt(d/g).
+with an obstacle above the outlet, for {len(systems)} system{'s' * (len(systems) > 1)} of front/rear walls:
+{', '.join(f'{label(n)} (`{n}`)' for n in systems)}. Units: d, rho d^3, sqrt(d/g).
 Every ± is the standard error of the mean over the {cfg['sampling']['sets']} sample sets of a run
 (std with ddof = 1, divided by sqrt(n)); ratios carry first-order propagated errors.
 
 ## Setup
 
 {setup}
+
+Systems (config `systems:`; each runs every h_o and no obstacle; the claims take those of
+`claims.roles`):
+
+{systems_md}
 
 ## Runs
 
@@ -215,7 +269,8 @@ a relative tolerance of {cfg['claims']['tolerance']:g}, required to hold over th
 ## Files
 
 - `tables/runs.csv`, `tables/profiles.csv`: per run means and standard errors; `tables/sets.csv`,
-  `tables/profiles_sets.csv`: per sample set; `tables/claims.csv`: the table above.
+  `tables/profiles_sets.csv`: per sample set; `tables/claims.csv`: the claims above, one row each
+  (verdict, roles, reason); `tables/claims_tests.csv`: every test's numbers (docs/tables.md).
 - `figures/fig*.png|pdf`; `vtu/walls=*/h_o=*/run.pvd`: snapshot runs for ParaView.
 - `validation/lammps.csv` and `accuracy-cost/accuracy-cost.csv|png`, where the config's `report:` asks
   for them.
