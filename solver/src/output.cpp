@@ -66,8 +66,9 @@ std::string check_target(const std::string& path) {
   const std::string folder = folder_of(target);
   if (stat(folder.c_str(), &st) != 0) throw InputError(folder + ": the output folder of " + path + " does not exist");
   if (!S_ISDIR(st.st_mode)) throw InputError(folder + ": the output folder of " + path + " is not a directory");
-  // The one reliable test of "can I create files here" (permissions, read-only or full file systems,
-  // root squash): create one, then remove it.
+  // The one reliable test of "can I create files here" (permissions, read-only file systems, root
+  // squash): create one, then remove it. A full disk usually still allows an empty file: that is
+  // found when the output is written, and reported then.
   std::string probe;
   const int fd = make_unique(folder, fs::path(target).filename().string(), probe);
   if (fd < 0)
@@ -120,6 +121,10 @@ StagedFile::StagedFile(std::string target, const void* data, size_t size) : targ
     done += (size_t)n;
   }
   if (::fsync(fd) != 0) fail("cannot flush the output to the disk");
+  struct stat st;
+  if (::fstat(fd, &st) != 0) fail("cannot inspect the temporary file");
+  device_ = st.st_dev;
+  inode_ = st.st_ino;
   if (::close(fd) != 0) {
     const int err = errno;
     ::unlink(tmp_.c_str());
@@ -145,7 +150,10 @@ void StagedFile::publish() {
 }
 
 void StagedFile::withdraw() {
-  if (published_) ::unlink(target_.c_str());
+  // Only the file this writer put there: a concurrent writer's complete result is left alone.
+  struct stat st;
+  if (published_ && ::stat(target_.c_str(), &st) == 0 && st.st_dev == device_ && st.st_ino == inode_)
+    ::unlink(target_.c_str());
   published_ = false;
   tmp_.clear();
 }

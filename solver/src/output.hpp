@@ -4,6 +4,8 @@
 // renamed onto the target. Every failure names the path and the system's reason.
 #pragma once
 
+#include <sys/types.h>
+
 #include <cstddef>
 #include <string>
 #include <utility>
@@ -31,13 +33,16 @@ class StagedFile {
   StagedFile& operator=(const StagedFile&) = delete;
   ~StagedFile();
   void publish();
-  // Undo a publish (all outputs of one command land together or not at all): removes the target.
+  // Undo a publish (the outputs of one command land together): removes the target if it is still
+  // the file this writer published.
   void withdraw();
   const std::string& target() const { return target_; }
 
  private:
   std::string target_, tmp_;
   bool published_ = false;
+  dev_t device_ = 0;  // the temporary's identity, to withdraw only our own file
+  ino_t inode_ = 0;
 };
 
 }  // namespace silo::output

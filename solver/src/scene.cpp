@@ -193,7 +193,7 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
   Section top(root, "", s.source);
   {
     const YAML::Node name = top.raw("name");
-    if (!name.IsScalar()) top.fail("name", "expected a plain text name, got a list or a mapping");
+    if (!name.IsScalar()) top.fail("name", std::string("expected a plain text name, got ") + (name.IsNull() ? "nothing" : "a list or a mapping"));
     s.name = name.as<std::string>();
   }
 
@@ -322,6 +322,18 @@ void Scene::check_sample_length() const {
   if (__builtin_mul_overflow(sample.frames, sample.frame_interval, &steps))
     throw InputError(source + ": sample.frames: " + std::to_string(sample.frames) + " frames of " +
                      std::to_string(sample.frame_interval) + " steps do not fit in a 64-bit step counter");
+  // The stages' durations in steps (stages.cpp: lround(time / dt)) must fit it too, with room to add.
+  const std::pair<const char*, double> durations[] = {{"fill.max_time", fill.max_time},
+                                                      {"equilibrate.time", equilibrate.time},
+                                                      {"equilibrate.window", equilibrate.window},
+                                                      {"equilibrate.max_time", equilibrate.max_time}};
+  for (const auto& [key, time] : durations)
+    if (!(time / integration.dt <= 0x1p62)) {
+      std::ostringstream m;
+      m << source << ": " << key << ": " << time << " time units are " << time / integration.dt
+        << " steps of dt = " << integration.dt << ", more than the 64-bit step counter holds";
+      throw InputError(m.str());
+    }
 }
 
 double Scene::mean_grain_volume() const {
@@ -344,8 +356,9 @@ void Scene::check_capacity() const {
     m << source << ": grains.count: " << grains.count << " grains cannot settle in this silo: below recirculation.top_y = "
       << recirculation.top_y << " (less a grain) it holds at most " << (long)capacity
       << " at random close packing (" << random_close_packing << "); lower grains.count or raise recirculation.top_y to "
-      << "at least " << grains.diameter_max + (double)grains.count * mean_grain_volume() /
-                                                 (random_close_packing * silo.width * silo.thickness);
+      << "at least "
+      << grains.diameter_max + ((double)grains.count * mean_grain_volume() / (random_close_packing * silo.thickness) +
+                                (area < silo.width * height ? silo.width * height - area : 0.0)) / silo.width;
     throw InputError(m.str());
   }
 }

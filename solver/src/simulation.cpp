@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <sstream>
 
@@ -31,7 +32,7 @@ void set_adaptive_threads(bool on) { adaptive_ = on; }
 
 std::string Simulation::thread_use() const {
   const long serial = governor_.serial_steps(), parallel = governor_.parallel_steps();
-  if (!parallel_ || serial + parallel == 0 || governor_.all_threads() == 1) return threading();
+  if (!parallel_ || serial + parallel == 0 || !governor_.adaptive()) return threading();
   std::ostringstream m;
   m.precision(3);
   m << governor_.all_threads() << " threads for " << 100.0 * parallel / double(serial + parallel) << " % of the steps, 1 for "
@@ -239,11 +240,23 @@ std::vector<Simulation::Timing> Simulation::timings() const {
   return out;
 }
 
+namespace {
+// Gives OpenMP its thread count back however step() ends (a stability report throws).
+struct RestoreThreads {
+  int threads;
+  ~RestoreThreads() { omp_set_num_threads(threads); }
+};
+}  // namespace
+
 void Simulation::step(long n) {
   const double half_skin = 0.5 * scene_.integration.skin;
+  // The thread count of each step (thread_governor.hpp): the result does not depend on it. A fixed
+  // count is the caller's (omp_set_num_threads) and is left alone.
+  const bool govern = parallel_ && governor_.adaptive();
+  std::optional<RestoreThreads> restore;
+  if (govern) restore.emplace(RestoreThreads{governor_.all_threads()});
   for (long s = 0; s < n; ++s) {
-    // The thread count of this step (thread_governor.hpp): the result does not depend on it.
-    if (parallel_) omp_set_num_threads(governor_.threads());
+    if (govern) omp_set_num_threads(governor_.threads());
     const double step_start = omp_get_wtime();
     // Within one call, a step's second half-kick is done in the next step's first loop; velocities
     // are whole-step values again when step() returns (and before a stability report).
@@ -264,9 +277,8 @@ void Simulation::step(long n) {
       integrate_seconds_ += omp_get_wtime() - t0;
       check_stability();
     }
-    if (parallel_) governor_.record(omp_get_wtime() - step_start);
+    if (govern) governor_.record(omp_get_wtime() - step_start);
   }
-  if (parallel_) omp_set_num_threads(governor_.all_threads());
 }
 
 double Simulation::kinetic_energy() const {

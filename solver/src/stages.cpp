@@ -24,6 +24,7 @@ void log(const std::string& s) {
   std::fflush(stderr);
 }
 
+// Durations fit the step counter: Scene::check_sample_length.
 long steps_for(double time, double dt) { return std::max(1L, std::lround(time / dt)); }
 
 // Free lattice sites, a hexagonal lattice of spacing s from height y_from up, clear of the obstacle.

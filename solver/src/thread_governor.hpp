@@ -55,6 +55,7 @@ class ThreadGovernor {
   long serial_steps() const { return steps_[0]; }
   long parallel_steps() const { return steps_[1]; }
   int all_threads() const { return all_; }
+  bool adaptive() const { return adaptive_; }
 
  private:
   int choose() {

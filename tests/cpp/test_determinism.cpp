@@ -122,6 +122,7 @@ TEST_F(Determinism, SwitchingThreadCountsBetweenStepsGivesTheSameBits) {
   for (int k = 0; k < 30; ++k) {
     omp_set_num_threads(k % 2 ? 2 : 1);
     switching.step(10);
+    ASSERT_EQ(omp_get_max_threads(), k % 2 ? 2 : 1) << "a fixed thread count is the caller's";
   }
   omp_set_num_threads(2);
   const auto a = steady.grains_by_id(), b = switching.grains_by_id();

@@ -354,6 +354,12 @@ TEST_F(Faults, AFlippedBitIsRefusedByTheChecksum) {
 // --- impossible scenes ------------------------------------------------------------------------------
 
 namespace {
+std::string replace_first(std::string s, const std::string& from, const std::string& to) {
+  const size_t pos = s.find(from);
+  if (pos != std::string::npos) s.replace(pos, from.size(), to);
+  return s;
+}
+
 std::string scene_error(const std::string& text) {
   try {
     check_feasible(Scene::from_yaml(text, "bad.yaml"));
@@ -379,6 +385,16 @@ TEST(ImpossibleScenes, DuplicatedKeysAndNonTextNamesAreRefused) {
   EXPECT_TRUE(contains(scene_error(t), "bad.yaml: silo.width: key given twice (lines 9 and 10)")) << scene_error(t);
   EXPECT_TRUE(contains(scene_error(base_scene_text() + "name: other\n"), "name: key given twice")) << scene_error(t);
   EXPECT_TRUE(contains(scene_error(with(base_scene_text(), "name", "[1, 2]")), "name: expected a plain text name"));
+}
+
+TEST(ImpossibleScenes, DurationsBeyondTheStepCounterAreRefused) {
+  // lround(1e20 / 1e-4) overflows: it used to come back as one step, and equilibrate ran 1 step.
+  std::string m = scene_error(with(base_scene_text(), "max_time", "1.0e+21"));  // the fill's
+  EXPECT_TRUE(contains(m, "bad.yaml: fill.max_time: 1e+21 time units are 1e+25 steps")) << m;
+  std::string t = replace_first(base_scene_text(), "  time: 1\n", "  time: 1.0e+20\n");
+  t = replace_first(t, "  max_time: 10\n", "  max_time: 1.0e+21\n");
+  m = scene_error(t);
+  EXPECT_TRUE(contains(m, "bad.yaml: equilibrate.time: 1e+20 time units are 1e+24 steps")) << m;
 }
 
 TEST(ImpossibleScenes, NoGravityIsRefusedWithItsReason) {
