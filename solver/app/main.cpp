@@ -332,7 +332,7 @@ int main(int argc, char** argv) {
       if (a.has("frames")) scene.sample.frames = n.at("frames");
       if (a.has("frame-interval")) scene.sample.frame_interval = n.at("frame-interval");
       if (a.has("snapshot-every")) scene.sample.snapshot_every = n.at("snapshot-every");
-      scene.check_sample_length();
+      scene.check_step_counts();
       run_sample(scene, a.at("state"), a.at("out"), a.at("frames-out"));
     } else if (a.command == "run") {
       const long steps = n.at("steps");

@@ -44,13 +44,6 @@ Handle::~Handle() {
   if (id_ >= 0 && close_) close_(id_);
 }
 
-Handle create_file(const std::string& path) {
-  Quiet q;
-  hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw RunError(path + ": cannot create HDF5 file");
-  return Handle(f, H5Fclose);
-}
-
 Handle open_file(const std::string& path) {
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
   Quiet q;

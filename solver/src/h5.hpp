@@ -37,7 +37,6 @@ class Handle {
 };
 
 // Throws silo::RunError / InputError with the file name on failure.
-Handle create_file(const std::string& path);
 Handle open_file(const std::string& path);  // read-only; InputError if missing, truncated or not HDF5
 Handle group(hid_t parent, const std::string& path);       // create (with parents)
 Handle open_group(hid_t parent, const std::string& path);  // open existing

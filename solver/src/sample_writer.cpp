@@ -64,14 +64,21 @@ void unit(hid_t obj, const std::string& name, const char* u) {
   h5::attr_vlstring(ds, "unit", u);
 }
 
-// H5MD time series: group/step, group/time, group/value; `u` is the unit of value (nullptr: none).
-template <class T>
-void series(hid_t parent, const std::string& name, const std::vector<int64_t>& step, const std::vector<double>& time,
-            const std::vector<T>& value, std::vector<hsize_t> value_dims, const char* u) {
+// An H5MD time-dependent element's group with its step and time; the caller writes its value.
+h5::Handle element(hid_t parent, const std::string& name, const std::vector<int64_t>& step,
+                   const std::vector<double>& time) {
   auto g = h5::group(parent, name);
   h5::write(g, "step", step, {(hsize_t)step.size()});
   h5::write(g, "time", time, {(hsize_t)time.size()});
   unit(g, "time", kTime);
+  return g;
+}
+
+// H5MD time series: group/step, group/time, group/value; `u` is the unit of value (nullptr: none).
+template <class T>
+void series(hid_t parent, const std::string& name, const std::vector<int64_t>& step, const std::vector<double>& time,
+            const std::vector<T>& value, std::vector<hsize_t> value_dims, const char* u) {
+  auto g = element(parent, name, step, time);
   h5::write(g, "value", value, value_dims);
   if (u) unit(g, "value", u);
 }
@@ -156,14 +163,8 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
     series(exit, "position", step_, time_, pos, {F, C, 3}, kLength);
     series(exit, "velocity", step_, time_, vel, {F, C, 3}, kVelocity);
     series(exit, "diameter", step_, time_, dia, {F, C}, kLength);
-    {
-      // id/value's HDF5 fill value is -1, the marker of an empty slot (H5MD 1.1, `id`)
-      auto g = h5::group(exit, "id");
-      h5::write(g, "step", step_, {F});
-      h5::write(g, "time", time_, {F});
-      unit(g, "time", kTime);
-      h5::write_filled(g, "value", ids, {F, C}, -1);
-    }
+    // id/value's HDF5 fill value is -1, the marker of an empty slot (H5MD 1.1, `id`)
+    h5::write_filled(element(exit, "id", step_, time_), "value", ids, {F, C}, -1);
     box(exit, sc, F, true);
   }
   if (!snap_step_.empty()) {

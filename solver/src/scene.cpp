@@ -306,7 +306,7 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
     r.finish();
     p.finish();
   }
-  s.check_sample_length();
+  s.check_step_counts();
   {
     Section o = top.sub("output");
     s.progress_seconds = o.positive("progress_seconds");
@@ -317,7 +317,7 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
   return s;
 }
 
-void Scene::check_sample_length() const {
+void Scene::check_step_counts() const {
   long steps;
   if (__builtin_mul_overflow(sample.frames, sample.frame_interval, &steps))
     throw InputError(source + ": sample.frames: " + std::to_string(sample.frames) + " frames of " +

@@ -106,8 +106,9 @@ struct Scene {
   double stiffest_collision_time() const;
   // Throws InputError if dt resolves the stiffest collision in fewer than min_steps_per_collision steps.
   void check_time_step() const;
-  // Throws InputError (sample.frames) if a set's steps overflow the step counter.
-  void check_sample_length() const;
+  // Throws InputError naming the key (sample.frames, fill.max_time, equilibrate.*) if a set's or a
+  // stage's steps overflow the step counter.
+  void check_step_counts() const;
   // Throws InputError (grains.count) if the grains cannot settle below the top of the periodic box
   // even at random close packing.
   void check_capacity() const;

@@ -24,7 +24,7 @@ void log(const std::string& s) {
   std::fflush(stderr);
 }
 
-// Durations fit the step counter: Scene::check_sample_length.
+// Durations fit the step counter: Scene::check_step_counts.
 long steps_for(double time, double dt) { return std::max(1L, std::lround(time / dt)); }
 
 // Free lattice sites, a hexagonal lattice of spacing s from height y_from up, clear of the obstacle.
@@ -330,7 +330,7 @@ void run_sample(const Scene& sc, const std::string& state_in, const std::string&
   log("[sample] " + std::to_string(sim.grain_count()) + " grains; " + sim.threading());
   const auto& sp = sc.sample;
   SampleWriter writer(sim, sp.snapshot_every);
-  const long total = sp.frames * sp.frame_interval;  // fits: Scene::check_sample_length
+  const long total = sp.frames * sp.frame_interval;  // fits: Scene::check_step_counts
   check_steps_fit(st.step, total, "sample.frames");
   Progress progress("sample", total, sc.progress_seconds);
   double output_seconds = 0;
