@@ -1,16 +1,20 @@
-# Default run: the paper's silo, obstacle and grain counts with every figure, and statistics reduced so
-# that the whole DAG fits a 2-core machine. The measured time is in the README (the one measured time
-# of this config); each stage's measured cost: docs/performance.md.
+# Default run: the paper's design (its silo, obstacle, grain counts, both wall types, h_o = 5..25 d and no
+# obstacle, ten consecutive sample sets per run) with shorter sets, so that the whole DAG fits 90 minutes
+# on a 2-core machine. Its measured time is in the README; each stage's: docs/reproduction/.
+# The set length comes from the power analysis (results/<run>/tables/power.csv, docs/statistics.md),
+# which says for each claim how long the sets must be to resolve it; config/claims.yaml is sized so.
 #
 # Cost model (what it simulates; dt = 1e-4, so one time unit is 1e4 steps of ~18 700 grains):
 #   fill         2 runs (one per wall type), settling ~25 time units each           50 time units
-#   equilibrate  8 runs x 10 time units                                             80
-#   sample       8 runs x 5 sets x 2.5 time units (50 frames x 500 steps)          100
+#   equilibrate  12 runs x 10 time units                                           120
+#   sample       12 runs x 10 sets x 4 time units (80 frames x 500 steps)          480
 #   snapshot     2 side runs x 20 frames x 200 steps                                  1
-#   analysis     coarse graining, tables, figures, report: 40 sets x 50 frames
-# ~ 230 time units = 2.3e6 steps ~ 4.3e10 grain-steps, 2 jobs at a time (snakemake -c2,
+#   analysis     coarse graining, tables, figures, report: 120 sets x 80 frames
+# ~ 650 time units = 6.5e6 steps ~ 1.2e11 grain-steps, 2 jobs at a time (snakemake -c2,
 # solver.threads = 1); a cluster job's runtime prices them with the schema's `resources:` rates. The
 # fill is the least certain term: it lasts until the packing is at rest, bounded by fill.max_time.
+# The LAMMPS cross-validation and the accuracy-cost study are off here (report: below); they reuse
+# this run's simulations when switched on (README, "Beyond the default run").
 run: default
 
 solver:
@@ -27,7 +31,7 @@ systems:
   smooth: {count: 18860, front: 0.0, rear: 0.0}
   rough: {count: 18560, front: 0.4, rear: 0.4}
 
-h_o: [5, 10, 20]      # obstacle placements (paper: 5..25); the no-obstacle reference is always run
+h_o: [5, 10, 15, 20, 25]   # obstacle placements, as the paper; the no-obstacle reference is always run
 
 scene:                # everything of docs/scene.md except name, grains.count, walls.front/rear, obstacle.h_o
   grains: {diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 1}
@@ -47,14 +51,14 @@ scene:                # everything of docs/scene.md except name, grains.count, w
   sample:
     # frames per set (paper: 10 000): fewer frames only widen the error bars; the accuracy-cost study
     # finds no bias from halving them, nor from a coarser frame interval or w = 2 d
-    frames: 50
-    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 2.5 time units
+    frames: 80
+    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 4 time units
     snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
     exit_region: {margin: 2.0, half_height: 2.0}
   output: {progress_seconds: 10}
 
 sampling:
-  sets: 5             # consecutive sample sets per run (paper: 10); error bars are the sem over them
+  sets: 10            # consecutive sample sets per run, as the paper; error bars are the sem over them
 
 snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
   frames: 20
@@ -84,5 +88,5 @@ claims:               # thresholds of analysis/claims.py
 # REPORT.md's sections beyond figures and claims; each adds its own simulations (the measured time of
 # the run with them is in the README)
 report:
-  validation: true    # the same scenes in LAMMPS (docs/lammps.md), a reduced silo
-  accuracy_cost: true # six variants of the reference run (docs/performance.md, "What accuracy costs")
+  validation: false   # the same scenes in LAMMPS (docs/lammps.md), a reduced silo
+  accuracy_cost: false # variants of the reference run (docs/performance.md, "What accuracy costs")

@@ -18,7 +18,10 @@ FixedGrains make_obstacle(const ObstacleSpec& ob, double thickness) {
   for (int l = 0; l < layers; ++l) {
     const double z = layers > 1 ? 0.5 * db + l * dz : 0.5 * thickness;
     for (int k = 0; k < per_ring; ++k) {
-      const double a = 2 * M_PI * k / per_ring;
+      // From the lowest point (the h_o reference) round: the layout is mirror-symmetric about x = 0
+      // for any bump count (k and per_ring - k are mirror images). Starting at angle 0 with an odd
+      // count (the paper's: 101) put the mirror image of every bump onto a gap.
+      const double a = -0.5 * M_PI + 2 * M_PI * k / per_ring;
       f.pos.push(Vec3(ring * std::cos(a), yc + ring * std::sin(a), z));
     }
   }

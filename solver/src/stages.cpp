@@ -28,18 +28,24 @@ void log(const std::string& s) {
 long steps_for(double time, double dt) { return std::max(1L, std::lround(time / dt)); }
 
 // Free lattice sites, a hexagonal lattice of spacing s from height y_from up, clear of the obstacle.
-// Without `sites`, only counts them (for the top of the lattice).
+// Without `sites`, only counts them (for the top of the lattice). Every row is mirror-symmetric about
+// x = 0 (sites at x = j s, odd rows shifted by s/2), so the packing the flow starts from has the
+// silo's symmetry; a row starting at the left wall left a gap of up to s at the right one.
 void lattice_sites(const Scene& sc, double y_from, size_t count, double& top,
                    std::vector<std::pair<double, double>>* sites) {
   const double s = 1.02 * sc.grains.diameter_max, dy = s * std::sqrt(3.0) / 2, hw = 0.5 * sc.silo.width;
   size_t placed = 0;
   for (long row = 0; placed < count; ++row) {
-    const double y = y_from + 0.5 * s + row * dy;
-    for (double x = -hw + 0.5 * s + (row % 2) * 0.5 * s; x <= hw - 0.5 * s && placed < count; x += s)
+    const double y = y_from + 0.5 * s + row * dy, shift = (row % 2) * 0.5 * s;
+    const long half = (long)std::floor((hw - 0.5 * s - shift) / s + 1e-9);
+    for (long j = -half - (shift > 0); j <= half && placed < count; ++j) {
+      const double x = j * s + shift;
+      if (std::abs(x) > hw - 0.5 * s) continue;
       if (!sc.obstacle || !touches_obstacle(*sc.obstacle, x, y, 0.5 * s)) {
         if (sites) sites->push_back({x, y});
         ++placed;
       }
+    }
     top = y + 0.5 * s;
     if (row > 10000000) throw InputError(sc.source + ": grains.count: cannot place the grains");
   }
@@ -247,6 +253,15 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
 
   const auto& eq = sc.equilibrate;
   const double dt = sc.integration.dt;
+  // The outflow counter every 0.05 time units from the opening: the transient the pipeline
+  // discards, seen (its steadiness figure; docs/output-format.md, "equilibration/").
+  std::vector<int64_t> series_step{(int64_t)sim.step_count()};
+  std::vector<double> series_time{sim.time()}, series_mass{sim.outflow_mass()};
+  auto record = [&] {
+    series_step.push_back((int64_t)sim.step_count());
+    series_time.push_back(sim.time());
+    series_mass.push_back(sim.outflow_mass());
+  };
   if (eq.criterion == SteadyCriterion::fixed_time) {
     const long total = steps_for(eq.time, dt), chunk = std::min(total, steps_for(0.05, dt));
     Progress progress("equilibrate", total, sc.progress_seconds);
@@ -254,6 +269,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
       const long k = std::min(chunk, total - done);
       sim.step(k);
       done += k;
+      record();
       progress.update(done, sim, done == total);
     }
   } else {
@@ -269,6 +285,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
         sim.step(c);
         k += c;
         done += c;
+        record();
         progress.update(done, sim);
       }
       rates.push_back((sim.outflow_mass() - m0) / (window * dt));
@@ -297,6 +314,10 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
   }
   log("[equilibrate] threads: " + sim.thread_use());
   write_state(out_file, sim, "equilibrate", st.rng);
+  const hsize_t rows = series_step.size();
+  h5::write(out_file, "equilibration/step", series_step, {rows});
+  h5::write(out_file, "equilibration/time", series_time, {rows});
+  h5::write(out_file, "equilibration/outflow_mass", series_mass, {rows});
   out_file.commit();
 }
 

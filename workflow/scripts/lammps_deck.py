@@ -100,7 +100,7 @@ def obstacle_grains(scene):
     for k in range(layers):
         z = 0.5 * b + k * dz if layers > 1 else 0.5 * t
         for j in range(per_ring):
-            a = 2.0 * math.pi * j / per_ring
+            a = -0.5 * math.pi + 2.0 * math.pi * j / per_ring   # from the lowest point, as the solver
             pos.append((ring * math.cos(a), yc + ring * math.sin(a), z))
     pos = np.asarray(pos, dtype=float)
     return pos, np.full(len(pos), b)
