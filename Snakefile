@@ -17,6 +17,8 @@ include: "workflow/rules/figures.smk"      # Figs. 1 to 5
 include: "workflow/rules/validation.smk"   # LAMMPS cross-validation (variants of the simulate.smk stages)
 include: "workflow/rules/accuracy.smk"     # what accuracy costs (variants of the simulate.smk stages)
 include: "workflow/rules/report.smk"       # claims, REPORT.md, REPORT.html, VTU export
+include: "workflow/rules/statistics.smk"   # power analysis: the set length each claim needs, its cost
+include: "workflow/rules/publish.smk"      # the reproduction copied into report.publish (docs/reproduction/)
 
 report: "workflow/report/workflow.rst"
 

@@ -16,6 +16,12 @@ Criteria (n = claims.n_sigma, s = combined standard error sqrt(s_a^2 + s_b^2) of
                 E = rms(s) / rms(b): yes if D + n E <= tol; no if the chi^2 of the difference has
                 p < alpha / m (alpha = two-sided n-sigma level, m = number of profile pairs in the claim,
                 a Bonferroni correction) and D > tol; else unresolved.
+  symmetric profile (claim 5, v_y(x) = v_y(-x)): the same rule on the paired differences of each set,
+                d_k(x) = v_k(x) - v_k(-x) for the bins x > 0 (tables/profiles_sets.csv): D = rms(mean d) /
+                rms(v), E = rms(sem of d) / rms(v), and p from the exact sign-flip test of the sets
+                (stats.paired_difference, docs/statistics.md "The symmetry finding"). v(x) and v(-x) of
+                one run come from the same sets, so they are not independent profiles, and per-bin errors
+                from a few sets are not exact: the unpaired chi^2 misjudges both.
 
 Roles: the claims compare the paper's smooth and rough front/rear walls. Which systems of the config play
 those roles is `claims.roles` (analysis.config_check.resolve_roles); evaluate() takes them as
@@ -35,7 +41,8 @@ import numpy as np
 import pandas as pd
 
 from .config_check import ROLES
-from .stats import chi2_difference, two_sided_p
+from .stats import chi2_difference, paired_difference, two_sided_p
+from .tables import h_o_column
 
 YES, NO, UNRESOLVED = "yes", "no", "unresolved"
 VERDICT = {YES: "holds", NO: "fails", UNRESOLVED: "not resolved at these error bars"}
@@ -224,14 +231,56 @@ def profile_comparison(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[st
     D = math.sqrt(np.mean((a - b) ** 2)) / scale
     E = math.sqrt(np.mean(sa**2 + sb**2)) / scale
     chi2, dof, p = chi2_difference(a, sa, b, sb)
-    n = settings.n_sigma
-    if D + n * E <= settings.tolerance:
-        outcome = YES
-    elif p < settings.alpha / m and D > settings.tolerance:
-        outcome = NO
-    else:
-        outcome = UNRESOLVED
-    return outcome, {"D": D, "E": E, "chi2": chi2, "dof": dof, "p": p, "p_threshold": settings.alpha / m}
+    return profile_outcome(D, E, p, settings, m), {"D": D, "E": E, "chi2": chi2, "dof": dof, "p": p,
+                                                    "p_threshold": settings.alpha / m}
+
+
+def profile_outcome(D, E, p, settings: Settings, m: int = 1) -> str:
+    """The profile criterion: yes if D + n E <= tol; no if p < alpha / m and D > tol; else unresolved."""
+    if D + settings.n_sigma * E <= settings.tolerance:
+        return YES
+    if p < settings.alpha / m and D > settings.tolerance:
+        return NO
+    return UNRESOLVED
+
+
+def symmetry_comparison(x, v_sets, settings: Settings, m: int = 1) -> tuple[str, dict]:
+    """The paired symmetry test of one run: v_sets (sets x bins at positions x, NaN = no value) against
+    its mirror image, over the bins x > 0 that have a bin at -x. The numbers: D, E, chi2 (= S, the sign
+    flip statistic), dof (= the bins in S), p (sign-flip), p_threshold, sets, flips, exact, p_min."""
+    x, v_sets = np.asarray(x, dtype=float), np.asarray(v_sets, dtype=float)
+    width = np.max(np.abs(x)) if len(x) else 0.0
+    pos = list(np.flatnonzero(x > 1e-9 * width))
+    mirror = [int(np.argmin(np.abs(x + x[i]))) for i in pos]
+    pairs = [(i, j) for i, j in zip(pos, mirror) if abs(x[i] + x[j]) <= 1e-9 * width]
+    if not pairs:
+        return UNRESOLVED, {}
+    num = paired_difference(v_sets[:, [i for i, _ in pairs]], v_sets[:, [j for _, j in pairs]])
+    if not num:
+        return UNRESOLVED, {}
+    num = {"D": num["D"], "E": num["E"], "chi2": num["S"], "dof": num["bins"], "p": num["p"],
+           "p_threshold": settings.alpha / m, **{k: num[k] for k in ("sets", "flips", "exact", "p_min")}}
+    return profile_outcome(num["D"], num["E"], num["p"], settings, m), num
+
+
+def _symmetry_text(num: dict) -> str:
+    if not num:
+        return "no data"
+    return (f"D={num['D']:.3f} E={num['E']:.3f} S={num['chi2']:.1f} over {num['dof']} bins "
+            f"p={num['p']:.2g} (sign flips of {num['sets']} sets)")
+
+
+def _symmetry_note(num: dict) -> str:
+    """How p was found, and whether it could ever pass the threshold."""
+    if not num:
+        return ""
+    how = (f"exact over 2^{num['sets']} = {num['flips']} sign flips" if num["exact"]
+           else f"{num['flips']} random sign flips (fixed seed)")
+    note = (f"S = sum of paired t^2 over {num['dof']} bins (chi2 column), p from the sign-flip test of "
+            f"{num['sets']} sets, {how}; smallest attainable p = {num['p_min']:.2g}")
+    if num["p_min"] >= num["p_threshold"]:
+        note += f" >= p_threshold {num['p_threshold']:.2g}: with {num['sets']} sets this test can never say no"
+    return note
 
 
 def profiles_equal(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, str]:
@@ -281,9 +330,12 @@ def profile_test(quantity, case, ref_case, outcome, num, text, settings, differ=
 class Tables:
     """runs.csv (one row per walls and h_o) and profiles.csv (one row per walls, h_o and bin)."""
 
-    def __init__(self, runs: pd.DataFrame, profiles: pd.DataFrame):
+    def __init__(self, runs: pd.DataFrame, profiles: pd.DataFrame, profiles_sets: pd.DataFrame | None = None):
         self.runs = runs
         self.profiles = profiles
+        if profiles_sets is not None and "h_o" not in profiles_sets:
+            profiles_sets = profiles_sets.assign(h_o=h_o_column(profiles_sets["h_o_label"]))
+        self.profiles_sets = profiles_sets   # profiles_sets.csv: one row per walls, h_o, set and bin
         self.h = sorted(float(v) for v in runs["h_o"].dropna().unique())
 
     def run(self, walls, h):
@@ -296,6 +348,19 @@ class Tables:
     def profile(self, walls, h, col):
         p = self.profiles[(self.profiles.walls == walls) & _h_mask(self.profiles, h)].sort_values("x_over_R")
         return p["x_over_R"].to_numpy(), p[col].to_numpy(), p[f"{col}_sem"].to_numpy()
+
+    def set_profiles(self, walls, h, col):
+        """Bin positions x_over_R (sorted) and the per-set profiles of col, sets x bins (NaN where a set
+        has no value), from profiles_sets.csv; None without that table."""
+        if self.profiles_sets is None:
+            return None
+        p = self.profiles_sets[(self.profiles_sets.walls == walls) & _h_mask(self.profiles_sets, h)]
+        if p.empty:
+            raise ValueError(f"profiles_sets: no per-set profiles of walls={walls} h_o={_hlab(h)}")
+        if p.duplicated(["set", "x_over_R"]).any():
+            raise ValueError(f"profiles_sets: walls={walls} h_o={_hlab(h)} has a (set, x_over_R) twice")
+        table = p.pivot(index="set", columns="x_over_R", values=col).sort_index(axis=1)
+        return table.columns.to_numpy(dtype=float), table.to_numpy(dtype=float)
 
     def mean_deficit(self, walls, col, absolute=False):
         """Mean over the placements of 1 - ratio (or |1 - ratio|), with its propagated error."""
@@ -313,9 +378,12 @@ def _hlab(h):
 
 
 # -- the claims ----------------------------------------------------------------------------------
-def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings, roles=None) -> list[Claim]:
-    """The seven claims; roles: {role: system} (default: the systems named smooth and rough)."""
-    t = Tables(runs, profiles)
+def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings, roles=None,
+             profiles_sets: pd.DataFrame | None = None) -> list[Claim]:
+    """The seven claims; roles: {role: system} (default: the systems named smooth and rough);
+    profiles_sets: the per-set profiles (tables/profiles_sets.csv) for claim 5's paired symmetry test
+    (without them, the unpaired chi^2 of the mean profiles, said so in each test's note)."""
+    t = Tables(runs, profiles, profiles_sets)
     if not t.h:
         raise ValueError("claims need at least one obstacle placement")
     have = set(runs["walls"])
@@ -397,14 +465,23 @@ def _claim5(c, t, settings, S, R):
     n, labels, L, hi = settings.n_sigma, [None] + t.h, _hlab, t.h[-1]
     for w in (S, R):
         for h in labels:
-            x, v, s = t.profile(w, h, "v_y")
-            pos = x > 1e-9
-            mirror = np.array([np.argmin(np.abs(x + xi)) for xi in x[pos]])
-            out, num = profile_comparison(v[pos], s[pos], v[mirror], s[mirror], settings, m=2 * len(labels))
+            per_set = t.set_profiles(w, h, "v_y")
+            if per_set is not None:   # the paired test (docs/statistics.md, "The symmetry finding")
+                out, num = symmetry_comparison(*per_set, settings, m=2 * len(labels))
+                text, note = _symmetry_text(num), _symmetry_note(num)
+                num = {k: num[k] for k in ("D", "E", "chi2", "dof", "p", "p_threshold")} if num else num
+            else:                     # no per-set profiles: the unpaired chi^2 of the mean profiles
+                x, v, s = t.profile(w, h, "v_y")
+                pos = x > 1e-9
+                mirror = np.array([np.argmin(np.abs(x + xi)) for xi in x[pos]])
+                out, num = profile_comparison(v[pos], s[pos], v[mirror], s[mirror], settings, m=2 * len(labels))
+                text = _profile_text(num)
+                note = "unpaired chi^2 of the mean profiles (no per-set profiles given): v_y(x) and v_y(-x) are not independent"
             test = profile_test("v_y(x>0)", (w, L(h)), (w, L(h)), out, num,
-                                f"{w} h_o={L(h)} v_y(x) vs v_y(-x): {_profile_text(num)}", settings,
+                                f"{w} h_o={L(h)} v_y(x) vs v_y(-x): {text}", settings,
                                 group="symmetric v_y profiles")
             test.reference_quantity = "v_y(-x)"
+            test.note = note
             c.tests.append(test)
     for h in labels:
         (vs, ss), (vr, sr) = t.value(S, h, "v_c"), t.value(R, h, "v_c")

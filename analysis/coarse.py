@@ -12,6 +12,17 @@ For the Heaviside kernel W = 1 / (w^2 t) inside the box |x - x_c| < w/2, |y| < w
 reading of the paper: volumes of the grains whose centres are in the box over the box volume, and the
 mass-weighted mean velocity of those grains. Every step is vectorised over grains: a chunk of frames is
 flattened and weighted against all bins at once.
+
+The set's value is the frame average of the per-frame values (FrameSeries, the central bin frame by
+frame, for the independence check of analysis/independence.py), defined so that it is exact:
+
+    phi_c  = mean over the frames of phi_c(f)                      (plain mean: every frame counts once)
+    v_c    = sum_f M_c(f) v_c(f) / sum_f M_c(f),  M_c(f) = sum_i W m_i of frame f
+                                                                   (mass-weighted: a frame with more mass
+                                                                    in the bin counts more; an empty frame,
+                                                                    v_c(f) = NaN, has weight 0)
+    Q      = sum_f Q(f) dt(f) / sum_f dt(f),  Q(f) = outflow mass of the frame interval ending at f / dt(f)
+                                                                   (time-weighted: the counted Q of the set)
 """
 from __future__ import annotations
 
@@ -90,6 +101,23 @@ def check_support(kernel: Kernel, centres: np.ndarray, parameters: dict) -> None
 
 
 @dataclass
+class FrameSeries:
+    """One bin frame by frame: the per-frame values whose frame average is the set's value (module
+    docstring), so that the correlation in time of a set's v_c and phi_c can be measured."""
+
+    x: float               # the bin's centre
+    phi: np.ndarray        # solid fraction of each frame [F]
+    weight: np.ndarray     # sum of W m of each frame [F] (the frame's weight in the set's v_y)
+    momentum: np.ndarray   # sum of W m v_y of each frame [F]
+
+    @property
+    def v_y(self) -> np.ndarray:
+        """Mass-weighted vertical velocity of each frame (NaN where no grain was in the bin)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.weight > 0, self.momentum / self.weight, np.nan)
+
+
+@dataclass
 class Profile:
     x: np.ndarray         # bin centres [B]
     phi: np.ndarray       # solid fraction [B]
@@ -97,13 +125,14 @@ class Profile:
     flux: np.ndarray      # mass flux density j_y [B]
     weight: np.ndarray    # sum of W m over the set [B] (how much mass the velocity rests on)
     frames: int
+    series: FrameSeries | None = None   # one bin frame by frame, where exit_profile was asked for it
 
     def centre_index(self) -> int:
         return int(np.argmin(np.abs(self.x)))
 
     def select(self, mask) -> "Profile":
         return Profile(x=self.x[mask], phi=self.phi[mask], v_y=self.v_y[mask], flux=self.flux[mask],
-                       weight=self.weight[mask], frames=self.frames)
+                       weight=self.weight[mask], frames=self.frames, series=self.series)
 
     def integrated_flow_rate(self, spacing: float, thickness: float) -> float:
         """Q from the profile: -integral of j_y over the exit plane (x by the bin spacing, z by t)."""
@@ -111,16 +140,22 @@ class Profile:
 
 
 def exit_profile(
-    chunks: Iterable[ExitChunk], centres: np.ndarray, kernel: Kernel, thickness: float, density: float
+    chunks: Iterable[ExitChunk], centres: np.ndarray, kernel: Kernel, thickness: float, density: float,
+    series_bin: int | None = None,
 ) -> Profile:
-    """Pool the coarse-grained sums over all frames of the chunks."""
+    """Pool the coarse-grained sums over all frames of the chunks; with series_bin (an index into
+    centres), keep that bin's sums frame by frame too (Profile.series), from the same weights, so
+    that their frame average is the pooled value exactly."""
     sum_v = np.zeros_like(centres)
     sum_m = np.zeros_like(centres)
     sum_mv = np.zeros_like(centres)
+    frame_v, frame_m, frame_mv = [], [], []
     frames = 0
     for ch in chunks:
-        frames += ch.frames
+        first, frames = frames, frames + ch.frames
         if len(ch.diameter) == 0:
+            for part in (frame_v, frame_m, frame_mv) if series_bin is not None else ():
+                part.append(np.zeros(ch.frames))
             continue
         w = kernel.weights(
             ch.position[:, 0, None] - centres[None, :], ch.position[:, 1, None], thickness
@@ -130,17 +165,58 @@ def exit_profile(
         sum_v += volume @ w
         sum_m += mass @ w
         sum_mv += (mass * ch.velocity[:, 1]) @ w
+        if series_bin is not None:
+            # chunks are consecutive blocks of frames: ch.frame - first indexes the block
+            wc, f = w[:, series_bin], ch.frame - first
+            frame_v.append(np.bincount(f, weights=volume * wc, minlength=ch.frames))
+            frame_m.append(np.bincount(f, weights=mass * wc, minlength=ch.frames))
+            frame_mv.append(np.bincount(f, weights=mass * ch.velocity[:, 1] * wc, minlength=ch.frames))
     if frames == 0:
         raise ValueError("no frames to coarse-grain")
     with np.errstate(invalid="ignore", divide="ignore"):
         v_y = np.where(sum_m > 0, sum_mv / sum_m, np.nan)
+    series = None
+    if series_bin is not None:
+        series = FrameSeries(x=float(centres[series_bin]), phi=np.concatenate(frame_v),
+                             weight=np.concatenate(frame_m), momentum=np.concatenate(frame_mv))
     return Profile(x=centres, phi=sum_v / frames, v_y=v_y, flux=sum_mv / frames, weight=sum_m,
-                   frames=frames)
+                   frames=frames, series=series)
+
+
+def central_series(series: FrameSeries, s: SampleSet) -> dict:
+    """The set's per-frame series (the columns of set=K.series.csv, docs/tables.md): time and the
+    cumulative outflow mass of each frame, the flow rate Q over the frame interval that ends at the
+    frame (the first from the set's start: consecutive sets join), and the central bin's v_c, phi_c
+    and weight M_c (what v_c of the frame rests on). Their frame averages (module docstring,
+    frame_average) are the set's Q, v_c and phi_c."""
+    mass = np.asarray(s.observables["outflow_mass"], dtype=float)
+    if len(mass) != len(series.phi) or len(s.times) != len(series.phi):
+        raise ValueError(f"{s.path}: {len(series.phi)} frames of exit-region grains but {len(mass)} of "
+                         "observables/outflow_mass: the file is not one the solver wrote")
+    dt = np.diff(s.times, prepend=s.start_time)
+    if not np.all(dt > 0):
+        raise ValueError(f"{s.path}: frame times do not increase from the set's start_time {s.start_time}")
+    return {"frame": np.arange(len(mass)), "time": s.times, "outflow_mass": mass,
+            "Q": np.diff(mass, prepend=s.start_outflow_mass) / dt,
+            "v_c": series.v_y, "phi_c": series.phi, "weight_c": series.weight}
+
+
+def frame_average(time, t_start, Q, v_c, phi_c, weight_c) -> dict:
+    """The set's Q, v_c and phi_c from its per-frame series (the definitions of the module
+    docstring): Q time-weighted, v_c weighted by each frame's mass in the bin, phi_c a plain mean."""
+    time, Q, v_c, phi_c, weight_c = (np.asarray(a, dtype=float) for a in (time, Q, v_c, phi_c, weight_c))
+    dt = np.diff(time, prepend=t_start)
+    seen = weight_c > 0
+    total = float(np.sum(weight_c[seen]))
+    return {"Q": float(np.sum(Q * dt) / np.sum(dt)),
+            "v_c": float(np.sum(weight_c[seen] * v_c[seen]) / total) if total > 0 else math.nan,
+            "phi_c": float(np.mean(phi_c))}
 
 
 def coarse_grain_set(path, kernel: Kernel, spacing: float, x_range: float, chunk_frames: int = 2000):
-    """Profile (bins with |x| <= x_range * R), counted flow rate, the flow rate integrated from the
-    mass flux over bins that tile the whole aperture (whatever x_range), and set metadata."""
+    """Profile (bins with |x| <= x_range * R; its .series is the central bin frame by frame, for
+    central_series), counted flow rate, the flow rate integrated from the mass flux over bins that
+    tile the whole aperture (whatever x_range), and set metadata."""
     s = SampleSet(path)
     p = s.parameters
     aperture, thickness = float(p["aperture"]), float(p["thickness"])
@@ -149,7 +225,8 @@ def coarse_grain_set(path, kernel: Kernel, spacing: float, x_range: float, chunk
     n = max(n_full, (len(shown) - 1) // 2)
     centres = spacing * np.arange(-n, n + 1, dtype=float)
     check_support(kernel, centres, p)
-    full = exit_profile(s.exit_chunks(chunk_frames), centres, kernel, thickness, s.density)
+    # bin n of the centres is x = 0, the central bin whose v_c and phi_c the set reports
+    full = exit_profile(s.exit_chunks(chunk_frames), centres, kernel, thickness, s.density, series_bin=n)
     k = np.arange(-n, n + 1)
     profile = full.select(np.isin(centres, shown))
     scalars = {

@@ -92,3 +92,92 @@ def trend_slope(values) -> tuple[float, float]:
 
     fit = stats.linregress(np.arange(n, dtype=float), y)
     return float(fit.slope), float(fit.stderr)
+
+
+# -- paired sign-flip test -----------------------------------------------------------------------
+SIGN_FLIP_EXACT_MAX = 16     # up to this many sets, all 2^n sign patterns (65536 at 16)
+SIGN_FLIP_DRAWS = 20000      # beyond: this many random patterns, fixed seed (reproducible p)
+
+
+def _sum_t2(signs, d0, count, sumsq):
+    """S = sum over bins of t^2 = count mean^2 / var for each row of signs (patterns x sets). Flipping
+    signs leaves each bin's sum of squares as it is, so only the sums are recomputed. A bin without
+    spread (var 0) has t^2 = inf if its mean is not 0, else 0."""
+    mean = (signs @ d0) / count
+    var = np.maximum(sumsq - count * mean**2, 0.0) / (count - 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t2 = np.where(var > 0, count * mean**2 / var, np.where(mean != 0, np.inf, 0.0))
+    return t2.sum(axis=-1)
+
+
+def sign_flip_test(d, exact_max: int = SIGN_FLIP_EXACT_MAX, draws: int = SIGN_FLIP_DRAWS, seed: int = 0) -> dict:
+    """Are the per-set differences d (sets x bins; NaN = no value) centred on 0? A paired test whose
+    null distribution needs no error model: the statistic is S = sum over bins of t_x^2, t_x = mean_k
+    d_k(x) / (sd_k d_k(x) / sqrt(n_x)), and its distribution comes from flipping the sign of whole sets
+    (under the null, e.g. mirror symmetry, each set's difference vector is symmetric about 0 in
+    distribution; flipping a whole set keeps the correlation between its bins, which an unpaired
+    chi^2 with per-bin errors ignores). Exact over all 2^n patterns for n <= exact_max, with
+    p = the fraction of patterns with S >= S_obs; beyond, `draws` random patterns (fixed seed) and
+    p = (1 + those with S >= S_obs) / (1 + draws). S is even in the signs (flipping all sets gives the
+    same S), so an exact p is at least 2 / 2^n: 0.0625 for 5 sets, 0.00195 for 10.
+
+    Bins with fewer than two finite values are left out. Returns S, p, bins (those in S), sets, flips
+    (patterns used), exact (bool) and p_min (the smallest p the test can give); S and p are NaN when no
+    bin is left."""
+    d = np.asarray(d, dtype=float)
+    if d.ndim == 1:
+        d = d[:, None]
+    if d.ndim != 2:
+        raise ValueError(f"sign_flip_test: d must be sets x bins, got shape {d.shape}")
+    ok = np.isfinite(d)
+    count = ok.sum(axis=0)
+    keep = count >= 2
+    d, ok, count = d[:, keep], ok[:, keep], count[keep]
+    n = d.shape[0]
+    out = {"S": math.nan, "p": math.nan, "bins": int(keep.sum()), "sets": n, "flips": 0, "exact": True,
+           "p_min": math.nan}
+    if not out["bins"]:
+        return out
+    d0 = np.where(ok, d, 0.0)
+    sumsq = (d0**2).sum(axis=0)
+    s_obs = float(_sum_t2(np.ones(n), d0, count, sumsq))
+    exact = n <= exact_max
+    if exact:
+        signs = 1.0 - 2.0 * ((np.arange(2**n)[:, None] >> np.arange(n)) & 1)
+    else:
+        signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(draws, n))
+    s = _sum_t2(signs, d0, count, sumsq)
+    # a pattern ties with the observed one up to rounding (the sums are added in another order)
+    hits = int(np.sum(s >= s_obs * (1 - 1e-12))) if math.isfinite(s_obs) else int(np.sum(s == s_obs))
+    p = hits / len(signs) if exact else (1 + hits) / (1 + draws)
+    out.update(S=s_obs, p=float(p), flips=len(signs), exact=exact,
+               p_min=2.0 / 2**n if exact else 1.0 / (1 + draws))
+    return out
+
+
+def paired_difference(a, b, **flip) -> dict:
+    """Paired comparison of two profiles measured in the same sets (a, b: sets x bins, row k of both
+    from set k; NaN = no value): the per-set differences d_k = a_k - b_k, their relative RMS mean
+    D = rms_x(mean_k d) / rms(v), their relative noise E = rms_x(sem_k d) / rms(v) (rms(v) over the bins
+    of both mean profiles), and the sign-flip test of d (sign_flip_test; `flip` passes its options).
+    A set enters a bin only where both a and b have a value. Returns {} where rms(v) is 0 or no bin has
+    two sets; else D, E and sign_flip_test's numbers."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or a.ndim != 2:
+        raise ValueError(f"paired_difference: a and b must be sets x bins of one shape, got {a.shape}, {b.shape}")
+    both = np.isfinite(a) & np.isfinite(b)
+    d = np.where(both, a - b, np.nan)
+    count = both.sum(axis=0)
+    keep = count >= 2
+    if not keep.any():
+        return {}
+    with np.errstate(invalid="ignore"):
+        mean_v = np.concatenate([np.nanmean(np.where(both, a, np.nan)[:, keep], axis=0),
+                                 np.nanmean(np.where(both, b, np.nan)[:, keep], axis=0)])
+        scale = math.sqrt(np.mean(mean_v**2))
+        if scale == 0:
+            return {}
+        mean_d = np.nanmean(d[:, keep], axis=0)
+        sem_d = np.nanstd(d[:, keep], axis=0, ddof=1) / np.sqrt(count[keep])
+    test = sign_flip_test(d, **flip)
+    return {"D": math.sqrt(np.mean(mean_d**2)) / scale, "E": math.sqrt(np.mean(sem_d**2)) / scale, **test}

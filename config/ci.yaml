@@ -52,8 +52,9 @@ claims:
   smooth_deficit: 0.10
   smooth_deficit_tolerance: 0.05
   unchanged_above: 3
+  power: 0.8
 
-report: {validation: true, accuracy_cost: true}
+report: {validation: true, accuracy_cost: true, publish: results/ci/published}
 
 # Both engines on the CI silo itself (LAMMPS where `lmp` is installed), three short sets each.
 validation:
@@ -74,3 +75,4 @@ accuracy_cost:
   frames: [0.5]
   interval: [2]
   w: [2.0]
+  targets: [0.10, 0.03, 0.01]   # the decision: the cheapest settings for each total uncertainty on Q, v_c

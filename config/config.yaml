@@ -84,9 +84,11 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit: 0.10            # claim 3: "about 10 % below" ...
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
+  power: 0.8                      # power analysis: sets long enough to resolve with this probability
 
 # REPORT.md's sections beyond figures and claims; each adds its own simulations (the measured time of
 # the run with them is in the README)
 report:
   validation: false   # the same scenes in LAMMPS (docs/lammps.md), a reduced silo
   accuracy_cost: false # variants of the reference run (docs/performance.md, "What accuracy costs")
+  publish: docs/reproduction  # REPORT.md, figures (PNG) and tables (CSV) copied here: the committed reproduction

@@ -74,6 +74,7 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit: 0.10            # claim 3: "about 10 % below" ...
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
+  power: 0.8                      # power analysis: sets long enough to resolve with this probability
 
 # REPORT.md's sections beyond figures and claims; each adds its own simulations (their cost, measured
 # for the default config: docs/performance.md, "Measured costs")

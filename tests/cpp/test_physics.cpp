@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 
 #include "contact_law.hpp"
 #include "fixture.hpp"
+#include "obstacle.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -838,6 +840,85 @@ TEST(ApertureEdge, FallingOntoTheEdge) {
       EXPECT_GT(v_out.y(), 0.0);
     }
   }
+}
+
+}  // namespace
+
+// -- the set-up's mirror symmetry (issue 11; docs/statistics.md, "The symmetry finding") ------------
+// The silo is mirror-symmetric about x = 0 by design; the obstacle's bumps (laid from angle 0, with an
+// odd count every bump's mirror image fell on a gap) and the fill lattice (rows from the left wall)
+// were not. These tests hold the solver's layouts to the symmetry.
+namespace {
+
+// The largest distance from a point's mirror image (-x, y, z) to the nearest point of the set.
+double mirror_miss(const std::vector<Vec3>& p) {
+  double worst = 0;
+  for (const auto& a : p) {
+    double best = INFINITY;
+    for (const auto& b : p) best = std::min(best, (Vec3(-a.x(), a.y(), a.z()) - b).norm());
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+std::vector<Vec3> bumps_of(const FixedGrains& f) {
+  std::vector<Vec3> p;
+  for (size_t i = 0; i < f.size(); ++i) p.push_back(f.pos.get(i));
+  return p;
+}
+
+TEST(Symmetry, MirrorMissSeesTheOldBumpLayout) {
+  // the layout before commit c136505: 101 bumps from angle 0 on the ring r = 4.85 d; the mirror image of
+  // the bump at angle a is at pi - a, half way between two bumps: 2 r sin(pi / 202) from the nearest
+  const double r = 4.85;
+  std::vector<Vec3> old;
+  for (int k = 0; k < 101; ++k) old.push_back(Vec3(r * std::cos(2 * M_PI * k / 101), r * std::sin(2 * M_PI * k / 101), 0.6));
+  EXPECT_NEAR(mirror_miss(old), 2 * r * std::sin(M_PI / 202), 1e-12);
+}
+
+TEST(Symmetry, ObstacleBumpsAreMirrorSymmetricForOddAndEvenCounts) {
+  // bumps per ring floor(2 pi r / d_b), r = (d_o - d_b) / 2: 101 for the paper's d_o = 10 (odd), 59 for
+  // the CI's d_o = 6 (odd), 60 for 6.1 (even), 17 for 2 (odd), 20 for 2.3 (even), 3 (the floor) for 0.5
+  const std::vector<std::pair<double, int>> cases = {{10.0, 101}, {6.0, 59}, {6.1, 60}, {2.0, 17}, {2.3, 20}, {0.5, 3}};
+  bool odd = false, even = false;
+  for (const auto& [d_o, count] : cases) {
+    for (double thickness : {0.3, 1.2}) {
+      ObstacleSpec ob;
+      ob.diameter = d_o;
+      ob.h_o = 5;
+      ob.bump_diameter = 0.3;
+      ob.reference = HoReference::lowest_point;
+      const FixedGrains f = make_obstacle(ob, thickness);
+      const size_t layers = thickness > 0.3 ? 4 : 1;  // (1.2 - 0.3) / 0.3 + 1 layers across the thickness
+      ASSERT_EQ(f.size(), layers * count) << "d_o = " << d_o << ", thickness " << thickness;
+      const auto p = bumps_of(f);
+      const double miss = mirror_miss(p);
+      std::printf("[measured] d_o = %g, %d bumps per ring, %zu layers: largest mirror miss %.3g d\n", d_o, count,
+                  layers, miss);
+      EXPECT_LT(miss, 1e-12) << "d_o = " << d_o << ": a bump without a mirror partner";
+      // the lowest bump touches y = h_o: the h_o reference (lowest point of the envelope), at x = 0
+      double lowest = INFINITY, x_lowest = 0;
+      for (const auto& b : p)
+        if (b.y() - f.radius < lowest) lowest = b.y() - f.radius, x_lowest = b.x();
+      EXPECT_NEAR(lowest, ob.h_o, 1e-12) << "d_o = " << d_o;
+      EXPECT_NEAR(x_lowest, 0.0, 1e-12) << "d_o = " << d_o;
+    }
+    (count % 2 ? odd : even) = true;
+  }
+  EXPECT_TRUE(odd && even) << "the cases cover odd and even bump counts";
+}
+
+TEST(Symmetry, ObstacleMeasuredToItsCentreIsSymmetricToo) {
+  ObstacleSpec ob;
+  ob.diameter = 10;
+  ob.h_o = 12;
+  ob.bump_diameter = 0.3;
+  ob.reference = HoReference::centre;
+  const FixedGrains f = make_obstacle(ob, 1.2);
+  EXPECT_LT(mirror_miss(bumps_of(f)), 1e-12);
+  double lowest = INFINITY;
+  for (size_t i = 0; i < f.size(); ++i) lowest = std::min(lowest, f.pos.y(i) - f.radius);
+  EXPECT_NEAR(lowest, ob.h_o - 0.5 * ob.diameter, 1e-12);  // the centre at h_o: its lowest point d_o / 2 below
 }
 
 }  // namespace

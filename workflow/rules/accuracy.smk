@@ -1,6 +1,7 @@
 # What accuracy costs in time (issue 4, part 4):
 #
 #   snakemake results/<run>/accuracy-cost/accuracy-cost.csv   (+ accuracy-cost.png, .pdf)
+#   snakemake results/<run>/accuracy-cost/decision.csv        (+ decision.png)
 #
 # Against the reference run of the main pipeline (accuracy_cost.reference: walls and h_o; its sets,
 # frames and benchmark: files), how Q, v_c and phi_c (with error bars from the sets) move, and what
@@ -16,10 +17,17 @@
 #   frames           frames per set (analysis of the reference's sets: the first fraction of each)
 #   interval         the frame interval (analysis: every m-th frame of the reference's sets)
 #   w                the coarse-graining width (analysis of the reference's sets)
+# From these, the decision (rule accuracy_decision, analysis/accuracy.py): for each target uncertainty
+# of accuracy_cost.targets on Q, on v_c and on both, the cheapest settings (one value per knob), the
+# sampling time they need and their CPU seconds: the reference's sem falling as 1/sqrt(T), each knob
+# value's bias bounded by |deviation| + its error, the bounds of combined knobs added.
+# Every solver call is its own job (fill, equilibrate, each sample set: no shell loop of solver calls,
+# whose ended children's CPU time the benchmark would miss); the CPU seconds are the benchmark files'
+# cpu_time, corrected for Snakemake's last-poll undercount (analysis.accuracy.job_cpu_seconds).
 # Config: the optional `accuracy_cost:` section (keys and defaults in workflow/schemas/config.schema.yaml);
 # the variants' scenes: acc_scene in common.smk. The stages are those of simulate.smk.
 
-localrules: acc_scene, acc_fill_scene, accuracy_cost
+localrules: acc_scene, acc_fill_scene, accuracy_cost, accuracy_decision
 
 if study_on("accuracy_cost"):
     refusing(check_accuracy_cost, config, ACC_CFG)
@@ -119,7 +127,8 @@ rule accuracy_cost:
         bench=[f"{BENCH}/accuracy-cost/{stage}/knob={k}/value={v}.tsv"
                for k, v in ACC_VARIANTS for stage in ("fill", "equilibrate")],
         sample_bench=[f"{BENCH}/accuracy-cost/sample/knob={k}/value={v}/set={s}.tsv" for k, v in ACC_VARIANTS for s in SETS],
-        code=code("analysis/coarse.py", "analysis/h5md.py", "analysis/stats.py"),
+        code=code("analysis/coarse.py", "analysis/h5md.py", "analysis/stats.py", "analysis/accuracy.py",
+                  "analysis/costs.py"),
     output:
         csv=report(f"{ACC}/accuracy-cost.csv", category="Accuracy and cost"),
         png=report(f"{ACC}/accuracy-cost.png", category="Accuracy and cost"),
@@ -132,6 +141,7 @@ rule accuracy_cost:
         dpi=config["figures"]["dpi"],
         cfg=ACC_CFG,
         cg=config["coarse_graining"],
+        threads=config["solver"]["threads"],
         # the folders of the variants' frames and benchmark files (accuracy_cost.py composes their paths)
         acc=lambda wildcards, output: str(Path(output.csv).parent),
         bench=lambda wildcards, input: str(Path(input.bench[0]).parents[2]) if input.bench else "",
@@ -139,3 +149,23 @@ rule accuracy_cost:
         **analysis_resources(ACC_FRAMES),
     script:
         "../scripts/accuracy_cost.py"
+
+
+# The decision: the cheapest settings for each target uncertainty, from the table above.
+rule accuracy_decision:
+    input:
+        csv=f"{ACC}/accuracy-cost.csv",
+        code=code("analysis/accuracy.py", "analysis/plotstyle.py"),
+    output:
+        csv=report(f"{ACC}/decision.csv", category="Accuracy and cost"),
+        png=report(f"{ACC}/decision.png", category="Accuracy and cost"),
+    log:
+        f"{LOGS}/accuracy-cost/decision.log",
+    params:
+        targets=ACC_CFG["targets"],
+        reference=ACC_CFG["reference"],
+        dpi=config["figures"]["dpi"],
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/accuracy_decision.py"

@@ -1,4 +1,6 @@
-# Coarse graining of each sample set at the exit plane, then the statistics over the ten sets.
+# Coarse graining of each sample set at the exit plane, then the statistics over the ten sets. Each set
+# also writes its per-frame series (time, outflow mass, Q, the central bin's v_c and phi_c, whose frame
+# average is the set's value: analysis/coarse.py), for the independence check (statistics.smk).
 
 rule coarse_grain:
     input:
@@ -7,6 +9,7 @@ rule coarse_grain:
     output:
         profile=SET_PROFILE,
         scalars=SET_SCALARS,
+        series=SET_SERIES,
     log:
         f"{LOGS}/coarse_grain/{RUN_DIR}/set={{k}}.log",
     benchmark:
@@ -16,7 +19,8 @@ rule coarse_grain:
     resources:
         **analysis_resources(FRAMES),
     shell:
-        "$SILO_PYTHON {input.code[0]} {input.frames} {output.profile} {output.scalars} --walls {wildcards.walls}"
+        "$SILO_PYTHON {input.code[0]} {input.frames} {output.profile} {output.scalars} --series {output.series}"
+        " --walls {wildcards.walls}"
         " --h-o {wildcards.h_o} --set {wildcards.k} {params.cg} > {log} 2>&1"
 
 
@@ -40,3 +44,20 @@ rule combine_sets:
         **ANALYSIS_RESOURCES,
     script:
         "../scripts/combine_sets.py"
+
+
+# The sets' per-frame series in one tidy table (one row per run, set and frame), for the independence check.
+rule combine_series:
+    input:
+        series=per_set(SET_SERIES),
+        code=code("workflow/scripts/combine_series.py"),
+    output:
+        f"{TABLES}/series.csv",
+    log:
+        f"{LOGS}/combine_series.log",
+    benchmark:
+        f"{BENCH}/combine_series.tsv"
+    resources:
+        **ANALYSIS_RESOURCES,
+    shell:
+        "$SILO_PYTHON {input.code[0]} {output} {input.series} > {log} 2>&1"

@@ -62,6 +62,7 @@ SET_STATE = f"{RES}/states/{RUN_DIR}/set={{k}}.h5"
 SET_FRAMES = f"{RES}/frames/{RUN_DIR}/set={{k}}.h5"
 SET_PROFILE = f"{RES}/cg/{RUN_DIR}/set={{k}}.profile.csv"
 SET_SCALARS = f"{RES}/cg/{RUN_DIR}/set={{k}}.scalars.csv"
+SET_SERIES = f"{RES}/cg/{RUN_DIR}/set={{k}}.series.csv"   # the central bin frame by frame (independence)
 SNAPSHOT = f"{RES}/snapshots/{RUN_DIR}.h5"
 VTU_DIR = f"{RES}/vtu/{RUN_DIR}"
 TABLES = f"{RES}/tables"
@@ -228,6 +229,15 @@ def per_run(pattern):
     return [pattern.format(walls=w, h_o=h) for w, h in RUNS]
 
 
+def sample_design(walls):
+    """A system's sampling, for the power analysis (statistics.smk): the set length in time units
+    (frames x frame_interval x dt of its scene), frames per set, runs and sets."""
+    sc = build_scene(config, walls, "none")
+    smp = sc["sample"]
+    return {"set_time": float(smp["frames"]) * float(smp["frame_interval"]) * float(sc["integration"]["dt"]),
+            "frames": int(smp["frames"]), "runs": len(H_O_ALL), "sets": len(SETS)}
+
+
 def stage_benchmarks():
     """The benchmark file of every job the report prices, by stage. The build is priced only when
     this pipeline ran it (see report_md): requiring its benchmark would force a rebuild."""
@@ -250,13 +260,37 @@ def report_sections(wildcards):
     if config["report"]["accuracy_cost"]:
         files["accuracy_csv"] = f"{ACC}/accuracy-cost.csv"
         files["accuracy_png"] = f"{ACC}/accuracy-cost.png"
+        files["accuracy_decision_csv"] = f"{ACC}/decision.csv"
+        files["accuracy_decision_png"] = f"{ACC}/decision.png"
     return files
+
+
+# What publish.smk copies into report.publish, as {path relative to results/<run>/ -> source}
+PUBLISH_DIR = config["report"]["publish"]
+PUBLISHED_TABLES = ["runs", "profiles", "sets", "claims", "claims_tests", "power", "power_claims", "power_cost",
+                    "independence", "steadiness", "costs"]
+PUBLISHED_FIGURES = FIGURE_NAMES + ["steadiness"]
+
+
+def published():
+    files = {"REPORT.md": f"{RES}/REPORT.md"}
+    files.update({f"figures/{f}.png": f"{FIGURES}/{f}.png" for f in PUBLISHED_FIGURES})
+    files.update({f"tables/{t}.csv": f"{TABLES}/{t}.csv" for t in PUBLISHED_TABLES})
+    return files
+
+
+def published_inputs():
+    """published() as named inputs (a name may not hold a dot or a slash)."""
+    return {re.sub(r"\W", "_", rel): src for rel, src in published().items()}
 
 
 def all_targets(wildcards):
     figures = [f"{FIGURES}/{f}.{ext}" for f in FIGURE_NAMES for ext in ("png", "pdf")]
     vtu = [VTU_DIR.format(walls=w, h_o=h) for w, h in SNAPSHOT_RUNS]
-    return figures + vtu + [f"{TABLES}/claims.csv", f"{RES}/REPORT.md", f"{RES}/REPORT.html"]
+    publish = [f"{PUBLISH_DIR}/{rel}" for rel in published()] if PUBLISH_DIR else []
+    steadiness = [f"{FIGURES}/steadiness.png", f"{FIGURES}/steadiness.pdf", f"{TABLES}/steadiness.csv"]
+    return figures + vtu + steadiness + [f"{TABLES}/claims.csv", f"{TABLES}/power.csv", f"{TABLES}/independence.csv",
+                                         f"{RES}/REPORT.md", f"{RES}/REPORT.html"] + publish
 
 
 def validation_inputs(wildcards):

@@ -32,3 +32,33 @@ for _fig, _inputs in FIGURE_INPUTS.items():
             **ANALYSIS_RESOURCES,
         script:
             "../scripts/figure.py"
+
+
+# Steadiness, seen (docs/statistics.md): every run's outflow counter from the outlet's opening through
+# the equilibration and all sample sets, Q in windows and the start-up transient (MSER), one panel per
+# run, one figure per run, and the table; its own rule, since it reads the states and sets, not a table.
+rule steadiness:
+    input:
+        equilibrated=per_run(EQUIL_STATE),
+        sets=[SET_FRAMES.format(walls=w, h_o=h, k=k) for w, h in RUNS for k in SETS],   # run by run
+        script=code("workflow/scripts/steadiness.py")[0],
+        code=code("analysis/steadiness.py", "analysis/h5md.py", "analysis/plotstyle.py"),
+    output:
+        png=report(f"{FIGURES}/steadiness.png", caption="../report/steadiness.rst", category="Figures"),
+        pdf=f"{FIGURES}/steadiness.pdf",
+        csv=f"{TABLES}/steadiness.csv",
+        per_run=per_run(f"{FIGURES}/steadiness/{{walls}}_h_o={{h_o}}.png"),
+    log:
+        f"{LOGS}/steadiness.log",
+    benchmark:
+        f"{BENCH}/steadiness.tsv"
+    params:
+        runs=[list(r) for r in RUNS],
+        sets=len(SETS),
+        n_sigma=config["claims"]["n_sigma"],
+        dpi=config["figures"]["dpi"],
+        systems=config["systems"],
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/logged.py"

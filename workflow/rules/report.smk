@@ -7,7 +7,9 @@ rule claims:
     input:
         runs=f"{TABLES}/runs.csv",
         profiles=f"{TABLES}/profiles.csv",
-        code=code("analysis/claims.py", "analysis/stats.py"),
+        profiles_sets=f"{TABLES}/profiles_sets.csv",   # claim 5's paired symmetry test
+        independence=f"{TABLES}/independence.csv",     # error bars widened where sets are correlated
+        code=code("analysis/claims.py", "analysis/stats.py", "analysis/tables.py", "analysis/independence.py"),
     output:
         csv=report(f"{TABLES}/claims.csv", caption="../report/claims.rst", category="Claims"),
         tests=f"{TABLES}/claims_tests.csv",
@@ -15,7 +17,8 @@ rule claims:
     log:
         f"{LOGS}/claims.log",
     params:
-        claims={k: v for k, v in config["claims"].items() if k != "roles"},   # the thresholds
+        # the thresholds (power is the power analysis's, statistics.smk: it changes no claim)
+        claims={k: v for k, v in config["claims"].items() if k not in ("roles", "power")},
         roles=CLAIM_ROLES,          # role -> the system that plays it (None: none does)
         systems=config["systems"],
     resources:
@@ -24,27 +27,61 @@ rule claims:
         "../scripts/claims.py"
 
 
-rule report_md:
+# The measured time of each stage (analysis/costs.py), from every priced job's benchmark file. The
+# build is priced only when this pipeline ran it: requiring its benchmark would force a rebuild.
+rule stage_costs:
     input:
         unpack(lambda wildcards: {f"bench_{k}": v for k, v in stage_benchmarks().items()}),
+        code=code("analysis/costs.py", "workflow/scripts/stage_costs.py"),
+    output:
+        f"{TABLES}/costs.csv",
+    log:
+        f"{LOGS}/stage_costs.log",
+    benchmark:
+        f"{BENCH}/stage_costs.tsv"
+    params:
+        stages=list(stage_benchmarks()),
+        optional={"build_solver": BENCHMARK["build_solver"]},
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/stage_costs.py"
+
+
+rule report_md:
+    input:
         unpack(report_sections),
+        costs=f"{TABLES}/costs.csv",
         script=code("workflow/scripts/report_md.py")[0],
         runs=f"{TABLES}/runs.csv",
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
+        claims_tests=f"{TABLES}/claims_tests.csv",   # the symmetry finding (analysis/symmetry.py)
+        profiles_sets=f"{TABLES}/profiles_sets.csv",
+        profiles=f"{TABLES}/profiles.csv",
+        symmetry_code=code("analysis/symmetry.py"),
+        power=f"{TABLES}/power.csv",            # statistics sized for the claims (statistics.smk)
+        power_claims=f"{TABLES}/power_claims.csv",
+        power_cost=f"{TABLES}/power_cost.csv",
+        power_code=code("analysis/power.py"),
+        steadiness=f"{TABLES}/steadiness.csv",       # the transient against the equilibration (figures.smk)
+        steadiness_png=f"{FIGURES}/steadiness.png",
+        steadiness_code=code("analysis/steadiness.py"),
+        independence=f"{TABLES}/independence.csv",   # are consecutive sets independent? (statistics.smk)
+        independence_code=code("analysis/independence.py"),
         figures=[f"{FIGURES}/{f}.png" for f in FIGURE_NAMES],
         captions=code(*(f"workflow/report/{f}.rst" for f in FIGURE_NAMES)),
+        paper=code("workflow/report/paper.yaml")[0],   # what the paper's figures show
+        paper_code=code("analysis/paper.py"),
     output:
         f"{RES}/REPORT.md",
     log:
         f"{LOGS}/report_md.log",
     params:
         config=config,
-        stages=list(stage_benchmarks()),
         validation=VAL_CFG,
         accuracy=ACC_CFG,
         roles=CLAIM_ROLES,
-        optional={"build_solver": BENCHMARK["build_solver"]},
     resources:
         **ANALYSIS_RESOURCES,
     script:

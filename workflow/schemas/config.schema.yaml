@@ -59,6 +59,7 @@ properties:
     properties:
       validation: {type: boolean, description: "the cross-validation against LAMMPS (validation.smk)"}
       accuracy_cost: {type: boolean, description: "what accuracy costs in time (accuracy.smk)"}
+      publish: {type: string, default: "", description: "a folder (relative to the working directory) the publish rule copies REPORT.md, the figures as PNG and the tables as CSV into (workflow/rules/publish.smk); empty: none"}
   validation:
     type: object
     additionalProperties: false
@@ -108,6 +109,9 @@ properties:
                description: "the first fraction of each set's frames (analysis)"}
       interval: {type: array, items: {type: integer, minimum: 2}, default: [2, 5], description: "every m-th frame (analysis)"}
       w: {type: array, items: {$ref: "#/definitions/positive"}, default: [0.5, 2.0], description: "coarse-graining widths (analysis)"}
+      targets: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1},
+                default: [0.10, 0.03, 0.01],
+                description: "target total relative uncertainties on Q and v_c the decision finds the cheapest settings for (analysis/accuracy.py)"}
   resources:
     type: object
     additionalProperties: false
@@ -335,6 +339,14 @@ properties:
       smooth_deficit: {$ref: "#/definitions/nonneg"}
       smooth_deficit_tolerance: {$ref: "#/definitions/positive"}
       unchanged_above: {$ref: "#/definitions/nonneg"}
+      power:
+        type: number
+        minimum: 0.5
+        exclusiveMaximum: 1
+        default: 0.8
+        description: >
+          optional; the power analysis (tables/power.csv, analysis/power.py): the probability with which a
+          test is to resolve at the set length it reports. It changes no claim.
       roles:
         type: object
         additionalProperties: false

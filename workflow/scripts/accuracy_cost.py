@@ -1,17 +1,18 @@
 """Snakemake script of rule accuracy_cost (workflow/rules/accuracy.smk): error against CPU time.
 
 For every setting: Q, v_c, phi_c (mean and sem over the sets), their relative deviation from the
-reference with its combined error, and the CPU seconds the setting costs: the cpu_time of the
-benchmark: files of its fill, its equilibrate and each of its sample sets (one solver per job, so
-each file measures its job). The log also gives what the sampling would cost at the setting's own
-equilibrate CPU seconds per step scaled by the reference's ratio of sampling to equilibrate cost per
-step (the estimate used while the sets ran in one shell loop, whose benchmark missed the ended
-children's CPU time), as a cross-check. For the analysis knobs: the reference's fill and equilibrate
-plus the share of its sampling they use. One CSV, one figure.
+reference with its combined error, its sampling time (the sets' summed duration) and the CPU seconds
+the setting costs, split into its fill, its equilibrate and its sampling: each job is one solver call
+(one job per sample set; no shell loop hides an ended child's CPU time), and its CPU seconds are the
+cpu_time of its benchmark: file, corrected for Snakemake's last-poll undercount
+(analysis.accuracy.job_cpu_seconds). The log also gives the sampling's cost estimated from the
+setting's own equilibrate CPU seconds per step scaled by the reference's ratio of sampling to
+equilibrate cost per step, as a cross-check, and the benchmark files' uncorrected sums. For the
+analysis knobs: the reference's fill and equilibrate plus the share of its sampling time they use.
+One CSV, one figure; the decision (rule accuracy_decision) reads the CSV.
 """
 import math
 import os
-import sys
 
 import matplotlib
 
@@ -20,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis.accuracy import benchmark_cpu_seconds, paired_relative_error  # noqa: E402
 from analysis.coarse import Kernel, bin_centres, check_support, exit_profile  # noqa: E402
 from analysis.h5md import SampleSet, read_state_info  # noqa: E402
 from analysis.stats import mean_sem  # noqa: E402
@@ -29,13 +31,17 @@ log = open(sm.log[0], "w")
 cfg, cg = sm.params.cfg, sm.params.cg
 
 
+THREADS = int(sm.params.threads)
+
+
 def cpu_seconds(paths):
-    total = 0.0
-    for p in paths:
-        b = pd.read_csv(p, sep="\t")
-        col = "cpu_time" if "cpu_time" in b and np.isfinite(b["cpu_time"]).all() else "s"
-        total += float(b[col].iloc[-1])
-    return total
+    """CPU seconds of these jobs (their benchmark files, corrected for the last poll's undercount)."""
+    return benchmark_cpu_seconds(paths, THREADS)
+
+
+def raw_cpu_seconds(paths):
+    """The benchmark files' cpu_time as written (for the log's comparison)."""
+    return sum(float(pd.read_csv(p, sep="\t")["cpu_time"].iloc[-1]) for p in paths)
 
 
 class Subset:
@@ -63,8 +69,9 @@ class Subset:
         ic = prof.centre_index()
         last = np.nonzero(self.keep)[0][-1]
         om = s.observables["outflow_mass"]
-        q = (om[last] - s.start_outflow_mass) / (s.times[last] - s.start_time)
-        return float(q), float(prof.v_y[ic]), float(prof.phi[ic])
+        duration = s.times[last] - s.start_time
+        q = (om[last] - s.start_outflow_mass) / duration
+        return float(q), float(prof.v_y[ic]), float(prof.phi[ic]), float(duration)
 
 
 def summarise(paths, w, keep=None):
@@ -74,6 +81,8 @@ def summarise(paths, w, keep=None):
         m, e, n = mean_sem(vals[:, j])
         out[name], out[f"{name}_sem"] = m, e
     out["n_sets"] = len(paths)
+    out["sampling_time"] = float(vals[:, 3].sum())
+    out["per_set"] = vals   # popped before the table: the analysis knobs pair them with the reference's
     return out
 
 
@@ -88,53 +97,75 @@ def eq_rate(eq_bench, fill_state, eq_state):
 
 # the reference: everything measured; its sampling calibrates the price of the others'
 ref_rate = eq_rate(sm.input.ref_bench[1], *sm.input.ref_states)
+ref_fill, ref_eq = cpu_seconds(sm.input.ref_bench[:1]), cpu_seconds(sm.input.ref_bench[1:2])
 ref_sample = cpu_seconds(sm.input.ref_bench[2:])
-ref_fill_eq = cpu_seconds(sm.input.ref_bench[:2])
+ref_fill_eq = ref_fill + ref_eq
 ref_cpu = ref_fill_eq + ref_sample
 calibration = ref_sample / (ref_rate * sampling_steps(sm.input.ref_sets))
 print(f"reference: sampling costs {calibration:.3f} of the equilibrate's CPU seconds per step "
-      f"({ref_sample:.1f} CPU s measured in its per-set benchmark files)", file=log)
+      f"({ref_sample:.1f} CPU s measured in its per-set benchmark files, "
+      f"{raw_cpu_seconds(sm.input.ref_bench[2:]):.1f} as written before the last-poll correction)", file=log)
 
 
 def priced(fill_bench, eq_bench, fill_state, eq_state, sets, sample_bench):
-    """CPU seconds of fill + equilibrate + every sample set (benchmark files); the log compares the
-    sampling with its estimate at the reference's calibration."""
+    """CPU seconds of the fill, the equilibrate and the sample sets (benchmark files); the log compares
+    the sampling with its estimate at the reference's calibration."""
     sample_cpu = cpu_seconds(sample_bench)
     estimate = calibration * eq_rate(eq_bench, fill_state, eq_state) * sampling_steps(sets)
-    print(f"{os.path.dirname(sets[0])}: sampling {sample_cpu:.1f} CPU s measured, {estimate:.1f} estimated",
-          file=log)
-    return cpu_seconds([fill_bench, eq_bench]) + sample_cpu
+    print(f"{os.path.dirname(sets[0])}: sampling {sample_cpu:.1f} CPU s measured "
+          f"({raw_cpu_seconds(sample_bench):.1f} uncorrected), {estimate:.1f} estimated", file=log)
+    return {"fill_cpu_s": cpu_seconds([fill_bench]), "equilibrate_cpu_s": cpu_seconds([eq_bench]),
+            "sample_cpu_s": sample_cpu}
+
+
+def analysed(summary):
+    """An analysis of the reference's sets: the error of its deviation from the per-set paired
+    differences (the same sets: the two sems are not independent); its cost, the reference's fill and
+    equilibrate and the share of its sampling that the analysis's frames span."""
+    share = summary["sampling_time"] / ref["sampling_time"]
+    per_set = summary.pop("per_set")
+    paired = {f"{q}_rel_dev_err": paired_relative_error(per_set[:, j], ref_per_set[:, j])
+              for j, q in enumerate(("Q", "v_c", "phi_c"))}
+    return {"fill_cpu_s": ref_fill, "equilibrate_cpu_s": ref_eq, "sample_cpu_s": share * ref_sample,
+            **summary, **paired}
+
+
+def simulated(summary):
+    summary.pop("per_set")
+    return summary
 
 
 w_ref = float(cg["width"])
 rows = []
 ref = summarise(sm.input.ref_sets, w_ref)
-rows.append({"knob": "reference", "value": "", "cpu_s": ref_cpu, **ref})
+ref_per_set = ref.pop("per_set")
+rows.append({"knob": "reference", "value": "", "fill_cpu_s": ref_fill, "equilibrate_cpu_s": ref_eq,
+             "sample_cpu_s": ref_sample, **ref})
 for knob, value in sm.params.variants:
     d = f"{sm.params.acc}/frames/knob={knob}/value={value}"
     st = f"{sm.params.acc}/states/knob={knob}/value={value}"
     paths = [f"{d}/set={k}.h5" for k in sm.params.sets]
     b = [f"{sm.params.bench}/{stage}/knob={knob}/value={value}.tsv" for stage in ("fill", "equilibrate")]
     sb = [f"{sm.params.bench}/sample/knob={knob}/value={value}/set={k}.tsv" for k in sm.params.sets]
-    cpu = priced(*b, f"{st}/fill.h5", f"{st}/equilibrate.h5", paths, sb)
-    rows.append({"knob": knob, "value": value, "cpu_s": cpu, **summarise(paths, w_ref)})
+    cost = priced(*b, f"{st}/fill.h5", f"{st}/equilibrate.h5", paths, sb)
+    rows.append({"knob": knob, "value": value, **cost, **simulated(summarise(paths, w_ref))})
 for f in cfg["frames"]:
     f = float(f)
     keep = lambda i, n, f=f: i < max(1, int(round(f * n)))  # noqa: E731
-    rows.append({"knob": "frames", "value": repr(f), "cpu_s": ref_fill_eq + f * ref_sample,
-                 **summarise(sm.input.ref_sets, w_ref, keep)})
+    rows.append({"knob": "frames", "value": repr(f), **analysed(summarise(sm.input.ref_sets, w_ref, keep))})
 for m in cfg["interval"]:
     m = int(m)
     keep = lambda i, n, m=m: (i + 1) % m == 0  # noqa: E731
-    rows.append({"knob": "interval", "value": repr(m), "cpu_s": ref_cpu,
-                 **summarise(sm.input.ref_sets, w_ref, keep)})
+    rows.append({"knob": "interval", "value": repr(m), **analysed(summarise(sm.input.ref_sets, w_ref, keep))})
 for w in cfg["w"]:
-    rows.append({"knob": "w", "value": repr(float(w)), "cpu_s": ref_cpu, **summarise(sm.input.ref_sets, float(w))})
+    rows.append({"knob": "w", "value": repr(float(w)), **analysed(summarise(sm.input.ref_sets, float(w)))})
 
 df = pd.DataFrame(rows)
+df.insert(2, "cpu_s", df["fill_cpu_s"] + df["equilibrate_cpu_s"] + df["sample_cpu_s"])
 for q in ("Q", "v_c", "phi_c"):
     df[f"{q}_rel_dev"] = df[q] / ref[q] - 1.0
-    df[f"{q}_rel_dev_err"] = np.sqrt((df[f"{q}_sem"] / ref[q]) ** 2 + (ref[f"{q}_sem"] / ref[q]) ** 2 * (df["knob"] != "reference"))
+    independent = np.sqrt((df[f"{q}_sem"] / ref[q]) ** 2 + (ref[f"{q}_sem"] / ref[q]) ** 2 * (df["knob"] != "reference"))
+    df[f"{q}_rel_dev_err"] = df[f"{q}_rel_dev_err"].fillna(independent) if f"{q}_rel_dev_err" in df else independent
 df["cpu_rel"] = df["cpu_s"] / ref_cpu
 df.to_csv(sm.output.csv, index=False)
 print(df.to_string(), file=log)

@@ -4,16 +4,24 @@
   claims_tests.csv  one row per elementary test, its numbers as numbers
   claims.md         the Markdown table of REPORT.md (numbers as text), after a line saying which
                     systems played the smooth and rough roles
+input: runs, profiles, profiles_sets, independence (docs/tables.md): every error bar of a run is
+widened by its inflation factor from independence.csv before the tests (1 where the sets are independent).
 params: claims (the config's thresholds), roles ({role: system or None}, from claims.roles),
 systems (the config's, for their labels)."""
 from analysis.claims import CLAIM_ROLES, Settings, evaluate, long_frame, summary_frame, to_frame
 from analysis.config_check import ROLES
+from analysis.independence import widen
 from analysis.tables import read
 
 settings = Settings(**snakemake.params.claims)
 roles = dict(snakemake.params.roles)
 systems = dict(snakemake.params.systems)
-claims = evaluate(read(snakemake.input.runs), read(snakemake.input.profiles), settings, roles=roles)
+# per-set profiles: claim 5's paired symmetry test (without them, the unpaired test, said so in its note)
+profiles_sets = read(snakemake.input.profiles_sets) if "profiles_sets" in snakemake.input.keys() else None
+runs, profiles = read(snakemake.input.runs), read(snakemake.input.profiles)
+# error bars widened where consecutive sets are correlated (analysis/independence.py; factor 1 elsewhere)
+runs, profiles, factors = widen(runs, profiles, read(snakemake.input.independence))
+claims = evaluate(runs, profiles, settings, roles=roles, profiles_sets=profiles_sets)
 summary = summary_frame(claims, settings)
 summary.to_csv(snakemake.output.csv, index=False)
 long_frame(claims, settings).to_csv(snakemake.output.tests, index=False)
@@ -48,5 +56,7 @@ with open(snakemake.output.md, "w") as f:
     f.write("\n".join(lines) + "\n")
 with open(snakemake.log[0], "w") as f:
     f.write(roles_line + "\n")
+    f.write("error bars widened (factor per run): "
+            + ", ".join(f"{w} h_o={h}: {x:.3f}" for (w, h), x in factors.items()) + "\n")
     counts = summary[["claim", "roles", "verdict", "tests", "tests_yes", "tests_no", "tests_unresolved"]]
     f.write(counts.to_string(index=False) + "\n")

@@ -1,8 +1,11 @@
-"""Coarse-grain one sample set: the exit-plane profile and the set's scalars (Q, v_c, phi_c, ...).
+"""Coarse-grain one sample set: the exit-plane profile and the set's scalars (Q, v_c, phi_c, ...), and
+with --series the per-frame series (time, outflow mass, Q, the central bin's v_c and phi_c) whose
+frame average the scalars are (analysis/coarse.py), for the independence check.
 
 Run from the shell rather than through Snakemake's `script:` so that a job imports only numpy and
 h5py: the DAG has one such job per set, and Snakemake's script preamble and pandas would triple its
-cost. Usage: coarse_grain.py FRAMES PROFILE.csv SCALARS.csv --walls W --h-o H --set K --kernel ...
+cost. Usage: coarse_grain.py FRAMES PROFILE.csv SCALARS.csv [--series SERIES.csv] --walls W --h-o H
+--set K --kernel ...
 """
 import argparse
 import csv
@@ -14,12 +17,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, 
 
 import numpy as np  # noqa: E402
 
-from analysis.coarse import Kernel, coarse_grain_set  # noqa: E402
+from analysis.coarse import Kernel, central_series, coarse_grain_set  # noqa: E402
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("frames")
 ap.add_argument("profile")
 ap.add_argument("scalars")
+ap.add_argument("--series", help="also write the per-frame series of the central bin to this CSV")
 ap.add_argument("--walls", required=True)
 ap.add_argument("--h-o", required=True, help="placement label: a number or 'none'")
 ap.add_argument("--set", type=int, required=True)
@@ -37,13 +41,13 @@ radius = float(s.parameters["aperture"]) / 2.0
 
 
 def write(path, columns):
-    """CSV from equal-length columns (scalars are repeated)."""
+    """CSV from equal-length columns (scalars are repeated; integer arrays stay integers)."""
     n = max((len(v) for v in columns.values() if isinstance(v, np.ndarray)), default=1)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(columns)
         for i in range(n):
-            w.writerow([repr(float(v[i])) if isinstance(v, np.ndarray) else v for v in columns.values()])
+            w.writerow([repr(v[i].item()) if isinstance(v, np.ndarray) else v for v in columns.values()])
 
 
 write(a.profile, {**keys, "x": profile.x, "x_over_R": profile.x / radius, "phi": profile.phi,
@@ -51,6 +55,8 @@ write(a.profile, {**keys, "x": profile.x, "x_over_R": profile.x / radius, "phi":
 scalars["phi_mean"] = float(np.mean(profile.phi))  # aperture-averaged solid fraction (claim 6)
 scalars["solver_version"] = s.parameters.get("solver_version", "")
 write(a.scalars, {**keys, **scalars})
+if a.series:
+    write(a.series, {**keys, **central_series(profile.series, s)})
 print(f"{a.frames}: {s.frames} frames, kernel {kernel.name} w={kernel.width:g}, Q={scalars['Q']:.6g} "
       f"(from profile {scalars['Q_profile']:.6g}), v_c={scalars['v_c']:.4g}, phi_c={scalars['phi_c']:.4g}"
       + ("" if math.isfinite(scalars["v_c"]) else " (no grain in the central bin)"))

@@ -10,6 +10,9 @@ import jinja2
 import numpy as np
 import pandas as pd
 
+from analysis import paper
+from analysis.claims import STATEMENTS
+from analysis.costs import elapsed_s
 from analysis.stats import SEM_NOTE
 from analysis.tables import read
 
@@ -111,24 +114,11 @@ runs_md = table(["walls", "h_o", "sets", "Q", "Q from profile", "Q/Q_n", "v_c", 
 
 
 # -- cost ----------------------------------------------------------------------------------------
-def read_bench(path):
-    b = pd.read_csv(path, sep="\t")
-    return b.apply(pd.to_numeric, errors="coerce").iloc[-1]
-
-
-stage_files = {k: [v] for k, v in snakemake.params.optional.items() if Path(v).exists()}
-stage_files.update({stage: snakemake.input[f"bench_{stage}"] for stage in snakemake.params.stages})
-cost_rows, total, starts, ends = [], 0.0, [], []
-for stage, files in stage_files.items():
-    b = pd.DataFrame([read_bench(p) for p in files])
-    # a benchmark file is written when its job ends: its mtime minus the job's wall time is the start
-    ends += [os.path.getmtime(p) for p in files]
-    starts += [e - s for e, s in zip(ends[-len(files):], b["s"])]
-    total += b["s"].sum()
-    cost_rows.append([stage, len(b), f"{b['s'].sum():.1f}", f"{b['s'].max():.1f}",
-                      f"{b['cpu_time'].sum():.1f}", f"{b['max_rss'].max():.0f}"])
-cost_rows.append(["**all priced stages**", "", f"**{total:.1f}**", "", "", ""])
-span = max(ends) - min(starts)
+costs = read(snakemake.input.costs)
+cost_rows = [[r.stage, r.jobs, f"{r.wall_s:.1f}", f"{r.wall_s_max_job:.1f}", f"{r.cpu_s:.1f}", f"{r.max_rss_mb:.0f}"]
+             for r in costs.itertuples()]
+cost_rows.append(["**all priced stages**", "", f"**{costs['wall_s'].sum():.1f}**", "", f"**{costs['cpu_s'].sum():.1f}**", ""])
+span = elapsed_s(costs)
 cost = table(["stage", "jobs", "wall s (sum)", "wall s (max job)", "CPU s (sum)", "max RSS MB"], cost_rows)
 
 # -- cross-validation against LAMMPS (validation.smk) ------------------------------------------
@@ -186,20 +176,37 @@ def accuracy_section(csv_path, png_path, ns):
             "A setting whose deviation stays inside its error bars can be relaxed at that resolution; where the "
             "error bars are wide (few frames, a short reference), agreement says little, and the reference's own "
             "error is the floor of what can be resolved. The analysis knobs (frames, interval, w) re-read the "
-            "reference's own sets, so their deviation and the reference's error are correlated: adding the "
-            "errors in quadrature overstates the uncertainty of the difference (a lenient test).")
+            "reference's own sets, so the error of their deviation is the sem of the per-set paired "
+            "differences (the two sems are not independent).")
     return ("## What accuracy costs\n\n"
             f"Against the reference run (walls = {ref_name}, CPU {ref.cpu_s:.0f} s for fill, equilibrate and "
             f"sampling: Q = {pm(ref.Q, ref.Q_sem)}, v_c = {pm(ref.v_c, ref.v_c_sem)}, "
             f"phi_c = {pm(ref.phi_c, ref.phi_c_sem)}): the deviation of each quantity from the reference with its "
             "combined standard error, and the CPU seconds of each setting, read from the `benchmark:` files of its "
             "own jobs: its fill, its equilibrate and each of its sample sets (one job per set, so each set's CPU "
-            "time is measured; the job's log compares it with the older estimate from the equilibrate's CPU "
+            "time is measured, corrected for the benchmark's last-poll undercount; the job's log compares it "
+            "with the older estimate from the equilibrate's CPU "
             "seconds per step); the analysis knobs reuse the reference's sets and are priced at the reference's "
             "fill and equilibrate plus the share of its sampling they use. The jobs shared the machine with "
             "others: read the CPU seconds to about ±30 %.\n\n"
             + table(["knob", "value", "CPU s", "CPU / ref", "Q", "v_c", "phi_c"], rows)
             + f"\n\n{para}\n\n![accuracy-cost]({os.path.relpath(png_path, out.parent)})\n\n"
+            f"Table: `{os.path.relpath(csv_path, out.parent)}`.\n")
+
+
+def decision_section(csv_path, png_path):
+    """The decision (rule accuracy_decision, analysis/accuracy.py): the cheapest settings per target."""
+    from analysis.accuracy import DECISION_HEADER, advice, decision_rows
+
+    d = pd.read_csv(csv_path, keep_default_na=False, na_values=["", "nan"])
+    d["unusable"], d["why"] = d["unusable"].fillna(""), d["why"].fillna("")
+    return ("### The cheapest settings for a target uncertainty\n\n"
+            "For each target total uncertainty on Q, on v_c and on both: the cheapest combination of one value "
+            "per knob, the sampling time T it needs and its CPU seconds. The reference's relative sem falls as "
+            "1/sqrt(T); each knob value's bias is bounded by |deviation| + its error, the bounds of combined "
+            "knobs added; total error = sqrt(bias^2 + sem^2) (docs/performance.md, \"What accuracy costs\").\n\n"
+            + table(DECISION_HEADER, decision_rows(d))
+            + f"\n\n{advice(d)}\n\n![accuracy-decision]({os.path.relpath(png_path, out.parent)})\n\n"
             f"Table: `{os.path.relpath(csv_path, out.parent)}`.\n")
 
 
@@ -209,12 +216,51 @@ if "validation" in snakemake.input.keys():
 if "accuracy_csv" in snakemake.input.keys():
     extra.append(accuracy_section(snakemake.input.accuracy_csv, snakemake.input.accuracy_png,
                                   float(cfg["claims"]["n_sigma"])))
+if "accuracy_decision_csv" in snakemake.input.keys():
+    extra.append(decision_section(snakemake.input.accuracy_decision_csv, snakemake.input.accuracy_decision_png))
 extra_md = "\n".join(extra)
+
+# -- statistics sized for the claims (statistics.smk, analysis/power.py) ------------------------
+power_md = ""
+if "power" in snakemake.input.keys():
+    from analysis.power import report_section
+    power_md = report_section(read(snakemake.input.power), read(snakemake.input.power_claims),
+                              read(snakemake.input.power_cost)) + "\n"
+
+# -- steadiness: the transient against the equilibration (figures.smk, analysis/steadiness.py) ----
+steadiness_md = ""
+if "steadiness" in snakemake.input.keys():
+    from analysis.steadiness import markdown as steadiness_section
+    steadiness_md = steadiness_section(read(snakemake.input.steadiness), snakemake.input.steadiness_png, out.parent,
+                                       csv=snakemake.input.steadiness, n_sigma=float(cfg["claims"]["n_sigma"])) + "\n"
+
+# -- are consecutive sets independent? (statistics.smk, analysis/independence.py) --------------
+independence_md = ""
+if "independence" in snakemake.input.keys():
+    from analysis.independence import markdown_section as independence_section
+    # the claims rule widens the error bars (analysis.independence.widen, workflow/scripts/claims.py)
+    independence_md = independence_section(read(snakemake.input.independence), widened=True,
+                                           path=os.path.relpath(snakemake.input.independence, out.parent)) + "\n"
+
+# -- the symmetry finding (analysis/symmetry.py; docs/statistics.md) ----------------------------
+symmetry_md = ""
+if "claims_tests" in snakemake.input.keys():
+    from analysis.symmetry import mirror_correlation, symmetry_section
+    rho, _ = mirror_correlation(read(snakemake.input.profiles_sets))
+    symmetry_md = symmetry_section(
+        read(snakemake.input.claims_tests), sets=int(cfg["sampling"]["sets"]), rho=rho,
+        scene={"width": float(sc["silo"]["width"]), "diameter": float(sc["obstacle"]["diameter"]),
+               "bump_diameter": float(sc["obstacle"]["bump_diameter"]),
+               "diameter_max": float(sc["grains"]["diameter_max"])},
+        tolerance=float(cfg["claims"]["tolerance"]), n_sigma=float(cfg["claims"]["n_sigma"]),
+        profiles=read(snakemake.input.profiles)) + "\n"
 
 # -- figures -------------------------------------------------------------------------------------
 # Snakemake's report renders the captions as Jinja templates with `snakemake.config` (its Environment's
 # settings); the same here, so that both name the config's systems
 captions = jinja2.Environment(trim_blocks=True, lstrip_blocks=True)
+# what the paper's own figure shows, after each caption (workflow/report/paper.yaml)
+paper_figs = paper.load(snakemake.input.paper, [Path(p).stem for p in snakemake.input.figures], set(STATEMENTS))
 figs = []
 for png, caption in zip(snakemake.input.figures, snakemake.input.captions):
     name = Path(png).stem
@@ -222,7 +268,7 @@ for png, caption in zip(snakemake.input.figures, snakemake.input.captions):
     text = " ".join(text.split())
     rel = os.path.relpath(png, out.parent)
     figs.append(f"### {name.replace('fig', 'Fig. ')}\n\n![{name}]({rel})\n\n{text} "
-                f"(also as [PDF]({rel[:-4]}.pdf))\n")
+                f"(also as [PDF]({rel[:-4]}.pdf))\n\n{paper.render(paper_figs[name])}")
 
 text = f"""# Reproduction report: run `{cfg['run']}`
 
@@ -259,18 +305,22 @@ from the start of the first priced job to the end of the last, **{span:.0f} s ({
 ## Figures
 
 {chr(10).join(figs)}
-## Claims
+{steadiness_md}{independence_md}## Claims
 
 {Path(snakemake.input.claims).read_text()}
 Criteria: analysis/claims.py (n = {cfg['claims']['n_sigma']:g} combined standard errors; equality within
 a relative tolerance of {cfg['claims']['tolerance']:g}, required to hold over the whole n-sigma interval).
 
-{extra_md}
+{power_md}{symmetry_md}{extra_md}
 ## Files
 
 - `tables/runs.csv`, `tables/profiles.csv`: per run means and standard errors; `tables/sets.csv`,
   `tables/profiles_sets.csv`: per sample set; `tables/claims.csv`: the claims above, one row each
-  (verdict, roles, reason); `tables/claims_tests.csv`: every test's numbers (docs/tables.md).
+  (verdict, roles, reason); `tables/claims_tests.csv`: every test's numbers (docs/tables.md);
+  `tables/power.csv`, `power_claims.csv`, `power_cost.csv`: the set length each test and claim needs;
+  `tables/steadiness.csv`: each run's transient against its equilibration; `tables/independence.csv`:
+  whether consecutive sets are independent, from `tables/series.csv` (the central bin frame by frame).
+- `figures/steadiness.png|pdf` and `figures/steadiness/<walls>_h_o=<h>.png`: the outflow record of every run.
 - `figures/fig*.png|pdf`; `vtu/walls=*/h_o=*/run.pvd`: snapshot runs for ParaView.
 - `validation/lammps.csv` and `accuracy-cost/accuracy-cost.csv|png`, where the config's `report:` asks
   for them.

@@ -1,0 +1,294 @@
+"""The symmetry finding (issue 11, docs/statistics.md "The symmetry finding"): the set-up's two former
+asymmetries in numbers, a known-answer Monte Carlo of the old and the new symmetry test, and the
+report's section.
+
+The silo is mirror-symmetric about x = 0 by design, so claim 5's "exit velocity profiles are
+symmetric" must hold up to noise unless something named breaks the symmetry. Two things did, in the
+set-up (fixed in the solver): the obstacle's bumps were laid from angle 0, which with an odd count (the
+paper's obstacle: 101 per ring) puts the mirror image of every bump onto a gap, and the fill lattice's
+rows started at the left wall. The functions below restate the old and the new layouts in a few lines,
+so that the size of each asymmetry is computed, not typed in (the solver's own layouts are tested in
+tests/cpp/test_physics.cpp).
+
+The old symmetry test compared v_y(x) with v_y(-x) of the same run as if they were independent
+profiles, with per-bin standard errors from a few sets taken as exact, in a chi^2. Both are wrong:
+v(x) and v(-x) come from the same sets (a set-wide fluctuation moves both), and a standard error from
+5 sets is itself uncertain by about 35 %. The Monte Carlo measures what that does to the false-alarm
+rate on exactly symmetric synthetic profiles; the new test (analysis.stats.paired_difference, the
+sign-flip test of the per-set differences) is exact by construction.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from .stats import paired_difference, sign_flip_test, two_sided_p
+
+
+# -- the set-up's asymmetries --------------------------------------------------------------------
+def bump_count(diameter: float, bump_diameter: float) -> int:
+    """Bumps per ring as make_obstacle lays them (solver/src/obstacle.cpp): neighbours about one bump
+    diameter apart on the circle through the bump centres, radius (d_o - d_b) / 2."""
+    ring = 0.5 * (diameter - bump_diameter)
+    return max(3, math.floor(2 * math.pi * ring / bump_diameter))
+
+
+def bump_layout(diameter: float, bump_diameter: float, from_lowest: bool = True) -> np.ndarray:
+    """Bump centres (x, y relative to the obstacle's centre), count x 2: from the lowest point round
+    (the solver now) or from angle 0 (before commit c136505)."""
+    n, ring = bump_count(diameter, bump_diameter), 0.5 * (diameter - bump_diameter)
+    a = (-0.5 * math.pi if from_lowest else 0.0) + 2 * math.pi * np.arange(n) / n
+    return np.column_stack([ring * np.cos(a), ring * np.sin(a)])
+
+
+def mirror_offsets(points) -> np.ndarray:
+    """For each point (x, y; or x alone) the distance from its mirror image (-x, y) to the nearest
+    point: all 0 for a layout that is mirror-symmetric about x = 0."""
+    p = np.asarray(points, dtype=float)
+    if p.ndim == 1:
+        p = np.column_stack([p, np.zeros_like(p)])
+    m = p * np.array([-1.0, 1.0])
+    return np.sqrt(((m[:, None, :] - p[None, :, :]) ** 2).sum(axis=-1)).min(axis=1)
+
+
+def mirror_offset(points) -> float:
+    """The largest of mirror_offsets: 0 for a mirror-symmetric layout."""
+    return float(mirror_offsets(points).max())
+
+
+def lattice_row(width: float, spacing: float, odd: bool, centred: bool = True) -> np.ndarray:
+    """The x of one fill-lattice row (stages.cpp lattice_sites, no obstacle): sites s apart, odd rows
+    shifted by s/2, at least s/2 from the side walls; centred on x = 0 (now: x = j s + shift) or from
+    the left wall (before commit c136505: x = -W/2 + s/2 + shift, + s, ...)."""
+    hw, s, shift = 0.5 * width, spacing, 0.5 * spacing * odd
+    if centred:
+        half = math.floor((hw - 0.5 * s - shift) / s + 1e-9)
+        x = np.arange(-half - (shift > 0), half + 1) * s + shift
+        return x[np.abs(x) <= hw - 0.5 * s]
+    x = -hw + 0.5 * s + shift + s * np.arange(int((width - s - shift) / s + 1e-9) + 1)
+    return x[x <= hw - 0.5 * s]
+
+
+def setup_asymmetries(width=50.0, diameter=10.0, bump_diameter=0.3, diameter_max=1.1) -> dict:
+    """The old set-up's asymmetries for a silo of this width, obstacle and largest grain, in d: the
+    bumps' mirror offset (old and new layout), and the fill lattice's spacing (1.02 d_max, as
+    stages.cpp), the mirror offset of its sites (the largest, at the walls, and the median, inside), the
+    mean x of its even and odd rows (old and new) and the empty width the old rows left at each wall
+    beyond the s/2 every row keeps (rows [even, odd])."""
+    s = 1.02 * diameter_max
+    rows = {c: [lattice_row(width, s, odd, c) for odd in (False, True)] for c in (False, True)}
+    hw = 0.5 * width
+    return {
+        "bumps": bump_count(diameter, bump_diameter),
+        "ring": 0.5 * (diameter - bump_diameter),
+        "bump_offset_old": mirror_offset(bump_layout(diameter, bump_diameter, from_lowest=False)),
+        "bump_offset_new": mirror_offset(bump_layout(diameter, bump_diameter, from_lowest=True)),
+        "spacing": s,
+        "lattice_offset_old": max(mirror_offset(r) for r in rows[False]),
+        "lattice_offset_old_median": float(np.median(np.concatenate([mirror_offsets(r) for r in rows[False]]))),
+        "lattice_offset_new": max(mirror_offset(r) for r in rows[True]),
+        "row_mean_old": [float(r.mean()) for r in rows[False]],
+        "row_mean_new": [float(r.mean()) for r in rows[True]],
+        "right_gap_old": [float(hw - 0.5 * s - r.max()) for r in rows[False]],
+        "left_gap_old": [float(r.min() + hw - 0.5 * s) for r in rows[False]],
+    }
+
+
+def fixes_line(**scene) -> str:
+    """One line on the set-up fixes, with their sizes for this silo (setup_asymmetries' arguments)."""
+    a = setup_asymmetries(**scene)
+    return (f"Set-up made mirror-symmetric (commit c136505): the obstacle's {a['bumps']} bumps per ring are "
+            f"laid from its lowest point (laid from angle 0, every bump's mirror image fell "
+            f"{a['bump_offset_old']:.3f} d from the nearest bump, half way between two), and the fill "
+            f"lattice's rows are centred on x = 0 (started at the left wall, a site's mirror image fell "
+            f"{a['lattice_offset_old_median']:.3f} d from the nearest site, {a['lattice_offset_old']:.3f} d "
+            f"at the walls, and the rows' mean x was {a['row_mean_old'][0]:+.3f} d and "
+            f"{a['row_mean_old'][1]:+.3f} d, lattice spacing {a['spacing']:.3f} d).")
+
+
+# -- Monte Carlo of the old and the new test -----------------------------------------------------
+def bin_positions(bins: int) -> np.ndarray:
+    """bins (odd) positions on [-1, 1], one at 0, exact mirror images of each other."""
+    if bins < 3 or bins % 2 == 0:
+        raise ValueError(f"bins must be odd and at least 3 (one bin at x = 0), got {bins}")
+    h = bins // 2
+    return np.arange(-h, h + 1) / h
+
+
+def synthetic_sets(rng, trials: int, sets: int, x, rho: float = 0.0, noise: float = 0.05,
+                   tilt: float = 0.0) -> np.ndarray:
+    """Synthetic per-set exit profiles, trials x sets x bins: a smooth symmetric shape -(1 - 0.8 x^2)
+    (amplitude 1), plus a tilt * x (0: exactly symmetric), plus noise of standard deviation `noise` per
+    bin and set, of which a share rho is a fluctuation common to all bins of the set (a set-wide
+    rise or fall of the flow) and 1 - rho independent per bin. rho is the correlation of two bins of
+    one set, e.g. of v(x) and v(-x)."""
+    if not 0 <= rho < 1:
+        raise ValueError(f"rho must be in [0, 1), got {rho}")
+    x = np.asarray(x, dtype=float)
+    shape = -(1 - 0.8 * x**2) + tilt * x
+    common = rng.standard_normal((trials, sets, 1)) * noise * math.sqrt(rho)
+    own = rng.standard_normal((trials, sets, len(x))) * noise * math.sqrt(1 - rho)
+    return shape + common + own
+
+
+def unpaired_p(v_sets, x, true_sem: float | None = None) -> np.ndarray:
+    """The old test's p for each trial (v_sets: trials x sets x bins): the chi^2 of v(x) - v(-x) over
+    the bins x > 0 with the per-bin sems of the mean profiles added in quadrature, as if v(x) and v(-x)
+    were independent, against chi^2(bins) (claims.profile_comparison; tested to agree). true_sem: use
+    this sem instead of the estimated ones (the oracle: with independent bins the test is then exact)."""
+    from scipy import stats
+
+    v, x = np.asarray(v_sets, dtype=float), np.asarray(x, dtype=float)
+    pos = np.flatnonzero(x > 0)
+    mirror = np.array([int(np.argmin(np.abs(x + x[i]))) for i in pos])
+    mean = v.mean(axis=1)
+    sem = v.std(axis=1, ddof=1) / math.sqrt(v.shape[1]) if true_sem is None else np.full_like(mean, true_sem)
+    chi2 = ((mean[:, pos] - mean[:, mirror]) ** 2 / (sem[:, pos] ** 2 + sem[:, mirror] ** 2)).sum(axis=1)
+    return stats.chi2.sf(chi2, len(pos))
+
+
+def paired_p(v_sets, x) -> np.ndarray:
+    """The new test's p for each trial: the sign-flip test of d_k(x) = v_k(x) - v_k(-x), x > 0."""
+    v, x = np.asarray(v_sets, dtype=float), np.asarray(x, dtype=float)
+    pos = np.flatnonzero(x > 0)
+    mirror = np.array([int(np.argmin(np.abs(x + x[i]))) for i in pos])
+    return np.array([sign_flip_test(t[:, pos] - t[:, mirror])["p"] for t in v])
+
+
+def default_threshold(n_sigma: float = 2.0, m: int = 12) -> float:
+    """alpha / m: the two-sided n-sigma level over the m symmetry tests of claim 5 (the default config:
+    2 systems x 6 runs), 0.0038 at n = 2."""
+    return two_sided_p(n_sigma) / m
+
+
+def false_alarm_rates(sets: int, bins: int = 11, rho: float = 0.0, trials: int = 20000, seed: int = 0,
+                      threshold: float | None = None, paired: bool = True, tilt: float = 0.0,
+                      noise: float = 0.05) -> dict:
+    """How often each test says "asymmetric" (p < threshold) on synthetic_sets: with tilt = 0 (exactly
+    symmetric) its false-alarm rate, to compare with threshold; with a tilt, its power. Returns sets,
+    bins, rho, trials, threshold, old (the unpaired chi^2's rate), old_se (its binomial standard error),
+    and, if paired, new and new_se (the sign-flip test's). Fixed seed: the same numbers every call."""
+    threshold = default_threshold() if threshold is None else threshold
+    x = bin_positions(bins)
+    v = synthetic_sets(np.random.default_rng(seed), trials, sets, x, rho=rho, noise=noise, tilt=tilt)
+    out = {"sets": sets, "bins": bins, "rho": rho, "trials": trials, "threshold": threshold}
+
+    def rate(p):
+        r = float(np.mean(p < threshold))
+        return r, math.sqrt(max(r * (1 - r), 1.0 / trials) / trials)
+
+    out["old"], out["old_se"] = rate(unpaired_p(v, x))
+    if paired:
+        out["new"], out["new_se"] = rate(paired_p(v, x))
+    return out
+
+
+def mirror_correlation(profiles_sets: pd.DataFrame, col: str = "v_y") -> tuple[float, int]:
+    """The measured correlation over the sets of a bin x > 0 and its mirror bin -x in the same run
+    (rho of synthetic_sets), the mean of Pearson's r over every run and bin pair with at least three
+    sets where both have a value; and the number of pairs. (nan, 0) when there is none."""
+    rs = []
+    for _, g in profiles_sets.groupby(["walls", "h_o_label"], sort=False):
+        t = g.pivot(index="set", columns="x_over_R", values=col).sort_index(axis=1)
+        x = t.columns.to_numpy(dtype=float)
+        for i in np.flatnonzero(x > 1e-9 * np.max(np.abs(x))):
+            j = int(np.argmin(np.abs(x + x[i])))
+            if abs(x[i] + x[j]) > 1e-9 * np.max(np.abs(x)):
+                continue
+            a, b = t.iloc[:, i].to_numpy(), t.iloc[:, j].to_numpy()
+            ok = np.isfinite(a) & np.isfinite(b)
+            if ok.sum() >= 3 and np.std(a[ok]) > 0 and np.std(b[ok]) > 0:
+                rs.append(float(np.corrcoef(a[ok], b[ok])[0, 1]))
+    return (float(np.mean(rs)), len(rs)) if rs else (math.nan, 0)
+
+
+# -- the report's section ------------------------------------------------------------------------
+def symmetry_tests(claims_tests: pd.DataFrame) -> pd.DataFrame:
+    """The symmetry tests of claim 5 from the long table (claims_tests.csv): walls, h_o_label, D, E,
+    chi2 (S), dof (bins), p, p_threshold, outcome, note."""
+    t = claims_tests[(claims_tests["claim"] == 5) & (claims_tests["quantity"] == "v_y(x>0)")]
+    return t[["walls", "h_o_label", "D", "E", "chi2", "dof", "p", "p_threshold", "outcome", "note"]]
+
+
+def _num(v, fmt):
+    return format(v, fmt) if isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) else "–"
+
+
+def old_test_p(profiles: pd.DataFrame, walls: str, h_o_label: str) -> float:
+    """The old unpaired chi^2 p of one run's mean profile (profiles.csv) against its mirror image, as
+    claim 5 computed it before (claims.profile_comparison): for comparison in the report."""
+    from .claims import Settings, profile_comparison
+
+    p = profiles[(profiles.walls == walls) & (profiles.h_o_label == h_o_label)].sort_values("x_over_R")
+    x, v, s = (p[c].to_numpy(dtype=float) for c in ("x_over_R", "v_y", "v_y_sem"))
+    pos = x > 1e-9
+    mirror = np.array([int(np.argmin(np.abs(x + xi))) for xi in x[pos]], dtype=int)
+    if not pos.any():
+        return math.nan
+    _, num = profile_comparison(v[pos], s[pos], v[mirror], s[mirror], Settings())
+    return num.get("p", math.nan)
+
+
+def symmetry_section(claims_tests: pd.DataFrame, sets: int, rho: float | None = None, scene: dict | None = None,
+                     tolerance: float = 0.05, n_sigma: float = 2.0, trials: int = 20000,
+                     profiles: pd.DataFrame | None = None) -> str:
+    """Markdown for REPORT.md's "The symmetry finding": the table of claim 5's symmetry tests (with the
+    old unpaired test's p of the same run where the mean profiles are given), the old test's false-alarm
+    rate from the Monte Carlo at this run's design (sets, bins; independent bins and the measured mirror
+    correlation rho), and the set-up fixes (fixes_line of scene: width, diameter, bump_diameter,
+    diameter_max)."""
+    tests = symmetry_tests(claims_tests)
+    if tests.empty:
+        return "## The symmetry finding\n\nNo symmetry test in the claims' table.\n"
+    threshold = float(tests["p_threshold"].dropna().iloc[0]) if tests["p_threshold"].notna().any() \
+        else default_threshold(n_sigma)
+    dof = tests["dof"].dropna()
+    pairs = int(dof.max()) if len(dof) else 5
+    header = ["walls", "h_o", "D", "E", "S", "bins", "p", "outcome"] + (["old test's p"] if profiles is not None else [])
+    rows = []
+    for r in tests.itertuples():
+        row = [r.walls, r.h_o_label, _num(r.D, ".3f"), _num(r.E, ".3f"), _num(r.chi2, ".1f"), _num(r.dof, ".0f"),
+               _num(r.p, ".2g"), f"**{r.outcome}**"]
+        if profiles is not None:
+            row.append(_num(old_test_p(profiles, r.walls, r.h_o_label), ".2g"))
+        rows.append(row)
+    table = "\n".join(["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+                      + ["| " + " | ".join(map(str, r)) + " |" for r in rows])
+    if sets < 2:   # no standard error from one set: neither test says anything
+        return ("## The symmetry finding\n\n" + (fixes_line(**scene) + "\n\n" if scene else "")
+                + f"With {sets} set per run there is no symmetry test (no error from a single set).\n")
+    mc = false_alarm_rates(sets, bins=2 * pairs + 1, rho=0.0, trials=trials, threshold=threshold, paired=False)
+    rates = (f"{mc['old']:.4f} ± {mc['old_se']:.4f} with independent bins ({mc['old'] / threshold:.1f} times the "
+             f"nominal {threshold:.4f})")
+    if rho is not None and np.isfinite(rho):
+        if rho > 0:   # the model's rho is a share of variance: in [0, 1)
+            r = min(rho, 0.95)
+            mr = false_alarm_rates(sets, bins=2 * pairs + 1, rho=r, trials=trials, threshold=threshold, paired=False)
+            rates += (f"; {mr['old']:.4f} ± {mr['old_se']:.4f} ({mr['old'] / threshold:.1f} times) at this run's "
+                      f"measured correlation of mirror bins over the sets, {rho:.2f}")
+        else:
+            rates += (f"; this run's measured correlation of mirror bins over the sets is {rho:.2f}, no positive "
+                      f"correlation: the independent case applies")
+    exact_min = 2.0 / 2**sets
+    never = (f" With {sets} sets the smallest p the exact test can give is 2/2^{sets} = {exact_min:.3g}, "
+             f"{'above' if exact_min >= threshold else 'below'} the threshold {threshold:.2g}"
+             + (": it cannot say no, only yes or unresolved." if exact_min >= threshold else "."))
+    fixes = fixes_line(**scene) if scene else ""
+    return (
+        "## The symmetry finding\n\n"
+        + (fixes + "\n\n" if fixes else "")
+        + "Claim 5's symmetry tests compare each run's exit velocity profile v_y(x) with its mirror image "
+        "v_y(-x). The old test took them as independent profiles with exact per-bin errors (an unpaired "
+        "chi^2); on exactly symmetric synthetic profiles of this run's design "
+        f"({sets} sets, {pairs} bin pairs, {trials} trials) it says p < {threshold:.4f} at a rate of "
+        + rates + " (analysis/symmetry.py, false_alarm_rates). The test used now is paired and "
+        "exact: the differences d_k(x) = v_k(x) - v_k(-x) of each set k, S = sum over the bins of t_x^2, "
+        "and p from flipping the sign of whole sets (docs/statistics.md, \"The symmetry finding\"): "
+        f"yes if D + {n_sigma:g} E <= {tolerance:g}; no if p < {threshold:.2g} and D > {tolerance:g}; else "
+        f"unresolved." + never + "\n\n" + table + "\n\n"
+        "D = rms of the mean difference / rms(v), E = rms of its standard error / rms(v), S = the "
+        "sign-flip statistic over the bins x > 0 (`tables/claims_tests.csv`, columns D, E, chi2, dof, p)"
+        + ("; the old test's p: the unpaired chi^2 of the same run's mean profiles (`tables/profiles.csv`)"
+           if profiles is not None else "") + ".\n")

@@ -1,0 +1,318 @@
+"""Claim 5's symmetry test: the exact paired sign-flip test (analysis/stats.py) against hand-computed
+answers, the known-answer Monte Carlo that measures the old unpaired chi^2's false-alarm rate
+(analysis/symmetry.py), the test in the claims, and the set-up's former asymmetries in numbers."""
+import itertools
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from test_stats_claims import paper_like_sets
+
+from analysis.claims import NO, UNRESOLVED, YES, Settings, evaluate, long_frame, profile_comparison, \
+    symmetry_comparison
+from analysis.stats import paired_difference, sign_flip_test
+from analysis.symmetry import (bin_positions, bump_count, bump_layout, default_threshold, false_alarm_rates,
+                               fixes_line, lattice_row, mirror_correlation, mirror_offset, setup_asymmetries,
+                               symmetry_section, symmetry_tests, synthetic_sets, unpaired_p)
+from analysis.tables import combine_profiles, combine_runs
+
+THRESHOLD = default_threshold()   # alpha / m = 0.0455 / 12
+
+
+# -- the exact enumeration, by hand --------------------------------------------------------------
+def test_three_sets_one_bin_by_hand():
+    # d = (1, 2, 4): the 8 sign patterns have sums +-7, +-1, +-3, +-5 and sum of squares 21, so
+    # t^2 = n mean^2 / var = 2 s^2 / (63 - s^2): 7, 2/62, 1/3, 50/38. Observed +++ (s = 7) is the
+    # largest with its mirror ---: p = 2/8.
+    r = sign_flip_test([1.0, 2.0, 4.0])
+    assert r["S"] == pytest.approx(7.0) and r["p"] == 0.25
+    assert (r["flips"], r["exact"], r["bins"], r["sets"], r["p_min"]) == (8, True, 1, 3, 0.25)
+    # observed (1, -2, 4): s = 3, t^2 = 1/3; at least as large: s = +-7, +-5, +-3, so p = 6/8
+    r = sign_flip_test([1.0, -2.0, 4.0])
+    assert r["S"] == pytest.approx(1 / 3) and r["p"] == 0.75
+    # observed (-1, 2, 4): s = 5, t^2 = 50/38; at least as large: +-7, +-5: p = 4/8
+    r = sign_flip_test([-1.0, 2.0, 4.0])
+    assert r["S"] == pytest.approx(50 / 38) and r["p"] == 0.5
+
+
+def test_three_sets_two_bins_by_hand():
+    # bin 1 as above (t^2 by the sum s1 of the pattern applied to (1, 2, 4)); bin 2 d = (1, 1, 1): sum
+    # of squares 3, t^2 = 2 s2^2 / (9 - s2^2), s2 = +-3 (all signs equal, var 0, t^2 = inf) or +-1 (1/4).
+    # Observed +++ gives S = inf, as does ---: p = 2/8.
+    r = sign_flip_test([[1.0, 1.0], [2.0, 1.0], [4.0, 1.0]])
+    assert math.isinf(r["S"]) and r["p"] == 0.25 and r["bins"] == 2
+    # observed (1, -2, 4) in bin 1 and (1, 1, -1) in bin 2: patterns (signs relative to observed) and
+    # their S: S(obs) = 1/3 + 1/4; every pattern has bin 2's s2 = +-1 (t^2 = 1/4) except the flips of
+    # the third set alone and of the first two (s2 = +-3, inf); bin 1's t^2 >= 1/3 for 6 of 8
+    d = np.array([[1.0, 1.0], [-2.0, 1.0], [4.0, -1.0]])
+    expect = []
+    for signs in itertools.product([1.0, -1.0], repeat=3):
+        e = np.array(signs)[:, None] * d
+        s1, s2 = e[:, 0].sum(), e[:, 1].sum()
+        t1 = 2 * s1**2 / (63 - s1**2)
+        t2 = math.inf if abs(abs(s2) - 3) < 1e-12 else 2 * s2**2 / (9 - s2**2)
+        expect.append(t1 + t2)
+    s_obs = expect[0]
+    r = sign_flip_test(d)
+    assert r["S"] == pytest.approx(1 / 3 + 1 / 4)
+    assert r["p"] == pytest.approx(np.mean(np.array(expect) >= s_obs - 1e-12))
+
+
+def brute_force_p(d):
+    """The same test, one pattern at a time with numpy's own mean and std."""
+    def stat(e):
+        return float(np.sum(e.mean(0) ** 2 / (e.std(0, ddof=1) ** 2 / len(e))))
+    s_obs = stat(d)
+    s = [stat(np.array(signs)[:, None] * d) for signs in itertools.product([1.0, -1.0], repeat=len(d))]
+    return s_obs, np.mean(np.array(s) >= s_obs * (1 - 1e-12))
+
+
+@pytest.mark.parametrize("n", [4, 7])
+def test_enumeration_agrees_with_a_pattern_by_pattern_count(n):
+    d = np.random.default_rng(n).normal(0.3, 1.0, (n, 3))
+    s_obs, p = brute_force_p(d)
+    r = sign_flip_test(d)
+    assert r["S"] == pytest.approx(s_obs) and r["p"] == pytest.approx(p) and r["flips"] == 2**n
+    assert r["p_min"] == 2 / 2**n
+
+
+def test_random_sign_flips_beyond_the_exact_limit():
+    d = np.random.default_rng(3).normal(0.2, 1.0, (12, 4))
+    exact = sign_flip_test(d)
+    draws = sign_flip_test(d, exact_max=8, draws=20000, seed=1)
+    assert exact["exact"] and not draws["exact"] and draws["flips"] == 20000
+    assert draws["S"] == exact["S"]
+    assert draws["p"] == pytest.approx(exact["p"], abs=4 * math.sqrt(exact["p"] * (1 - exact["p"]) / 20000) + 1e-4)
+    assert sign_flip_test(d, exact_max=8, seed=1)["p"] == draws["p"]    # fixed seed: reproducible
+    assert draws["p_min"] == pytest.approx(1 / 20001)
+
+
+def test_missing_values_and_degenerate_input():
+    d = np.array([[1.0, np.nan], [2.0, 0.5], [4.0, np.nan]])   # bin 2 has one value: left out
+    r = sign_flip_test(d)
+    assert r["bins"] == 1 and r["S"] == pytest.approx(7.0) and r["p"] == 0.25
+    r = sign_flip_test(np.zeros((5, 3)))        # nothing to see: S = 0, every pattern ties
+    assert r["S"] == 0 and r["p"] == 1.0
+    r = sign_flip_test(np.full((3, 2), np.nan))
+    assert r["bins"] == 0 and math.isnan(r["S"]) and math.isnan(r["p"])
+    with pytest.raises(ValueError, match="sets x bins"):
+        sign_flip_test(np.zeros((2, 2, 2)))
+
+
+def test_paired_difference_numbers():
+    a = np.array([[2.0, 4.0], [2.0, 4.0], [2.0, 6.0]])
+    b = np.array([[1.0, 4.0], [1.0, 4.0], [1.0, 4.0]])
+    # d: bin 1 (1, 1, 1): mean 1, sem 0; bin 2 (0, 0, 2): mean 2/3, sd 2/sqrt(3), sem 2/3
+    # rms(v) over the mean profiles (2, 14/3) and (1, 4): sqrt((4 + 196/9 + 1 + 16) / 4)
+    r = paired_difference(a, b)
+    scale = math.sqrt((4 + 196 / 9 + 1 + 16) / 4)
+    assert r["D"] == pytest.approx(math.sqrt((1 + 4 / 9) / 2) / scale)
+    assert r["E"] == pytest.approx(math.sqrt((0 + 4 / 9) / 2) / scale)
+    assert r["bins"] == 2 and r["sets"] == 3
+    assert paired_difference(np.zeros((3, 2)), np.zeros((3, 2))) == {}
+    with pytest.raises(ValueError, match="one shape"):
+        paired_difference(a, b[:2])
+
+
+# -- the Monte Carlo: old test against new ---------------------------------------------------------
+def test_synthetic_sets_have_the_asked_mirror_correlation():
+    x = bin_positions(11)
+    assert np.array_equal(x, -x[::-1]) and x[5] == 0
+    v = synthetic_sets(np.random.default_rng(0), 1, 20000, x, rho=0.4, noise=0.05)[0]
+    assert np.corrcoef(v[:, 10], v[:, 0])[0, 1] == pytest.approx(0.4, abs=0.03)
+    assert v.std(0).mean() == pytest.approx(0.05, rel=0.02)
+    with pytest.raises(ValueError, match="odd"):
+        bin_positions(10)
+
+
+def test_the_monte_carlo_runs_the_old_test_of_the_claims():
+    x = bin_positions(11)
+    v = synthetic_sets(np.random.default_rng(1), 5, 5, x, rho=0.3)
+    pos = x > 0
+    mirror = [int(np.argmin(np.abs(x + xi))) for xi in x[pos]]
+    for trial, p in zip(v, unpaired_p(v, x)):
+        m, s = trial.mean(0), trial.std(0, ddof=1) / math.sqrt(5)
+        _, num = profile_comparison(m[pos], s[pos], m[mirror], s[mirror], Settings())
+        assert num["p"] == pytest.approx(p, rel=1e-10)
+
+
+def test_the_old_test_is_exact_only_with_the_true_errors():
+    # oracle: independent bins and the true sem: chi^2(5) exactly, so the rate at 0.05 is 0.05
+    x = bin_positions(11)
+    v = synthetic_sets(np.random.default_rng(2), 20000, 5, x, rho=0.0, noise=0.05)
+    rate = np.mean(unpaired_p(v, x, true_sem=0.05 / math.sqrt(5)) < 0.05)
+    assert rate == pytest.approx(0.05, abs=4 * math.sqrt(0.05 * 0.95 / 20000))
+
+
+def test_old_unpaired_test_false_alarms_far_above_nominal_with_independent_bins():
+    # measured (not assumed): with independent bins the sems from 5 or 10 sets make chi^2 heavy-tailed
+    for sets, factor in ((5, 5.0), (10, 2.0)):
+        r = false_alarm_rates(sets, rho=0.0, trials=20000, paired=False)
+        assert r["old"] > factor * THRESHOLD, r
+
+
+def test_old_unpaired_test_false_alarms_fall_with_the_mirror_correlation():
+    # a set-wide fluctuation moves v(x) and v(-x) together: their difference is less noisy than the
+    # quadrature sum of the sems says, which pulls the rate down; strong enough, below nominal
+    rates = [false_alarm_rates(10, rho=rho, trials=20000, paired=False)["old"] for rho in (0.0, 0.3, 0.6)]
+    assert rates[0] > rates[1] > rates[2]
+    assert rates[2] < THRESHOLD
+
+
+def test_new_test_false_alarms_at_or_below_nominal():
+    r = false_alarm_rates(10, rho=0.3, trials=6000)
+    assert r["new"] <= THRESHOLD + 3 * math.sqrt(THRESHOLD / 6000), r   # 2/1024 = 0.00195 expected
+    assert false_alarm_rates(5, rho=0.0, trials=2000)["new"] == 0.0     # 5 sets: p >= 0.0625 always
+
+
+def test_new_test_is_exact_at_its_attainable_levels():
+    # 5 sets: p is a multiple of 2/32; under symmetry P(p <= k 2/32) = k 2/32 (no ties in S)
+    x = bin_positions(11)
+    v = synthetic_sets(np.random.default_rng(4), 6000, 5, x, rho=0.5)
+    pos = np.flatnonzero(x > 0)
+    mirror = [int(np.argmin(np.abs(x + x[i]))) for i in pos]
+    p = np.array([sign_flip_test(t[:, pos] - t[:, mirror])["p"] for t in v])
+    for level in (0.0625, 0.125, 0.25):
+        assert np.mean(p <= level + 1e-12) == pytest.approx(level, abs=4 * math.sqrt(level / 6000))
+
+
+def test_new_test_detects_a_known_tilt_with_ten_sets():
+    r = false_alarm_rates(10, tilt=0.1, trials=1000)
+    assert r["new"] > 0.95, r
+    # and the claims' outcome on one such run is "no" (D well above the 5 % tolerance)
+    x = bin_positions(11)
+    v = synthetic_sets(np.random.default_rng(5), 1, 10, x, tilt=0.1)[0]
+    out, num = symmetry_comparison(x, v, Settings(), m=12)
+    assert out == NO and num["D"] > 0.1 and num["p"] == pytest.approx(2 / 1024)
+
+
+def test_five_sets_can_never_say_no():
+    x = bin_positions(11)
+    v = synthetic_sets(np.random.default_rng(6), 1, 5, x, tilt=0.5)[0]
+    out, num = symmetry_comparison(x, v, Settings(), m=12)
+    assert out == UNRESOLVED and num["p"] == num["p_min"] == 2 / 32 > num["p_threshold"]
+
+
+def test_symmetric_profiles_with_small_noise_are_yes():
+    x = bin_positions(11)
+    v = synthetic_sets(np.random.default_rng(7), 1, 10, x, noise=0.005)[0]
+    out, num = symmetry_comparison(x, v, Settings(), m=12)
+    assert out == YES and num["D"] + 2 * num["E"] <= 0.05 and num["dof"] == 5 and num["sets"] == 10
+
+
+def test_mirror_correlation_of_per_set_profiles():
+    x = bin_positions(7)
+    v = synthetic_sets(np.random.default_rng(8), 1, 4000, x, rho=0.5)[0]
+    rows = [{"walls": "w", "h_o_label": "none", "set": k, "x_over_R": xi, "v_y": v[k, i]}
+            for k in range(len(v)) for i, xi in enumerate(x)]
+    rho, pairs = mirror_correlation(pd.DataFrame(rows))
+    assert pairs == 3 and rho == pytest.approx(0.5, abs=0.05)
+
+
+# -- in the claims ---------------------------------------------------------------------------------
+def tilted(prof, walls, label, tilt):
+    """Add tilt * x_over_R * |v| to one run's per-set profiles."""
+    prof = prof.copy()
+    sel = (prof.walls == walls) & (prof.h_o_label == label)
+    prof.loc[sel, "v_y"] = prof.loc[sel, "v_y"] + tilt * prof.loc[sel, "x_over_R"] * prof.loc[sel, "v_y"].abs()
+    return prof
+
+
+def claim5(prof, sets, paired=True):
+    claims = evaluate(combine_runs(sets), combine_profiles(prof), Settings(), profiles_sets=prof if paired else None)
+    tests = long_frame(claims, Settings())
+    return claims[4], tests[(tests.claim == 5) & (tests.quantity == "v_y(x>0)")]
+
+
+def test_claim5_uses_the_paired_test_of_the_per_set_profiles():
+    sets, prof = paper_like_sets()
+    c, sym = claim5(prof, sets)
+    assert c.verdict == "holds" and len(sym) == 12 and set(sym.outcome) == {YES}
+    assert sym["note"].str.contains("sign-flip test of 10 sets, exact over 2^10 = 1024", regex=False).all()
+    assert (sym["dof"] == 5).all()
+    tilt = tilted(prof, "rough", "10", 0.3)
+    c, sym = claim5(tilt, sets)
+    row = sym[(sym.walls == "rough") & (sym.h_o_label == "10")].iloc[0]
+    assert c.verdict == "fails" and row.outcome == NO and row.p == pytest.approx(2 / 1024)
+    assert (sym[(sym.walls != "rough") | (sym.h_o_label != "10")].outcome == YES).all()
+
+
+def test_claim5_with_five_sets_says_it_cannot_fail():
+    sets, prof = paper_like_sets(sets=5)
+    c, sym = claim5(tilted(prof, "rough", "10", 0.3), sets)
+    row = sym[(sym.walls == "rough") & (sym.h_o_label == "10")].iloc[0]
+    assert row.outcome == UNRESOLVED and "can never say no" in row.note
+
+
+def test_claim5_without_per_set_profiles_says_its_test_is_unpaired():
+    sets, prof = paper_like_sets()
+    _, sym = claim5(prof, sets, paired=False)
+    assert sym["note"].str.startswith("unpaired chi^2").all()
+
+
+def test_per_set_profiles_must_cover_the_runs():
+    sets, prof = paper_like_sets()
+    with pytest.raises(ValueError, match="no per-set profiles of walls=rough h_o=10"):
+        evaluate(combine_runs(sets), combine_profiles(prof), Settings(),
+                 profiles_sets=prof[~((prof.walls == "rough") & (prof.h_o_label == "10"))])
+    with pytest.raises(ValueError, match="twice"):
+        evaluate(combine_runs(sets), combine_profiles(prof), Settings(), profiles_sets=pd.concat([prof, prof]))
+
+
+def test_report_section_from_the_long_table():
+    sets, prof = paper_like_sets()
+    _, sym = claim5(tilted(prof, "rough", "10", 0.3), sets)
+    tests = long_frame(evaluate(combine_runs(sets), combine_profiles(prof), Settings(),
+                                profiles_sets=tilted(prof, "rough", "10", 0.3)), Settings())
+    assert symmetry_tests(tests).equals(sym[symmetry_tests(tests).columns])
+    md = symmetry_section(tests, sets=10, rho=0.3, trials=2000,
+                          scene={"width": 50.0, "diameter": 10.0, "bump_diameter": 0.3, "diameter_max": 1.1})
+    lines = md.splitlines()
+    assert lines[0] == "## The symmetry finding"
+    assert sum(line.startswith("| rough | 10 |") for line in lines) == 1
+    assert "| rough | 10 |" in md and "**no** |" in md and md.count("**yes** |") == 11
+    assert "independent bins" in md and "correlation of mirror bins over the sets, 0.30" in md
+    assert "101 bumps" in md and "2/2^10" in md and "old test's p" not in md
+    # with the mean profiles: the old unpaired test's p of each run beside the new one
+    prof_t = tilted(prof, "rough", "10", 0.3)
+    md = symmetry_section(tests, sets=10, rho=-0.1, trials=2000, profiles=combine_profiles(prof_t))
+    assert "| old test's p |" in md and "no positive correlation: the independent case applies" in md
+    row = next(line for line in md.splitlines() if line.startswith("| rough | 10 |"))
+    assert float(row.rstrip(" |").split("|")[-1]) < 1e-6       # the old test flags the tilted run too
+
+
+# -- the set-up's former asymmetries ----------------------------------------------------------------
+def test_paper_obstacle_bump_layout():
+    assert bump_count(10.0, 0.3) == 101                      # floor(2 pi 4.85 / 0.3) = floor(101.58)
+    old = bump_layout(10.0, 0.3, from_lowest=False)
+    # angle 0 with an odd count: a bump's mirror angle pi - a falls half way between two bumps, at
+    # the chord of half the spacing angle
+    assert mirror_offset(old) == pytest.approx(2 * 4.85 * math.sin(math.pi / 202), rel=1e-9)
+    assert mirror_offset(bump_layout(10.0, 0.3)) < 1e-12
+    new = bump_layout(10.0, 0.3)
+    assert new[:, 1].min() == pytest.approx(-4.85) and new[0, 0] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_an_even_bump_count_was_symmetric_from_angle_0_too():
+    d_o = 6.0   # CI obstacle: ring 2.85, floor(59.69) = 59 bumps, odd; 6.1 gives an even count
+    assert bump_count(d_o, 0.3) % 2 == 1 and mirror_offset(bump_layout(d_o, 0.3, from_lowest=False)) > 0.1
+    even = next(d for d in np.arange(6.0, 7.0, 0.01) if bump_count(d, 0.3) % 2 == 0)
+    assert mirror_offset(bump_layout(even, 0.3, from_lowest=False)) < 1e-12
+
+
+def test_fill_lattice_rows():
+    s = 1.02 * 1.1
+    for odd in (False, True):
+        new = lattice_row(50.0, s, odd)
+        assert mirror_offset(new) < 1e-12 and np.all(np.abs(new) <= 25 - s / 2 + 1e-12)
+        assert np.allclose(np.diff(new), s)
+        old = lattice_row(50.0, s, odd, centred=False)
+        assert old[0] == pytest.approx(-25 + s / 2 + s / 2 * odd) and np.allclose(np.diff(old), s)
+    a = setup_asymmetries()
+    # even rows of the old lattice: 44 sites from -24.439, the last at 23.807: 0.632 d short of 24.439
+    assert a["right_gap_old"][0] == pytest.approx(48.878 - 43 * s)
+    assert a["row_mean_old"][0] == pytest.approx(-(48.878 - 43 * s) / 2)
+    assert a["lattice_offset_old_median"] == pytest.approx(min((48.878 - 43 * s) % s, s - (48.878 - 43 * s) % s))
+    assert a["lattice_offset_new"] < 1e-12 and a["bump_offset_new"] < 1e-12
+    assert "101 bumps" in fixes_line()

@@ -1,0 +1,51 @@
+# Statistics sized for the claims: for every test of the claims the set length at which it is expected
+# to resolve (claims.power), and what the config's DAG costs then, from this run's own benchmark files
+# (analysis/power.py; docs/statistics.md, "Power analysis").
+
+rule power:
+    input:
+        tests=f"{TABLES}/claims_tests.csv",
+        claims=f"{TABLES}/claims.csv",
+        sample=per_set(BENCHMARK["sample"]),
+        coarse_grain=per_set(BENCHMARK["coarse_grain"]),
+        fill=[BENCHMARK["fill"].format(walls=w) for w in WALLS],
+        equilibrate=per_run(BENCHMARK["equilibrate"]),
+        code=code("analysis/power.py"),
+    output:
+        tests=f"{TABLES}/power.csv",
+        claims=f"{TABLES}/power_claims.csv",
+        cost=f"{TABLES}/power_cost.csv",
+    log:
+        f"{LOGS}/power.log",
+    benchmark:
+        f"{BENCH}/power.tsv"
+    params:
+        power=config["claims"]["power"],
+        n_sigma=config["claims"]["n_sigma"],
+        systems={w: sample_design(w) for w in WALLS},
+        placements=H_O,
+        cores=2,            # the project's machine: wall hours = CPU hours / 2 (snakemake -c2, one thread a job)
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/power_table.py"
+
+
+# Are consecutive sets independent? tau_int of Q(t), v_c(t), phi_c(t) over each run's consecutive sets
+# against the set length, and the lag-1 correlation of consecutive set means pooled over the runs
+# (analysis/independence.py; docs/statistics.md, "Independence of consecutive sets").
+rule independence:
+    input:
+        series=f"{TABLES}/series.csv",
+        sets=f"{TABLES}/sets.csv",
+        code=code("analysis/independence.py", "analysis/coarse.py"),
+    output:
+        f"{TABLES}/independence.csv",
+    log:
+        f"{LOGS}/independence.log",
+    benchmark:
+        f"{BENCH}/independence.tsv"
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/independence_table.py"

@@ -1,0 +1,29 @@
+"""The power analysis of the claims (analysis/power.py, docs/statistics.md "Power analysis"):
+  power.csv         one row per test of claims_tests.csv: the set-length factor k at which it is
+                    expected to resolve with probability claims.power, the set length then, the runs it
+                    involves, the config's CPU hours at that length
+  power_claims.csv  one row per claim: the factor its verdict needs, its set length, CPU and wall hours
+  power_cost.csv    one row per system: CPU s per time unit of a sample set (from the sample jobs'
+                    benchmark files), coarse graining per set, fill and equilibrate CPU s
+input: tests (claims_tests.csv), claims (claims.csv), the benchmark files of the sample, coarse_grain,
+fill and equilibrate jobs; params: power, n_sigma, systems ({walls: set_time, frames, runs, sets}),
+placements (the h_o labels), cores (wall hours = CPU hours / cores)."""
+from analysis.power import (FILL_PATH, RUN_PATH, SAMPLE_PATH, benchmark_frame, claim_frame, cost_frame,
+                            power_frame)
+from analysis.tables import read
+
+p = snakemake.params
+cost = cost_frame(benchmark_frame(snakemake.input.sample, SAMPLE_PATH), dict(p.systems),
+                  coarse_grain=benchmark_frame(snakemake.input.coarse_grain, SAMPLE_PATH),
+                  fill=benchmark_frame(snakemake.input.fill, FILL_PATH),
+                  equilibrate=benchmark_frame(snakemake.input.equilibrate, RUN_PATH))
+tests = power_frame(read(snakemake.input.tests), cost, float(p.power), list(p.placements), n_sigma=float(p.n_sigma))
+summary = read(snakemake.input.claims)
+claims = claim_frame(tests, cost, verdicts=dict(zip(summary.claim.astype(int), summary.verdict)), cores=int(p.cores))
+tests.to_csv(snakemake.output.tests, index=False)
+claims.to_csv(snakemake.output.claims, index=False)
+cost.to_csv(snakemake.output.cost, index=False)
+with open(snakemake.log[0], "w") as log:
+    log.write(cost.to_string(index=False) + "\n\n")
+    log.write(claims[["claim", "verdict_now", "expected_verdict", "k", "set_time_needed", "cpu_hours",
+                      "wall_hours"]].to_string(index=False) + "\n")
