@@ -11,11 +11,15 @@ The model (docs/performance.md, "What accuracy costs"):
   its sampling time T_ref (sets x set length) falls as 1/sqrt(T): sigma(T) = sigma_ref sqrt(T_ref / T),
   the law of independent sets (T = m sets of the same length gives sigma_ref sqrt(n/m)). Every setting
   is given the reference's sigma_ref: the variants' own sems come from as few sets and would only add
-  noise to the choice. T is never below MIN_SETS (2) sets of the reference's length, the fewest
-  that give an error bar and the shortest stretch the law was measured on.
-- Bias. A knob value's bias is bounded by |deviation| + its combined standard error, whether or not
-  the deviation is resolved (conservative: a bias the runs cannot rule out is counted, and the rule
-  does not jump at the n-sigma threshold). The reference has none by definition: the study measures
+  noise to the choice. T is a whole number of the setting's own sets (a run samples whole sets; a
+  variant that changes dt or the frames changes the set length: the k_n variant, whose dt is scaled,
+  has sets of its own length), rounded up, and never below MIN_SETS (2) of them, the fewest that give
+  an error bar.
+- Bias. A knob value's bias is bounded by |deviation| + n_sigma x its combined standard error
+  (n_sigma = claims.n_sigma, 2: the bound a bias stays under at about 98 % one-sided for a normal
+  error, the same n_sigma by which the claims call a difference resolved; + 1 error would be an 84 %
+  bound, weaker than the claims' standard), whether or not the deviation is resolved (conservative:
+  a bias the runs cannot rule out is counted, and the rule does not jump at the n-sigma threshold). The reference has none by definition: the study measures
   departures from it, not its distance from the exact solution. A value without an error (one set)
   has an unknown bias: it is unusable.
 - Combinations. A setting is one value per knob (the reference's value or one of the study's); the
@@ -25,13 +29,15 @@ The model (docs/performance.md, "What accuracy costs"):
   reference (a value that halves the time step doubles every stage; a lower fill shortens the fill
   and cheapens each step).
 - Cost. CPU seconds = fill + equilibrate (the fixed part) + rate x T, rate = the sampling's CPU
-  seconds per time unit of the setting.
+  seconds per time unit of the setting. A reference fill or equilibrate of 0 CPU seconds is refused:
+  no ratio to it can be measured, and guessing 1 would misprice every variant.
 - Total error = sqrt(bias^2 + sigma(T)^2). For a target e, a setting is usable where its bias < e;
-  then T = T_ref sigma_ref^2 / (e^2 - bias^2) (at least the floor), and the cheapest usable setting
+  then T = T_ref sigma_ref^2 / (e^2 - bias^2), up to whole sets (at least the floor), and the cheapest usable setting
   wins (ties: the fewer relaxed knobs). For both quantities at once, T is the larger of the two and a
   setting must be usable for both.
 
-Snakemake's `benchmark:` files are the CPU seconds (job_cpu_seconds corrects their last-poll undercount).
+Snakemake's `benchmark:` files are the CPU seconds (analysis.costs.job_cpu_seconds corrects their last-poll
+undercount).
 """
 from __future__ import annotations
 
@@ -48,50 +54,16 @@ BOTH = "Q and v_c"
 # frames and change no CPU time at a given sampling time
 SIMULATED_KNOBS = ("dt", "k_n", "fill")
 COST_COLUMNS = ("fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s", "sampling_time")
-DECISION_COLUMNS = ["target", "quantity", "feasible", "settings", "sampling_time", "sets", "cpu_s",
+DECISION_COLUMNS = ["target", "quantity", "feasible", "settings", "sampling_time", "sets", "set_length", "cpu_s",
                     "fixed_cpu_s", "sampling_cpu_s", "total_error", "bias", "stat_error",
                     "reference_cpu_s", "unusable", "why"]
 
-# Snakemake 7's benchmark: polls a job's process tree every 0.5 s for its first 31 polls (0 to 15 s),
-# then every 30 s; the file keeps the CPU seconds of the last poll (snakemake/benchmark.py)
-POLL_SHORT, POLLS_SHORT, POLL_LONG = 0.5, 31, 30.0
-# the shortest sampling the decision considers, in sets of the reference's length
+# the shortest sampling the decision considers, in sets of the setting's own length
 MIN_SETS = 2
 
 
-# -- the CPU seconds of a job ---------------------------------------------------------------------
-
-def last_poll_time(wall_s: float) -> float:
-    """When Snakemake's benchmark last polled a job that ran wall_s seconds (nominal schedule)."""
-    short_end = POLL_SHORT * (POLLS_SHORT - 1)
-    if wall_s < short_end:
-        return POLL_SHORT * math.floor(wall_s / POLL_SHORT)
-    return short_end + POLL_LONG * math.floor((wall_s - short_end) / POLL_LONG)
-
-
-def job_cpu_seconds(wall_s: float, cpu_time: float, threads: int = 1) -> float:
-    """A job's CPU seconds from its benchmark row. Snakemake records the CPU time at its last poll, so
-    the job's last stretch (up to 30 s; for a job of 1 s, half of it) is missing; it is extrapolated
-    at the job's measured CPU rate up to that poll, and capped at wall_s x threads. A job that ended
-    before the second poll has no rate: its wall time (one busy core) is taken."""
-    wall_s, cpu_time = float(wall_s), float(cpu_time)
-    if not (np.isfinite(wall_s) and wall_s >= 0):
-        raise ValueError(f"benchmark wall time {wall_s!r} s: not a duration")
-    t = last_poll_time(wall_s)
-    if not np.isfinite(cpu_time) or t <= 0 or cpu_time <= 0:
-        return wall_s
-    return min(cpu_time * wall_s / t, wall_s * max(int(threads), 1))
-
-
-def benchmark_cpu_seconds(paths, threads: int = 1) -> float:
-    """The CPU seconds of the jobs whose benchmark files these are (job_cpu_seconds, summed)."""
-    from .costs import read_benchmark
-
-    total = 0.0
-    for p in paths:
-        b = read_benchmark(p)
-        total += job_cpu_seconds(b["s"], b.get("cpu_time", math.nan), threads)
-    return total
+# -- the CPU seconds of a job: analysis/costs.py (docs/performance.md, "CPU seconds of a job")
+from .costs import benchmark_cpu_seconds, job_cpu_seconds, last_poll_time  # noqa: E402,F401
 
 
 # -- the error model ------------------------------------------------------------------------------
@@ -125,12 +97,14 @@ def required_time(target: float, bias: float, sigma_ref: float, t_ref: float, t_
     return max(t_ref * sigma_ref ** 2 / room, float(t_min))
 
 
-def bias_bound(deviation: float, error: float) -> float:
-    """|deviation| + its standard error: the bias a measured deviation cannot rule out (inf where
-    the deviation has no error)."""
+def bias_bound(deviation: float, error: float, n_sigma: float) -> float:
+    """|deviation| + n_sigma x its standard error: the bias a measured deviation cannot rule out at
+    the claims' n_sigma (inf where the deviation has no error)."""
+    if not (np.isfinite(n_sigma) and n_sigma > 0):
+        raise ValueError(f"bias bound: n_sigma = {n_sigma!r} must be a number > 0 (claims.n_sigma)")
     if not (np.isfinite(deviation) and np.isfinite(error) and error >= 0):
         return math.inf
-    return abs(float(deviation)) + float(error)
+    return abs(float(deviation)) + float(n_sigma) * float(error)
 
 
 def paired_relative_error(values, reference_values) -> float:
@@ -187,6 +161,7 @@ class KnobValue:
     equilibrate_factor: float = 1.0
     rate_factor: float = 1.0
     sampling_time: float = math.nan   # of the study's run of this value (the figure marks it)
+    set_length_factor: float = 1.0    # its set length over the reference's (dt and frames change it)
 
     @property
     def name(self) -> str:
@@ -211,6 +186,10 @@ class Setting:
 
     def rate(self, ref: Reference) -> float:
         return ref.rate * math.prod(v.rate_factor for v in self.values)
+
+    def set_length(self, ref: Reference) -> float:
+        """The length of this setting's own sets: the reference's times each relaxed value's ratio."""
+        return ref.set_length * math.prod(v.set_length_factor for v in self.values)
 
     def cpu_s(self, ref: Reference, t):
         """CPU seconds of a run sampled for t (a number or an array)."""
@@ -237,14 +216,25 @@ def settings(options) -> list[Setting]:
 
 # -- the decision ---------------------------------------------------------------------------------
 
-def _choice(ref: Reference, setting: Setting, target: float, quantities, t_min: float):
-    """(T, cpu, the quantity that sets T) for one setting, or None where a bias reaches the target."""
-    times = {q: required_time(target, setting.bias(q), ref.sigma[q], ref.t_ref, t_min) for q in quantities}
+def whole_sets(t: float, set_length: float, min_sets: float = MIN_SETS) -> int:
+    """The sets a sampling time t needs: t / set_length rounded up (a run samples whole sets; a
+    rounding error of 1e-9 sets is not a set more), at least min_sets."""
+    if not (np.isfinite(set_length) and set_length > 0):
+        raise ValueError(f"whole sets: a set length of {set_length!r} is not a length > 0")
+    return max(int(math.ceil(float(t) / set_length - 1e-9)), int(math.ceil(min_sets)))
+
+
+def _choice(ref: Reference, setting: Setting, target: float, quantities, min_sets: float):
+    """(T, cpu, the quantity that sets T, sets) for one setting, or None where a bias reaches the
+    target; T is a whole number of the setting's own sets, at least min_sets."""
+    times = {q: required_time(target, setting.bias(q), ref.sigma[q], ref.t_ref) for q in quantities}
     if not all(np.isfinite(t) for t in times.values()):
         return None
     binding = max(times, key=times.get)
-    t = times[binding]
-    return t, setting.cpu_s(ref, t), binding
+    length = setting.set_length(ref)
+    n = whole_sets(times[binding], length, min_sets)
+    t = n * length
+    return t, setting.cpu_s(ref, t), binding, n
 
 
 def _ruled_out(option: KnobValue, quantities, target: float) -> str:
@@ -268,7 +258,6 @@ def decide(ref: Reference, options, targets, quantities=(("Q",), ("v_c",), QUANT
         for q in qs:
             if q not in ref.sigma:
                 raise ValueError(f"decision for {q}: the reference has no error for it")
-    t_min = float(min_sets) * ref.set_length
     candidates = settings(options)
     rows = []
     for target in targets:
@@ -278,21 +267,21 @@ def decide(ref: Reference, options, targets, quantities=(("Q",), ("v_c",), QUANT
                         if not all(o.bias.get(q, math.inf) < target for q in qs)]
             best = None
             for s in candidates:
-                c = _choice(ref, s, target, qs, t_min)
+                c = _choice(ref, s, target, qs, min_sets)
                 if c is not None and (best is None or (c[1], len(s.values)) < (best[1][1], len(best[0].values))):
                     best = (s, c)
-            ref_choice = _choice(ref, Setting(), target, qs, t_min)
+            ref_choice = _choice(ref, Setting(), target, qs, min_sets)
             row = {"target": target, "quantity": label, "unusable": "; ".join(unusable),
                    "reference_cpu_s": ref_choice[1] if ref_choice else math.nan}
             if best is None:
                 rows.append({**row, "feasible": False, "settings": "",
                              "why": f"every setting's bias bound reaches {100 * target:g} %"})
                 continue
-            s, (t, cpu, binding) = best
+            s, (t, cpu, binding, n) = best
             bias = s.bias(binding)
             stat = statistical_error(ref.sigma[binding], ref.t_ref, t)
             rows.append({**row, "feasible": True, "settings": s.name, "sampling_time": t,
-                         "sets": t / ref.set_length, "cpu_s": cpu, "fixed_cpu_s": s.fixed_s(ref),
+                         "sets": n, "set_length": s.set_length(ref), "cpu_s": cpu, "fixed_cpu_s": s.fixed_s(ref),
                          "sampling_cpu_s": s.rate(ref) * t, "total_error": math.hypot(bias, stat),
                          "bias": bias, "stat_error": stat, "why": ""})
     return pd.DataFrame(rows, columns=DECISION_COLUMNS)
@@ -307,10 +296,11 @@ def _required_columns():
     return cols
 
 
-def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES):
+def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES, *, n_sigma: float):
     """The Reference and the KnobValues of accuracy-cost.csv (one row per setting, `reference` first
-    or anywhere); a clear error where the table is empty, lacks a column, or its reference is not a
-    measurement."""
+    or anywhere), each value's bias bounded at n_sigma (claims.n_sigma) errors and its set length its
+    own (sampling_time / n_sets); a clear error where the table is empty, lacks a column, or a row's
+    CPU seconds are not a measurement (0 included: a ratio to it would be a guess)."""
     if table is None or len(table) == 0:
         raise ValueError("accuracy-cost table: empty (no reference, no knob values)")
     missing = [c for c in _required_columns() if c not in table.columns]
@@ -331,19 +321,27 @@ def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES):
     ref = Reference(sigma=sigma, t_ref=num(r, "sampling_time"), set_length=num(r, "sampling_time") / n_sets,
                     fill_s=num(r, "fill_cpu_s"), equilibrate_s=num(r, "equilibrate_cpu_s"),
                     sample_s=num(r, "sample_cpu_s"))
+    for name, v in (("fill_cpu_s", ref.fill_s), ("equilibrate_cpu_s", ref.equilibrate_s)):
+        if not v > 0:
+            raise ValueError(f"accuracy-cost table: the reference's {name} is {v!r}: every variant's cost is a "
+                             "ratio to it, and a job takes some CPU time (its benchmark file is missing or "
+                             "broken); redo the reference's job rather than guess a factor")
     options = []
     for _, row in table[table["knob"] != "reference"].iterrows():
         t = num(row, "sampling_time")
         cost = [num(row, c) for c in ("fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s")]
-        if not (np.isfinite(t) and t > 0 and all(np.isfinite(c) and c >= 0 for c in cost)):
-            raise ValueError(f"accuracy-cost table: {row['knob']}={row['value']}: its CPU seconds or sampling "
-                             f"time are not measured ({dict(zip(COST_COLUMNS, cost + [t]))})")
-        ratio = lambda a, b: a / b if b > 0 else 1.0  # noqa: E731
+        sets = num(row, "n_sets")
+        if not (np.isfinite(t) and t > 0 and all(np.isfinite(c) and c > 0 for c in cost)
+                and np.isfinite(sets) and sets >= 1):
+            raise ValueError(f"accuracy-cost table: {row['knob']}={row['value']}: its CPU seconds, sampling "
+                             f"time or sets are not measured "
+                             f"({dict(zip(COST_COLUMNS + ('n_sets',), cost + [t, sets]))})")
         options.append(KnobValue(
             knob=str(row["knob"]), value=str(row["value"]),
-            bias={q: bias_bound(num(row, f"{q}_rel_dev"), num(row, f"{q}_rel_dev_err")) for q in quantities},
-            fill_factor=ratio(cost[0], ref.fill_s), equilibrate_factor=ratio(cost[1], ref.equilibrate_s),
-            rate_factor=(cost[2] / t) / ref.rate, sampling_time=t))
+            bias={q: bias_bound(num(row, f"{q}_rel_dev"), num(row, f"{q}_rel_dev_err"), n_sigma)
+                  for q in quantities},
+            fill_factor=cost[0] / ref.fill_s, equilibrate_factor=cost[1] / ref.equilibrate_s,
+            rate_factor=(cost[2] / t) / ref.rate, sampling_time=t, set_length_factor=(t / sets) / ref.set_length))
     return ref, options
 
 
@@ -355,7 +353,7 @@ def error_curve(ref: Reference, setting: Setting, quantity: str, times):
 
 # -- the report's table ---------------------------------------------------------------------------
 
-DECISION_HEADER = ["target", "quantity", "cheapest settings", "T (sets)", "CPU s", "total error (bias, stat.)",
+DECISION_HEADER = ["target", "quantity", "cheapest settings", "T (whole sets x the settings' own set length)", "CPU s", "total error (bias, stat.)",
                    "CPU s at the reference settings", "ruled out (bias bound >= target)"]
 
 
@@ -369,7 +367,7 @@ def decision_rows(decision: pd.DataFrame) -> list[list[str]]:
         if not r.feasible:
             rows.append(head + [f"none: {r.why}", "", "", "", "", ruled_out])
             continue
-        rows.append(head + [r.settings, f"{r.sampling_time:.3g} ({r.sets:.3g})", f"{r.cpu_s:.3g}",
+        rows.append(head + [r.settings, f"{r.sampling_time:.3g} ({int(r.sets)} x {r.set_length:.3g})", f"{r.cpu_s:.3g}",
                             f"{100 * r.total_error:.2g} % ({100 * r.bias:.2g} %, {100 * r.stat_error:.2g} %)",
                             f"{r.reference_cpu_s:.3g}", ruled_out])
     return rows
@@ -387,8 +385,8 @@ def advice(decision: pd.DataFrame) -> str:
             parts.append(f"{what}: no setting reaches it ({r.why})")
             continue
         saving = "" if r.settings == "reference" else f", {r.cpu_s / r.reference_cpu_s:.2g}x the reference settings' cost"
-        parts.append(f"{what}: {r.settings} sampled for T = {r.sampling_time:.3g} ({r.sets:.3g} sets of the "
-                     f"reference's length), {r.cpu_s:.3g} CPU s{saving}")
+        parts.append(f"{what}: {r.settings} sampled for T = {r.sampling_time:.3g} ({int(r.sets)} sets of "
+                     f"{r.set_length:.3g}, the settings' own), {r.cpu_s:.3g} CPU s{saving}")
     return ("Advice: for " + "; for ".join(parts) + " (a setting ruled out for a target cannot reach it at any "
             "sampling time; these numbers are as good as the reference's error bars, which bound every bias).")
 

@@ -33,12 +33,17 @@ quantity (Q, v_c, phi_c):
     the table gives r minus that mean (so that 0 means independent) and, as its error, the standard
     deviation under independence, about 1/sqrt(number of pairs).
 
-Decision (`correlated`): the pooled correlation exceeds N_SIGMA = 2 of its errors, or 2 tau_int >
-T_set / MIN_INDEPENDENT (fewer than 10 independent samples per set) for the run. Where correlated, the
-error bars of that run and quantity should be widened by inflation = sqrt((1 + rho) / (1 - rho)), rho
-the larger of rho_expected and (where it is significant) the pooled correlation; the alternative, block
-averages of two sets, is equivalent for correlations confined to neighbouring sets. This module reports
-the factor (`inflation`); analysis/claims.py decides whether to apply it.
+Decision (`correlated`): the pooled correlation exceeds N_SIGMA = 2 of its errors, or the run's
+rho_expected exceeds RHO_EXPECTED_MAX = 0.1 (rho_expected carries no error estimate, so the threshold is
+a fixed size: 0.1 leaves the naive error too small by a factor 1.105, well inside the 24 % error of an
+error from 10 sets). Where correlated, the error bars of that run and quantity are widened by inflation =
+sqrt((1 + rho) / (1 - rho)), rho the larger of rho_expected and (where it is significant) the pooled
+correlation; the alternative, block averages of two sets, is equivalent for correlations confined to
+neighbouring sets. Fewer than MIN_INDEPENDENT = 10 independent samples per set (2 tau_int > T_set / 10)
+is reported as `short_sets`: a concern for the normality of a set mean, not a correlation between sets,
+so no reason to widen. A run whose tau_int is undefined (constant or empty series) or only a lower bound
+(Sokal's window not reached) says so in `note`: it is never silently "independent". The claims
+(workflow/scripts/claims.py) always apply the factors, through `widen`, per run and quantity.
 """
 from __future__ import annotations
 
@@ -51,15 +56,19 @@ import pandas as pd
 QUANTITIES = ("Q", "v_c", "phi_c")
 SOKAL_C = 5.0          # Sokal's window: the smallest M with M >= c tau_int(M)
 N_SIGMA = 2.0          # the pooled correlation is significant beyond this many of its errors
-MIN_INDEPENDENT = 10   # a set should hold at least this many independent samples: 2 tau_int <= T_set / 10
+MIN_INDEPENDENT = 10   # short_sets: a set holds fewer independent samples (2 tau_int > T_set / 10)
+RHO_EXPECTED_MAX = 0.1  # correlated if rho_expected exceeds it: naive errors too small by sqrt(1.1/0.9) = 1.105
 RHO_CAP = 0.9          # inflation at most sqrt(1.9 / 0.1) = 4.4: beyond it the sets are far too short to fix
 RUN_KEYS = ["walls", "h_o_label"]
 POOLED = "all"         # walls and h_o_label of the pooled summary rows
 
 COLUMNS = ["scope", "walls", "h_o_label", "h_o", "quantity", "frames", "frame_interval", "tau_int",
            "tau_int_err", "window", "window_frames", "window_ok", "T_set", "n_eff", "rho_expected",
-           "underestimate", "n_sets", "rho_sets", "rho_sets_err", "n_pairs", "criterion_tau",
-           "criterion_sets", "correlated", "inflation"]
+           "underestimate", "n_sets", "rho_sets", "rho_sets_err", "n_pairs", "short_sets",
+           "criterion_sets", "correlated", "inflation", "note"]
+
+NOTE_NO_TAU = "tau_int undefined (constant or empty series): rho_expected unknown, only the pooled correlation decides"
+NOTE_WINDOW = "Sokal's window not reached within half the frames: tau_int and rho_expected are lower bounds"
 
 
 # ------------------------------------------------------------------------------ one series in time
@@ -208,7 +217,7 @@ def check_series_reproduce_sets(series: pd.DataFrame, sets: pd.DataFrame, run) -
 
 def run_rows(series: pd.DataFrame, sets: pd.DataFrame, run) -> list[dict]:
     """One row per quantity for one run: tau_int over the concatenated sets, n_eff, rho_expected,
-    the run's own lag-1 correlation of set means and the tau criterion."""
+    the run's own lag-1 correlation of set means, short_sets and the note (NOTE_NO_TAU, NOTE_WINDOW)."""
     sets = sets.sort_values("set")
     series = series.sort_values(["set", "frame"])
     check_consecutive(sets, run)
@@ -235,9 +244,24 @@ def run_rows(series: pd.DataFrame, sets: pd.DataFrame, run) -> list[dict]:
             "T_set": t_set, "n_eff": t_set / (2.0 * tau) if tau > 0 else math.nan,
             "rho_expected": rho_exp, "underestimate": underestimate_factor(rho_exp),
             "n_sets": len(sets), "rho_sets": own["rho"], "rho_sets_err": own["err"], "n_pairs": own["n_pairs"],
-            "criterion_tau": bool(2.0 * tau > t_set / MIN_INDEPENDENT) if np.isfinite(tau) else False,
+            "short_sets": bool(2.0 * tau > t_set / MIN_INDEPENDENT) if np.isfinite(tau) else False,
+            "note": run_note(it),
         })
     return rows
+
+
+def run_note(it: IntegratedTime) -> str:
+    """Why a run's tau_int-based decision is not the whole story ('' where it is): undefined tau_int,
+    or a window that was never reached (tau_int, and so rho_expected, a lower bound)."""
+    if not np.isfinite(it.tau):
+        return NOTE_NO_TAU
+    return "" if it.window_ok else NOTE_WINDOW
+
+
+def pooled_note(notes) -> str:
+    """The pooled row's note: how many runs carry each note ('' if none)."""
+    notes = [n for n in notes if isinstance(n, str) and n]
+    return "; ".join(f"{notes.count(n)} run(s): {n}" for n in dict.fromkeys(notes))
 
 
 def independence_table(series: pd.DataFrame, sets: pd.DataFrame) -> pd.DataFrame:
@@ -268,14 +292,16 @@ def independence_table(series: pd.DataFrame, sets: pd.DataFrame) -> pd.DataFrame
             "T_set": float(r["T_set"].median()), "n_eff": float(r["n_eff"].min()),
             "rho_expected": float(r["rho_expected"].max()), "underestimate": float(r["underestimate"].max()),
             "n_sets": int(r["n_sets"].sum()), "rho_sets": p["rho"], "rho_sets_err": p["err"],
-            "n_pairs": p["n_pairs"], "criterion_tau": bool(r["criterion_tau"].any()), "criterion_sets": significant,
-            "pooled_rho": p["rho"],
+            "n_pairs": p["n_pairs"], "short_sets": bool(r["short_sets"].any()), "criterion_sets": significant,
+            "note": pooled_note(list(r["note"])), "pooled_rho": p["rho"],
         })
     pooled = pd.DataFrame(pooled_rows)
     table = pd.concat([runs, pooled], ignore_index=True)
     pooled_rho = dict(zip(pooled.quantity, pooled.pooled_rho))
     table["criterion_sets"] = table["criterion_sets"].astype(bool)
-    table["correlated"] = table["criterion_tau"] | table["criterion_sets"]
+    table["short_sets"] = table["short_sets"].astype(bool)
+    # rho_expected NaN (no tau_int) compares False: such a run rests on the pooled correlation (its note says so)
+    table["correlated"] = (table["rho_expected"] > RHO_EXPECTED_MAX) | table["criterion_sets"]
     table["inflation"] = [inflation_factor(r.correlated, r.rho_expected, pooled_rho[r.quantity], r.criterion_sets)
                           for r in table.itertuples()]
     # the pooled row: the largest factor any run of that quantity needs
@@ -297,7 +323,7 @@ def inflation_factor(correlated: bool, rho_expected: float, rho_pooled: float, p
 
 
 def inflation(table: pd.DataFrame, run, quantity: str | None = None) -> float:
-    """The factor by which the error bars of `run` ((walls, h_o_label)) should be widened: that of
+    """The factor by which the error bars of `run` ((walls, h_o_label)) are widened: that of
     `quantity`, or the largest over Q, v_c and phi_c (1.0: the sets are independent)."""
     walls, h_o = run
     r = table[(table.scope == "run") & (table.walls == walls) & (table.h_o_label == str(h_o))]
@@ -314,19 +340,22 @@ def verdict(table: pd.DataFrame) -> bool:
     return bool(table.loc[table.scope == "pooled", "correlated"].any())
 
 
-def markdown_section(table: pd.DataFrame, widened: bool = False, path: str = "tables/independence.csv") -> str:
+def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tables/independence.csv") -> str:
     """REPORT.md's "Are consecutive sets independent?": tau_int of each quantity (range over runs)
-    against the set length, the pooled correlation, the verdict in one sentence and whether the error
-    bars were widened (`widened`: whether the claims applied `inflation`)."""
+    against the set length, the pooled correlation, the verdict in one sentence, short sets and notes.
+    `widened`: whether the claims' error bars carry the factors (they always do, workflow/scripts/claims.py
+    through `widen`; False only for a report made without the claims)."""
     runs, pooled = table[table.scope == "run"], table[table.scope == "pooled"].set_index("quantity")
+    has_note = lambda x: isinstance(x, str) and bool(x)  # noqa: E731  (an empty note reads back as NaN)
     rows = []
     for q in QUANTITIES:
         r, p = runs[runs.quantity == q], pooled.loc[q]
+        verdict_cell = "**correlated**" if p.correlated else "independent"
         rows.append([q, f"{r.tau_int.min():.3g} .. {r.tau_int.max():.3g}", f"{p.T_set:.3g}",
                      f"{r.n_eff.min():.3g} .. {r.n_eff.max():.3g}",
                      f"{r.rho_expected.min():+.2f} .. {r.rho_expected.max():+.2f}",
                      f"{p.rho_sets:+.2f} ± {p.rho_sets_err:.2f} ({int(p.n_pairs)} pairs)",
-                     "**correlated**" if p.correlated else "independent",
+                     verdict_cell + (" (see note)" if has_note(p.note) else ""),
                      f"{r.inflation.min():.2f} .. {r.inflation.max():.2f}"])
     header = ["quantity", "tau_int (range over runs)", "T_set", "T_set / (2 tau_int)", "expected rho of set means",
               "measured rho, pooled", "verdict", "inflation"]
@@ -336,7 +365,7 @@ def markdown_section(table: pd.DataFrame, widened: bool = False, path: str = "ta
     why = []
     for q in flagged:
         p = pooled.loc[q]
-        parts = (["2 tau_int > T_set / %d in some run" % MIN_INDEPENDENT] if p.criterion_tau else []) + \
+        parts = ([f"rho_expected above {RHO_EXPECTED_MAX:g} in some run"] if p.rho_expected > RHO_EXPECTED_MAX else []) + \
                 ([f"pooled correlation above {N_SIGMA:g} errors"] if p.criterion_sets else [])
         why.append(f"{q} ({', '.join(parts)})")
     if flagged:
@@ -344,39 +373,75 @@ def markdown_section(table: pd.DataFrame, widened: bool = False, path: str = "ta
         sentence = (f"Consecutive sets are **correlated** for {'; '.join(why)}: the correlation of consecutive "
                     f"set means this implies is at most {hit.rho_expected.max():+.2f}, so the naive errors of those "
                     f"quantities are too small by up to x{hit.inflation.max():.2f}, "
-                    + ("and the claims' tests widen every error bar of a run by its largest factor (column "
-                       "`inflation`; ratios: the larger of the two runs'), while the figures and runs.csv show the "
-                       "plain standard errors."
+                    + ("and the claims' error bars are widened by the factor of each run and quantity (column "
+                       "`inflation`; a ratio to the no-obstacle run: the larger of the two runs'); the figures and "
+                       "runs.csv show the plain standard errors."
                        if widened else "and the error bars of this report were **not** widened (column `inflation` "
                        "gives the factor)."))
     else:
-        sentence = ("Consecutive sets are independent: every quantity has at least "
-                    f"{MIN_INDEPENDENT} independent samples per set and no significant correlation between "
-                    "consecutive set means, so the error bars stand as they are.")
+        sentence = (f"Consecutive sets are independent: in every run the correlation of consecutive set means "
+                    f"implied by tau_int is at most {RHO_EXPECTED_MAX:g} and the pooled measured one is not "
+                    "significant, so every factor is 1 and the error bars stand as they are.")
+    short = [q for q in QUANTITIES if pooled.loc[q, "short_sets"]]
+    if short:
+        sentence += (f" Fewer than {MIN_INDEPENDENT} independent samples per set (2 tau_int > T_set / "
+                     f"{MIN_INDEPENDENT}, column `short_sets`) in some run for {', '.join(short)}: the set means "
+                     "are less close to normal; reported, not a reason to widen.")
+    notes = [f"{q}: {pooled.loc[q, 'note']}" for q in QUANTITIES if has_note(pooled.loc[q, "note"])]
+    if notes:
+        sentence += " Note (column `note`): " + "; ".join(notes) + "."
     return ("## Are consecutive sets independent?\n\n"
             "Integrated autocorrelation time tau_int of the per-frame series over each run's consecutive sets "
             f"(Sokal's window, c = {SOKAL_C:g}), in time units sqrt(d/g), against the set length T_set; the lag-1 correlation of "
             "consecutive set means that it implies, and the one measured, pooled over all runs (standardised set "
             "means; minus its mean -1/n for independent sets; ± its standard deviation for independent sets). "
-            f"Correlated: pooled correlation above {N_SIGMA:g} errors, or 2 tau_int > T_set / {MIN_INDEPENDENT}. "
-            "Method: docs/statistics.md.\n\n" + "\n".join(lines) + f"\n\n{sentence}\n\nTable: `{path}`.\n")
+            f"Correlated: pooled correlation above {N_SIGMA:g} errors, or the implied correlation above "
+            f"{RHO_EXPECTED_MAX:g} in the run. Method: docs/statistics.md.\n\n" + "\n".join(lines)
+            + f"\n\n{sentence}\n\nTable: `{path}`.\n")
 
 
 # ------------------------------------------------------------------------ widening the error bars
+# which quantities' factors widen an error column (the largest of them); a column not listed: all three
+RUN_SEM_QUANTITIES = {
+    "Q_sem": ("Q",), "Q_profile_sem": ("Q",), "Q_ratio_sem": ("Q",), "Q_slope_sem": ("Q",),
+    "v_c_sem": ("v_c",), "v_c_ratio_sem": ("v_c",),
+    "phi_c_sem": ("phi_c",), "phi_c_ratio_sem": ("phi_c",), "phi_mean_sem": ("phi_c",),
+}
+PROFILE_SEM_QUANTITIES = {
+    "v_y_sem": ("v_c",), "phi_sem": ("phi_c",),
+    "flux_sem": ("v_c", "phi_c"),   # flux = phi v: the larger of its two factors
+}
+
+
+def column_factor(factors: dict, run, column: str, mapping: dict) -> float:
+    """The factor of one error column of a run: the largest factor of the quantities it rests on
+    (`mapping`; all of Q, v_c, phi_c for a column not listed, an upper bound); a *_ratio_sem column
+    also the no-obstacle run's (same walls), as both runs' errors enter the ratio."""
+    qs = mapping.get(column, QUANTITIES)
+    own = [factors[(*run, q)] for q in qs]
+    if column.endswith("_ratio_sem"):
+        own += [factors.get((run[0], "none", q), 1.0) for q in qs]
+    return max(own)
+
+
 def widen(runs: pd.DataFrame, profiles: pd.DataFrame, table: pd.DataFrame):
-    """runs.csv and profiles.csv with every standard error of a run multiplied by its inflation factor
-    (the largest over Q, v_c and phi_c: one factor per run, so its profile errors are widened too, where
-    only the central bin's correlation is measured). A ratio to the no-obstacle run (the *_ratio_sem
-    columns) takes the larger of the two runs' factors: an upper bound, as both errors enter it. Returns
-    (runs, profiles, factors) with factors {(walls, h_o_label): factor}; factors of 1 change nothing."""
+    """runs.csv and profiles.csv with every standard error multiplied by the inflation factor of its run
+    and quantity (RUN_SEM_QUANTITIES, PROFILE_SEM_QUANTITIES: Q's errors by Q's factor, v_c's and the
+    velocity profile's by v_c's, phi_c's, phi_mean's and the solid-fraction profile's by phi_c's, the
+    flux profile's by the larger of v_c's and phi_c's; the profiles take the central bin's factor, the
+    only bin measured; any other *_sem column the run's largest factor). A ratio to the no-obstacle run
+    (*_ratio_sem) takes the larger of the two runs' factors for its quantity: an upper bound, as both
+    errors enter it. Returns (runs, profiles, factors), factors {(walls, h_o_label, quantity): factor};
+    factors of 1 change nothing. A run without its independence rows is a KeyError."""
     runs, profiles = runs.copy(), profiles.copy()
-    factors = {(w, str(h)): inflation(table, (w, str(h))) for w, h in zip(runs.walls, runs.h_o_label)}
-    for i, (w, h) in enumerate(zip(runs.walls, runs.h_o_label)):
-        f, f_ratio = factors[(w, str(h))], max(factors[(w, str(h))], factors.get((w, "none"), 1.0))
-        for c in [c for c in runs.columns if c.endswith("_sem")]:
-            runs.iloc[i, runs.columns.get_loc(c)] *= f_ratio if c.endswith("_ratio_sem") else f
     labels = profiles.h_o.map(lambda h: "none" if pd.isna(h) else f"{h:g}")
-    f = [factors[(w, h)] for w, h in zip(profiles.walls, labels)]
+    keys = list(dict.fromkeys([(w, str(h)) for w, h in zip(runs.walls, runs.h_o_label)]
+                              + list(zip(profiles.walls, labels))))
+    factors = {(*k, q): inflation(table, k, q) for k in keys for q in QUANTITIES}
+    for c in [c for c in runs.columns if c.endswith("_sem")]:
+        runs[c] = runs[c] * [column_factor(factors, (w, str(h)), c, RUN_SEM_QUANTITIES)
+                             for w, h in zip(runs.walls, runs.h_o_label)]
     for c in [c for c in profiles.columns if c.endswith("_sem")]:
-        profiles[c] = profiles[c] * f
+        profiles[c] = profiles[c] * [column_factor(factors, k, c, PROFILE_SEM_QUANTITIES)
+                                     for k in zip(profiles.walls, labels)]
     return runs, profiles, factors

@@ -15,11 +15,13 @@ the criteria are analysis/claims.py's, unchanged:
 
   '>', '<'      resolved (yes or no) iff |d| > n s_k:   k = ((n + z) s / |d|)^2
   'not >'       resolved at every set length (it is "no" if d > n s_k, else "yes"): k = 0, the test puts no
-                lower bound on the set length (k = 1 would claim the present length is needed). Its expected
-                outcome is its present one: a rise that is not significant is noise to this test. A "no"
-                (a significant drop) stays "no" from k = ((n + z) s / d)^2 on (column k_expected); for a
-                "yes" with d > 0 the note gives the k at which it would turn "no" were the rise real.
-  '='           (tolerance t, absolute) yes iff |d| + n s_k <= t: for |d| < t, k = ((n + z) s / (t - |d|))^2;
+                lower bound on the set length (k = 1 would claim the present length is needed). d > 0 is a
+                drop (claim 2: Q at the lower h_o above Q at the next). Its expected outcome is its present
+                one: a drop that is not significant is noise to this test. A "no" (a significant drop)
+                stays "no" from k = ((n + z) s / d)^2 on (column k_expected); for a "yes" with d > 0 the
+                note gives the k at which it would turn "no" were the drop real.
+  '='           (tolerance t, absolute) yes iff |d| + n s_k <= t, two-sided: for |d| < t, k solves
+                Phi((t - |d| - n s_k) / s_k) - Phi((-t - |d| + n s_k) / s_k) = power (brentq);
                 for |d| > t, "no" needs |d| > n s_k and |d| > t, both with power:
                 k = max(((n + z) s / |d|)^2, (max(z, 0) s / (|d| - t))^2).
   'profiles ='  D (relative RMS difference) and E (relative noise) of analysis/claims.py:profile_comparison.
@@ -33,14 +35,22 @@ the criteria are analysis/claims.py's, unchanged:
                 lambda* solves P(chi2_k > chi2.isf(p_threshold, dof)) = power (scipy.stats.ncx2), and
                 k = lambda* E^2 / (dof D_true^2).
                 Only D, E, dof, p_threshold, n_sigma and the tolerance enter (not the test's chi2 or p).
+                Claim 5's symmetry rows (reference_quantity 'v_y(-x)') are a paired sign-flip test
+                (analysis/stats.py:sign_flip_test; chi2 = S, a sum of t^2), whose p is at least
+                2 / 2^sets: where that is >= p_threshold, "no" has k = inf (more sets, not longer ones);
+                else k comes from a seeded Monte Carlo of that test (sign_flip_no_factor).
   'profiles !=' the same k; yes and no swapped.
 
-k = inf where the point estimate sits exactly on a boundary (d = 0; |d| = t; D_true = t): no set length
-moves it off. k = NaN where there is nothing to scale (no error bar, no data, a role no system plays).
+k is taken at the point estimate; where that lies within its error of a boundary (||d| - t| < s for '=';
+|D_true - t| < E for profiles) the note says the expected verdict is uncertain. k = inf exactly on one. k = NaN where there is nothing to scale (no error bar, no data, a role no system plays).
 Tests already resolved get their k too (k < 1: how much shorter their sets could be).
 
+A claim's k is where each of its deciding tests resolves with probability `power`, not the claim as a
+whole (which, needing several tests, resolves with less).
+
 Cost. CPU seconds per simulated time unit of a sample set, per system, from the benchmark files of the
-sample jobs (cpu_time; the wall time s where cpu_time is 0 or missing, said in the tables' `clock`),
+sample jobs (cpu_time corrected for Snakemake's last poll, analysis/costs.py:job_cpu; the wall time s
+where cpu_time is 0 or missing, said in the tables' `clock`),
 divided by the set length frames x frame_interval x dt. The whole config's main DAG at factor k costs
   fill + equilibrate (measured, independent of k) + k x runs x sets x (T x cost + coarse graining per set)
 (coarse graining reads k times as many frames). Not priced: snapshot, tables, figures, report (small,
@@ -55,6 +65,7 @@ import numpy as np
 import pandas as pd
 
 from .claims import NO, UNRESOLVED, VERDICT, YES, all_of, negate
+from .costs import job_cpu, read_benchmark
 
 # The columns of claims_tests.csv the power analysis reads (docs/tables.md)
 NEEDED = ["claim", "test", "label", "quantity", "relation", "walls", "h_o_label", "reference_quantity",
@@ -100,29 +111,65 @@ def factor_greater(d, s, n, z, sign=1):
 
 
 def factor_not_greater(d, s, n, z, outcome=YES):
-    """'not >': decided at every set length ("no" if d > n s_k, else "yes"), so k = 0. Its expected
-    outcome is its present one (a rise that is not significant is read as noise, as the test itself
-    reads it); k_expected is 0 for a "yes", and for a "no" the factor from which it stays "no" with
-    the power. (k, k_expected, expected, method, note)."""
+    """'not >': decided at every set length ("no" if d > n s_k, else "yes"), so k = 0. d > 0 is a drop
+    (claim 2: Q at the lower h_o above Q at the next one). Its expected outcome is its present one (a
+    drop that is not significant is read as noise, as the test itself reads it); k_expected is 0 for a
+    "yes", and for a "no" the factor from which it stays "no" with the power.
+    (k, k_expected, expected, method, note)."""
     k_no = ((n + z) * s / d) ** 2 if _ok(d, s) and s > 0 and d > 0 else math.nan
     if outcome == NO and np.isfinite(k_no):
         return 0.0, k_no, NO, "always resolved", f"no now: stays no from k = {k_no:.3g}"
     if np.isfinite(k_no):
-        return 0.0, 0.0, YES, "always resolved", f"yes at every set length; were the rise real, no from k = {k_no:.3g}"
-    return 0.0, 0.0, YES, "always resolved", "no rise: yes at every set length"
+        return 0.0, 0.0, YES, "always resolved", f"yes at every set length; were the drop real, no from k = {k_no:.3g}"
+    return 0.0, 0.0, YES, "always resolved", "no drop: yes at every set length"
+
+
+BOUNDARY_NOTE = "within its error of the boundary: k at the point estimate, the expected verdict uncertain"
+
+
+def equal_yes_probability(k, d, s, t, n) -> float:
+    """P('=' says yes) at factor k: yes iff |d_k| + n s_k <= t with d_k ~ N(d, s_k), s_k = s / sqrt(k), i.e.
+    Phi((t - |d| - n s_k) / s_k) - Phi((-t - |d| + n s_k) / s_k) (both sides of the tolerance)."""
+    from scipy import stats
+
+    sk, a = s / math.sqrt(k), abs(d)
+    if t - n * sk <= 0:
+        return 0.0
+    return float(stats.norm.cdf((t - a - n * sk) / sk) - stats.norm.cdf((-t - a + n * sk) / sk))
+
+
+def equal_yes_factor(d, s, t, n, z) -> float:
+    """The k at which '=' says yes with probability Phi(z) (|d| < t): the root of equal_yes_probability
+    = power (brentq), bracketed from below by the one-sided ((n + z) s / (t - |d|))^2."""
+    from scipy import optimize, stats
+
+    power = float(stats.norm.cdf(z))
+    f = lambda k: equal_yes_probability(k, d, s, t, n) - power
+    lo = max(((n + z) * s / (t - abs(d))) ** 2, (n * s / t) ** 2) if n + z > 0 else (n * s / t) ** 2
+    lo = max(lo, 1e-300)
+    while f(lo) > 0:
+        lo /= 2.0
+    hi = 2.0 * lo
+    while f(hi) < 0:
+        hi *= 2.0
+    return float(optimize.brentq(f, lo, hi, xtol=1e-14 * hi, rtol=1e-13))
 
 
 def factor_equal(d, s, t, n, z):
-    """'=' within the absolute tolerance t: (k, expected, method, note)."""
+    """'=' within the absolute tolerance t: (k, expected, method, note). Where |d| lies within s of t the
+    side of the tolerance the true difference is on is not known: k is still the point estimate's, with
+    BOUNDARY_NOTE; exactly on it (|d| = t), k = inf."""
     if not (_ok(d, s, t) and s > 0 and t > 0):
         return math.nan, "", "", "no error bar or no tolerance: longer sets cannot be sized"
     a = abs(d)
+    if a == t:
+        return math.inf, "", "", "exactly on the boundary"
+    note = BOUNDARY_NOTE if abs(a - t) < s else ""
     if a < t:
-        return ((n + z) * s / (t - a)) ** 2, YES, "((n+z) s / (t - |d|))^2", ""
-    if a > t:
-        k = max(((n + z) * s / a) ** 2, (max(z, 0.0) * s / (a - t)) ** 2)
-        return k, NO, "max(((n+z) s / |d|)^2, (z s / (|d| - t))^2)", ""
-    return math.inf, "", "", "|difference| exactly at the tolerance: no set length resolves it"
+        return equal_yes_factor(d, s, t, n, z), YES, \
+            "Phi((t-|d|-n s_k)/s_k) - Phi((-t-|d|+n s_k)/s_k) = power", note
+    k = max(((n + z) * s / a) ** 2, (max(z, 0.0) * s / (a - t)) ** 2)
+    return k, NO, "max(((n+z) s / |d|)^2, (z s / (|d| - t))^2)", note
 
 
 def true_difference(D, E) -> float:
@@ -151,26 +198,87 @@ def no_noncentrality(dof, p_threshold, power) -> float:
     return float(optimize.brentq(f, 0.0, hi, xtol=1e-12, rtol=1e-14))
 
 
-def factor_profiles(D, E, dof, p_threshold, t, n, z, power, differ=False):
-    """'profiles =' ('profiles !=': differ) from D, E, dof, p_threshold alone: (k, expected, method, note)."""
+SYMMETRY_REFERENCE = "v_y(-x)"     # claim 5's paired rows (analysis/claims.py:symmetry_comparison)
+SIGN_FLIP_DRAWS = 200               # Monte Carlo draws per k of the sign-flip power (fixed seed)
+SIGN_FLIP_MAX_SETS = 12             # beyond, 2^sets patterns per draw are too slow: not modelled
+NOT_MODELLED = "the sign-flip test's power is not modelled"
+
+
+def sign_flip_no_probability(k, D_true, E, t, bins, sets, p_threshold, noise) -> float:
+    """P(the paired symmetry test says no) at factor k, over the draws `noise` (draws x sets x bins
+    standard normals): per-set differences D_true + E_k sqrt(sets) g (so that their standard error
+    over the sets is E_k = E / sqrt(k); relative units, rms(v) = 1); "no" iff the sign-flip p <
+    p_threshold and D > t (analysis/claims.py:profile_outcome)."""
+    from .stats import sign_flip_test
+
+    amp = E / math.sqrt(k) * math.sqrt(sets)
+    hits = 0
+    for g in noise:
+        d = D_true + amp * g
+        if math.sqrt(np.mean(d.mean(axis=0) ** 2)) > t and sign_flip_test(d)["p"] < p_threshold:
+            hits += 1
+    return hits / len(noise)
+
+
+def sign_flip_no_factor(D_true, E, t, bins, sets, p_threshold, power, draws=SIGN_FLIP_DRAWS, seed=0,
+                        k_range=(1e-6, 1e6)) -> float:
+    """The k at which claim 5's sign-flip test says no with probability `power` (D_true > t), by a
+    seeded Monte Carlo (the same draws at every k, so the estimate is monotone up to its noise) and a
+    bisection over log k. inf where even k_range[1] does not reach the power."""
+    noise = np.random.default_rng(seed).standard_normal((int(draws), int(sets), int(bins)))
+    prob = lambda k: sign_flip_no_probability(k, D_true, E, t, bins, sets, p_threshold, noise)
+    lo = hi = 1.0
+    if prob(1.0) >= power:
+        while prob(lo) >= power:
+            hi, lo = lo, lo / 4.0
+            if lo < k_range[0]:
+                return hi
+    else:
+        while prob(hi) < power:
+            lo, hi = hi, hi * 4.0
+            if hi > k_range[1]:
+                return math.inf
+    for _ in range(6):      # k to within a factor 4^(1/64), 2 %: finer than the Monte Carlo's noise
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if prob(mid) >= power else (mid, hi)
+    return hi
+
+
+def factor_profiles(D, E, dof, p_threshold, t, n, z, power, differ=False, sign_flip_sets=None):
+    """'profiles =' ('profiles !=': differ) from D, E, dof, p_threshold alone: (k, expected, method, note).
+    sign_flip_sets: the sets of claim 5's paired test, whose "no" is the sign-flip test's (its p is
+    at least 2 / 2^sets), not the noncentral chi^2. Where |D_true - t| < E, which side of the tolerance
+    the true difference is on is not known: k is the point estimate's, with BOUNDARY_NOTE."""
     if not (_ok(D, E, t) and E > 0 and t > 0):
         return math.nan, "", "", "no profile data or no noise estimate: longer sets cannot be sized"
     flip = negate if differ else (lambda o: o)
     Dt = true_difference(D, E)
+    if Dt == t:
+        return math.inf, "", "", f"D_true = {Dt:.3g}: exactly on the boundary"
+    near = f"; {BOUNDARY_NOTE}" if abs(Dt - t) < E else ""
     if Dt < t:
         u = yes_noise(Dt, t, n + z)
-        return (E / u) ** 2, flip(YES), "D_k + (n+z) E_k = t", f"D_true = {Dt:.3g}"
-    if Dt > t:
-        if not (_ok(dof, p_threshold) and dof > 0 and 0 < p_threshold < 1):
-            return math.nan, flip(NO), "", f"D_true = {Dt:.3g} > t but no chi^2 threshold"
-        lam = no_noncentrality(int(dof), float(p_threshold), power)
-        return lam * E * E / (dof * Dt * Dt), flip(NO), "P(ncx2(dof, dof D_true^2/E_k^2) > crit) = power", \
-            f"D_true = {Dt:.3g}"
-    return math.inf, "", "", "D_true exactly at the tolerance: no set length resolves it"
+        return (E / u) ** 2, flip(YES), "D_k + (n+z) E_k = t", f"D_true = {Dt:.3g}{near}"
+    if not (_ok(dof, p_threshold) and dof > 0 and 0 < p_threshold < 1):
+        return math.nan, flip(NO), "", f"D_true = {Dt:.3g} > t but no p threshold"
+    if sign_flip_sets is not None:
+        sets = int(sign_flip_sets)
+        if sets < 2 or 2.0 / 2**sets >= p_threshold:
+            return math.inf, "", "", (f"D_true = {Dt:.3g}; the sign-flip test of {sets} sets cannot go below "
+                                      f"p = 2/2^{sets} >= p_threshold {p_threshold:.3g}: needs more sets, not longer ones")
+        if sets > SIGN_FLIP_MAX_SETS:
+            return math.inf, "", "", f"D_true = {Dt:.3g}; {NOT_MODELLED} ({sets} sets)"
+        k = sign_flip_no_factor(Dt, E, t, int(dof), sets, float(p_threshold), power)
+        return k, flip(NO), f"sign-flip test, Monte Carlo ({SIGN_FLIP_DRAWS} draws a k, seed 0)", \
+            f"D_true = {Dt:.3g}; {sets} sets, smallest p 2/2^{sets}{near}"
+    lam = no_noncentrality(int(dof), float(p_threshold), power)
+    return lam * E * E / (dof * Dt * Dt), flip(NO), "P(ncx2(dof, dof D_true^2/E_k^2) > crit) = power", \
+        f"D_true = {Dt:.3g}{near}"
 
 
-def factor_of(row, z, power):
-    """(k, k_expected, expected, method, note) of one row of claims_tests.csv."""
+def factor_of(row, z, power, sets=None):
+    """(k, k_expected, expected, method, note) of one row of claims_tests.csv. sets: the sets per run
+    of its system (claim 5's paired symmetry rows, reference_quantity 'v_y(-x)', need them)."""
     rel, n = row["relation"], float(row["n_sigma"])
     d, s, t = (float(row[c]) for c in ("difference", "combined_error", "tolerance"))
     if rel in (">", "<"):
@@ -184,7 +292,8 @@ def factor_of(row, z, power):
     if rel in ("profiles =", "profiles !="):
         dof = float(row["dof"]) if pd.notna(row["dof"]) else math.nan
         k, exp, method, note = factor_profiles(float(row["D"]), float(row["E"]), dof, float(row["p_threshold"]),
-                                               t, n, z, power, differ=rel == "profiles !=")
+                                               t, n, z, power, differ=rel == "profiles !=",
+                                               sign_flip_sets=sets if row["reference_quantity"] == SYMMETRY_REFERENCE else None)
         return k, k, exp, method, note
     return math.nan, math.nan, "", "", "nothing to test (no data or a role no system plays)"
 
@@ -209,37 +318,19 @@ def test_runs(row, placements) -> list[str]:
 
 
 # -- cost --------------------------------------------------------------------------------------
-def read_benchmark(path) -> dict:
-    """The last row of a Snakemake benchmark file: its wall s and cpu_time (NaN where absent)."""
-    b = pd.read_csv(path, sep="\t")
-    if b.empty:
-        raise ValueError(f"{path}: empty benchmark file")
-    if "s" not in b.columns:
-        raise ValueError(f"{path}: benchmark file without the column 's' (has {list(b.columns)})")
-    row = b.apply(pd.to_numeric, errors="coerce").iloc[-1]
-    return {"s": float(row["s"]), "cpu_time": float(row.get("cpu_time", math.nan))}
-
-
-def job_cpu(s, cpu_time) -> tuple[float, str]:
-    """A job's CPU seconds: cpu_time, or the wall time s where cpu_time is 0 or missing (a job too short
-    for psutil to sample, or one whose children it did not see)."""
-    if _ok(cpu_time) and cpu_time > 0:
-        return float(cpu_time), "cpu_time"
-    if not _ok(s):
-        raise ValueError("benchmark row with neither cpu_time nor s")
-    return float(s), "s"
-
-
-def benchmark_frame(paths, pattern=SAMPLE_PATH) -> pd.DataFrame:
-    """One row per benchmark file: walls, h_o_label, set (where the path names them), s, cpu_time,
-    cpu_s and clock (which of the two cpu_s is)."""
+def benchmark_frame(paths, pattern=SAMPLE_PATH, threads: int = 1) -> pd.DataFrame:
+    """One row per benchmark file: walls, h_o_label, set (where the path names them), s, cpu_time (as
+    recorded), cpu_s (analysis.costs.job_cpu: cpu_time corrected for Snakemake's last-poll undercount,
+    docs/performance.md "CPU seconds of a job") and clock (which of cpu_time and s cpu_s comes from).
+    threads: a job's threads (the correction's cap)."""
     rows = []
     for p in paths:
         m = pattern.search(str(p))
         if not m:
             raise ValueError(f"{p}: not a benchmark path of the pattern {pattern.pattern}")
-        b = read_benchmark(p)
-        cpu, clock = job_cpu(b["s"], b["cpu_time"])
+        row = read_benchmark(p)
+        b = {"s": float(row["s"]), "cpu_time": float(row.get("cpu_time", math.nan))}
+        cpu, clock = job_cpu(b["s"], b["cpu_time"], threads)
         keys = m.groupdict()
         rows.append({"walls": keys["walls"], "h_o_label": keys.get("h_o"),
                      "set": int(keys["set"]) if keys.get("set") is not None else None,
@@ -319,9 +410,11 @@ def power_frame(tests: pd.DataFrame, cost: pd.DataFrame, power: float, placement
         raise ValueError(f"n_sigma + z(power) must be positive (power {power:g})")
     T = dict(zip(cost.walls, cost.set_time))
     F = dict(zip(cost.walls, cost.frames))
+    N = dict(zip(cost.walls, cost.sets))
     rows = []
     for _, r in tests.iterrows():
-        k, k_exp, expected, method, note = factor_of(r, z, float(power))
+        sets = N.get(r["walls"], int(cost.sets.min())) if r["reference_quantity"] == SYMMETRY_REFERENCE else None
+        k, k_exp, expected, method, note = factor_of(r, z, float(power), sets=sets)
         runs = test_runs(r, placements)
         systems = [w for w in dict.fromkeys(x.split("/")[0] for x in runs) if w in T] or list(T)
         t_now, f_now = max(T[w] for w in systems), max(F[w] for w in systems)
@@ -340,9 +433,10 @@ def _nanmax(values) -> float:
 
 def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=2) -> pd.DataFrame:
     """One row per claim from power_frame's rows. k_all_tests: the largest k of its tests (every test
-    resolved). k: where its verdict is expected to be decided: a claim expected to hold needs every test
-    (the largest k_expected); one expected to fail needs one "no" (the smallest k_expected of the tests
-    expected no). A claim with a "no" now is resolved (fails) at the present length. verdicts: {claim:
+    resolved). k: the factor at which each of its deciding tests resolves with probability `power` (not
+    the probability that the claim as a whole is decided: a claim that needs several tests resolves with
+    less): a claim expected to hold needs every test (the largest k_expected); one expected to fail
+    needs one "no" (the smallest k_expected of the tests expected no). A claim with a "no" now is resolved (fails) at the present length. verdicts: {claim:
     verdict} of claims.csv (else from the outcomes); cores: wall hours = CPU hours / cores."""
     rows = []
     for c, g in pw.groupby("claim", sort=True):
@@ -427,19 +521,22 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
             for r in open_.itertuples())
         sentence = (f"At this run's set length (T = {T:g} time units, {F} frames, {sets} sets per run) claim"
                     f"{'s' * (len(open_) > 1)} {', '.join(str(c) for c in open_.claim)} "
-                    f"{'are' if len(open_) > 1 else 'is'} not resolved; to resolve with probability "
+                    f"{'are' if len(open_) > 1 else 'is'} not resolved; for each of {'their' if len(open_) > 1 else 'its'} deciding tests to resolve with probability "
                     f"{power:g} {'they need' if len(open_) > 1 else 'it needs'} {need}.")
     clocks = ", ".join(f"`{r.walls}` {r.cpu_s_per_time_unit:.3g}" for r in cost.itertuples())
     jobs = sum(int(j) for j in cost.sample_jobs)
     fallback = "; ".join(f"`{r.walls}`: {r.clock.split('for ', 1)[1]}" for r in cost.itertuples() if "for " in r.clock)
-    clock_text = ("a job's CPU seconds are its `cpu_time`" + (f", its wall time where that is 0 or missing ({fallback})"
+    clock_text = ("a job's CPU seconds are its `cpu_time` corrected for Snakemake's last poll (docs/performance.md, "
+                  "\"CPU seconds of a job\")" + (f", its wall time where that is 0 or missing ({fallback})"
                                                               if fallback else ""))
     fixed = float((cost.fill_cpu_s + cost.equilibrate_cpu_s).sum())
     return ("## Statistics sized for the claims\n\n"
             f"For every test of the claims, the factor k by which every sample set must be longer (same number of "
             f"sets, errors scaling as 1/sqrt(T)) for the test to resolve with probability {power:g} "
-            "(config `claims.power`) at the same criteria; a claim expected to hold needs all its tests, one "
-            "expected to fail one \"no\" (docs/statistics.md, \"Power analysis\"). Cost measured from this run's "
+            "(config `claims.power`) at the same criteria; a claim's k is where each of its deciding tests resolves "
+            "with that probability (a claim expected to hold needs all its tests, one expected to fail one \"no\"; "
+            "the claim as a whole, needing several tests, resolves with less; docs/statistics.md, \"Power "
+            "analysis\"). Cost measured from this run's "
             f"benchmark files ({jobs} sample jobs; {clock_text}): {clocks} CPU s per time unit of a sample set; fill "
             f"and equilibrate {fixed:.0f} CPU s. CPU hours are the whole config's "
             f"main DAG (fill, equilibrate, sampling and coarse graining) at that set length; wall hours = CPU / {cores} "

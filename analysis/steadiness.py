@@ -46,8 +46,8 @@ MIN_WINDOWS = 20
 MSER_MAX_FRACTION = 0.5    # MSER's truncation point is searched in the first half of the windows (White 1997)
 
 COLUMNS = ["walls", "h_o_label", "h_o", "t_open", "equilibration_time", "sets", "sampled_time", "window",
-           "windows", "equilibration_windows", "transient_time", "transient_windows", "set_windows_cut",
-           "cut_shift_sigma", "transient_ended_before_sets", "Q_steady", "Q_window_sd", "Q_transient_mean"]
+           "windows", "equilibration_windows", "transient_time", "transient_windows", "transient_at_search_limit", "set_windows_cut",
+           "cut_shift_sigma", "transient_ended_before_sets", "Q_steady", "Q_window_sd", "Q_transient_mean", "window_fallback"]
 
 
 class SteadinessError(ValueError):
@@ -155,23 +155,40 @@ def join(equilibration: Piece, sets: list) -> Record:
 
 def choose_window(equilibration_time, set_length, frames_per_set, sets, min_spacing=0.05,
                   min_equil_windows=MIN_EQUIL_WINDOWS, min_windows=MIN_WINDOWS) -> float:
-    """The window of the flow rates: set_length / m for a divisor m of the frames per set (a whole
+    """The window of window_choice, without the note of a fallback."""
+    return window_choice(equilibration_time, set_length, frames_per_set, sets, min_spacing, min_equil_windows,
+                         min_windows)[0]
+
+
+def window_choice(equilibration_time, set_length, frames_per_set, sets, min_spacing=0.05,
+                  min_equil_windows=MIN_EQUIL_WINDOWS, min_windows=MIN_WINDOWS) -> tuple:
+    """(window, fallback): the window of the flow rates: set_length / m for a divisor m of the frames per set (a whole
     number of frames, so that windows tile each set), the longest with at least min_equil_windows in
     the equilibration and min_windows in the run, and not shorter than `min_spacing` (the
     equilibration's record is every 0.05 time units). Longer windows average the grain-by-grain noise
     of the counter; shorter ones resolve the transient: the rule takes the longest that still resolves
-    it, from the config's layout alone (sample.frames, frame_interval, dt, equilibrate.time, sets)."""
+    it, from the config's layout alone (sample.frames, frame_interval, dt, equilibrate.time, sets).
+    Where no window meets the constraints the rule falls back (the whole set where every divisor is
+    finer than the record; the shortest window where none gives the counts), and `fallback` says which
+    and why, so that the table and the log can say the transient is resolved more coarsely than the
+    rule asks ("" where the rule held)."""
     if set_length <= 0 or frames_per_set < 1 or sets < 1 or equilibration_time <= 0:
         raise ValueError(f"choose_window: a set of {set_length} time units, {frames_per_set} frames, {sets} sets "
                          f"and {equilibration_time} of equilibration have no windows")
     total = equilibration_time + sets * set_length
     tiny = 1e-9
     candidates = [set_length / m for m in range(1, frames_per_set + 1) if frames_per_set % m == 0]
-    allowed = [w for w in candidates if w >= min_spacing * (1 - tiny)] or candidates[:1]
+    allowed = [w for w in candidates if w >= min_spacing * (1 - tiny)]
+    if not allowed:
+        w = candidates[0]
+        return w, (f"every window that tiles a set ({set_length:g} / m) is finer than the record's spacing "
+                   f"{min_spacing:g}: the whole set, {w:g}")
     for w in allowed:        # longest first
         if equilibration_time / w >= min_equil_windows - tiny and total / w >= min_windows - tiny:
-            return w
-    return allowed[-1]
+            return w, ""
+    w = allowed[-1]
+    return w, (f"no window gives {min_equil_windows} in the equilibration and {min_windows} in the run: the "
+               f"shortest, {w:g} ({equilibration_time / w:.3g} and {total / w:.3g} windows)")
 
 
 def windowed_rates(record: Record, window: float):
@@ -196,7 +213,8 @@ def windowed_rates(record: Record, window: float):
 def mser(y, max_fraction=MSER_MAX_FRACTION):
     """MSER truncation (White 1997): the number d of leading values to drop, 0 <= d <= max_fraction * n,
     that minimises the squared standard error of the mean of the rest, sum((y_i - mean)^2) / (n - d)^2
-    over i > d; ties go to the smaller d. Returns (d, the statistic for each d)."""
+    over i > d; ties go to the smaller d. Returns (d, the statistic for each d); d = len(stat) - 1 is
+    the search limit (at_search_limit): the transient may be longer than d there."""
     y = np.asarray(y, dtype=float)
     n = len(y)
     if n < 4 or not np.all(np.isfinite(y)):
@@ -206,6 +224,12 @@ def mser(y, max_fraction=MSER_MAX_FRACTION):
     tie = 1e-12 * float(np.mean(y ** 2))    # rounding of a constant series is no reason to drop windows
     best = np.flatnonzero(stat <= stat.min() + tie)
     return int(best[0]), stat
+
+
+def at_search_limit(d, stat) -> bool:
+    """Whether MSER's truncation d is the last point it searched: then d is a lower bound, "at
+    least d windows" (the minimum may lie beyond the first half, where the rule does not look)."""
+    return len(stat) > 1 and int(d) == len(stat) - 1
 
 
 def cut_shift(q, n_eq, d):
@@ -237,6 +261,13 @@ class Steadiness:
     truncation: int                  # MSER's d: windows dropped from the first
     n_sigma: float
     sources: list = field(default_factory=list)
+    search_limit: int = -1           # the largest d MSER searched (-1: unknown)
+    window_fallback: str = ""        # window_choice's note where its rule could not hold
+
+    @property
+    def at_search_limit(self) -> bool:
+        """The truncation reached MSER's search limit: the transient lasted at least transient_time."""
+        return self.search_limit > 0 and self.truncation == self.search_limit
 
     @property
     def transient_end(self) -> float:
@@ -274,11 +305,12 @@ class Steadiness:
         return not (self.set_windows_cut > 0 and abs(z) > self.n_sigma)
 
 
-def steadiness(walls, h_o_label, record: Record, window: float, n_sigma: float, sources=()) -> Steadiness:
+def steadiness(walls, h_o_label, record: Record, window: float, n_sigma: float, sources=(),
+               window_fallback="") -> Steadiness:
     edges, q, n_eq = windowed_rates(record, window)
-    d, _ = mser(q)
+    d, stat = mser(q)
     return Steadiness(str(walls), str(h_o_label), record, float(window), edges, q, n_eq, d, float(n_sigma),
-                      list(sources))
+                      list(sources), len(stat) - 1, str(window_fallback))
 
 
 def analyse_run(walls, h_o_label, equilibrated, set_files, n_sigma, window=None) -> Steadiness:
@@ -288,11 +320,13 @@ def analyse_run(walls, h_o_label, equilibrated, set_files, n_sigma, window=None)
     eq = read_equilibration(equilibrated)
     sets = [read_set(p) for p in set_files]
     record = join(eq, sets)
+    fallback = ""
     if window is None:
         set_length = sets[0].time[-1] - sets[0].time[0]
-        window = choose_window(record.equilibration_time, set_length, len(sets[0].time) - 1, len(sets),
-                               min_spacing=float(np.median(np.diff(eq.time))))
-    return steadiness(walls, h_o_label, record, window, n_sigma, [eq.source] + [s.source for s in sets])
+        window, fallback = window_choice(record.equilibration_time, set_length, len(sets[0].time) - 1, len(sets),
+                                         min_spacing=float(np.median(np.diff(eq.time))))
+    return steadiness(walls, h_o_label, record, window, n_sigma, [eq.source] + [s.source for s in sets],
+                      window_fallback=fallback)
 
 
 def table(results) -> pd.DataFrame:
@@ -306,10 +340,12 @@ def table(results) -> pd.DataFrame:
             "t_open": rec.t_open, "equilibration_time": rec.equilibration_time, "sets": len(rec.set_starts),
             "sampled_time": rec.t_end - rec.t_sets, "window": r.window, "windows": len(r.Q),
             "equilibration_windows": r.equilibration_windows, "transient_time": r.transient_time,
-            "transient_windows": r.truncation, "set_windows_cut": r.set_windows_cut,
+            "transient_windows": r.truncation, "transient_at_search_limit": bool(r.at_search_limit),
+            "set_windows_cut": r.set_windows_cut,
             "cut_shift_sigma": r.cut_shift_sigma, "transient_ended_before_sets": bool(r.ended_before_sets),
             "Q_steady": r.Q_steady, "Q_window_sd": r.Q_window_sd,
             "Q_transient_mean": float(np.mean(r.Q[:r.truncation])) if r.truncation else math.nan,
+            "window_fallback": r.window_fallback,
         })
     return pd.DataFrame(rows, columns=COLUMNS)
 
@@ -327,6 +363,11 @@ def markdown(tab: pd.DataFrame, figure, report_dir, csv=None, n_sigma=2.0) -> st
     loose = tab[ended & (tab["set_windows_cut"] > 0)]
     w = tab["window"]
     w_text = _span(w)
+    limit = (tab["transient_at_search_limit"].astype(bool) if "transient_at_search_limit" in tab
+             else pd.Series(False, index=tab.index))
+    fallback = (tab["window_fallback"].fillna("").astype(str) if "window_fallback" in tab
+                else pd.Series("", index=tab.index))
+    at_least = lambda r: "at least " if limit.loc[r.Index] else ""  # noqa: E731
     lines = [
         "## Steadiness",
         "",
@@ -339,11 +380,16 @@ def markdown(tab: pd.DataFrame, figure, report_dir, csv=None, n_sigma=2.0) -> st
         f"{n_sigma:g} times its window-to-window spread (also as [PDF]({rel[:-4]}.pdf)).",
         "",
         f"The start-up transient lasted {_span(tab['transient_time'])} time units after the opening (MSER on "
-        f"windows of {w_text}: to within one window), against {eq_text} time units of equilibration discarded "
-        "before the first set"
+        f"windows of {w_text}: to within one window"
+        + ("" if not limit.any() else
+           "; **at least** that in " + ", ".join(f"`{r.walls}` h_o = {r.h_o_label} ({r.transient_time:.3g})"
+                                                 for r in tab[limit].itertuples())
+           + ", where MSER's truncation reached its search limit, the first half of the windows: their "
+           "transient's end is not resolved")
+        + f"), against {eq_text} time units of equilibration discarded before the first set"
         + (": it ended before sampling in every run." if flagged.empty else
            f"; **it outlasted the equilibration in {len(flagged)} of {len(tab)} runs**: "
-           + ", ".join(f"`{r.walls}` h_o = {r.h_o_label} (transient {r.transient_time:.3g}, the first "
+           + ", ".join(f"`{r.walls}` h_o = {r.h_o_label} (transient {at_least(r)}{r.transient_time:.3g}, the first "
                        f"{r.set_windows_cut} sampled windows {r.cut_shift_sigma:+.1f} sigma off the rest)"
                        for r in flagged.itertuples())
            + ": their first sets are not in the steady state, and their means carry the transient."),
@@ -354,6 +400,10 @@ def markdown(tab: pd.DataFrame, figure, report_dir, csv=None, n_sigma=2.0) -> st
             for r in loose.itertuples())
             + f", but the windows it cut agree with the rest within {n_sigma:g} standard errors: noise, not a "
             "transient (MSER over-cuts a stationary series now and then)."]
+    if (fallback != "").any():
+        lines += ["", "The window rule (docs/statistics.md) could not hold for " + "; ".join(
+            f"`{r.walls}` h_o = {r.h_o_label}: {fallback.loc[r.Index]}" for r in tab[fallback != ""].itertuples())
+            + "."]
     if csv is not None:
         lines += ["", f"Table: `{os.path.relpath(str(csv), str(report_dir))}` (docs/tables.md)."]
     return "\n".join(lines) + "\n"
@@ -411,7 +461,7 @@ def plot_run(ax_m, ax_q, r: Steadiness, colour="tab:blue", title=None):
     ax_q.stairs(r.Q, r.edges - t0, baseline=None, color=colour, linewidth=1.1, zorder=3)
     top = max(float(np.max(r.Q)), q_s + r.n_sigma * sd)
     ax_q.set_ylim(min(0.0, float(np.min(r.Q))), 1.18 * top if top > 0 else 1.0)
-    ax_q.text(t_tr, 0.05, f" transient {t_tr:.2g}", transform=blended_transform_factory(ax_q.transData, ax_q.transAxes),
+    ax_q.text(t_tr, 0.05, f" transient {'>= ' if r.at_search_limit else ''}{t_tr:.2g}", transform=blended_transform_factory(ax_q.transData, ax_q.transAxes),
               ha="left", va="bottom", fontsize=7, color=mark, zorder=5)
     if title is not None:
         ax_m.set_title(title + ("\ntransient outlasts equilibration" if bad else ""), fontsize=8.5,
@@ -486,7 +536,8 @@ def run_figure(r: Steadiness, systems=None):
     fig, (ax_m, ax_q) = plt.subplots(2, 1, figsize=(5.0, 4.2), sharex=True, constrained_layout=True,
                                      gridspec_kw={"height_ratios": [1.15, 1.0]})
     plot_run(ax_m, ax_q, r, colour=st["color"],
-             title=f"{st['label']}, {plotstyle.h_o_text(_h(r))}: transient {r.transient_time:.3g}, equilibration "
+             title=f"{st['label']}, {plotstyle.h_o_text(_h(r))}: transient {'at least ' if r.at_search_limit else ''}"
+             f"{r.transient_time:.3g}, equilibration "
              f"{r.record.equilibration_time:.3g};\nsteady Q = {r.Q_steady:.4g}, window spread {r.Q_window_sd:.2g} "
              f"(windows of {r.window:g})")
     ax_m.set_ylabel(MASS_LABEL)

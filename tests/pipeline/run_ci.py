@@ -47,7 +47,8 @@ from analysis.tables import read  # noqa: E402
 CONFIG = REPO / "config" / "ci.yaml"
 FIGURES = [f"fig{i}" for i in range(1, 6)]
 SIGNATURES = {".png": b"\x89PNG", ".pdf": b"%PDF"}
-TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests"]
+TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests", "power", "power_claims",
+          "power_cost", "independence", "steadiness", "series", "costs"]
 OUTCOMES = {"yes", "no", "unresolved"}
 # The third system of check_third_system (the first system beyond smooth and rough gets this colour:
 # analysis/plotstyle.py SYSTEM_CYCLE[0], tab:green)
@@ -194,6 +195,37 @@ def check_stale(check, copy, run, cfg, logs):
         want.update(acc_fill=sum(len(cfg["accuracy_cost"][k]) for k in ("dt", "k_n", "fill")), accuracy_cost=1)
     missing = {k: (v, solver.get(k)) for k, v in want.items() if solver.get(k) != v}
     check(not missing, f"an edit of {source.relative_to(copy)} plans {solver}; expected (jobs, planned): {missing}")
+
+
+def check_published(check, res, cfg):
+    """The publish rule copied REPORT.md, every figure's PNG and the tables into report.publish, the
+    report's links resolve there, and the copies equal their sources."""
+    folder = res.parents[1] / cfg["report"]["publish"]
+    report = folder / "REPORT.md"
+    if not check(report.exists(), f"publish: missing {report}"):
+        return
+    text = report.read_text()
+    check(text.startswith("> Published copy of"), "publish: REPORT.md lacks its first line")
+    links = re.findall(r"\]\(([^)#]+)\)", text)
+    missing = [l for l in links if not l.startswith("http") and not (folder / l).exists()]
+    check(links and not missing, f"publish: REPORT.md links to files not published: {missing[:5]}")
+    for p in (folder / "tables").glob("*.csv"):
+        check(p.read_bytes() == (res / "tables" / p.name).read_bytes(), f"publish: {p} differs from its source")
+
+
+def check_statistics(check, tables, cfg):
+    """The power, independence and steadiness tables: one power row per claims test and one per claim,
+    factors k positive where finite, inflation factors at least 1, a steadiness row per run."""
+    runs = len(cfg["systems"]) * (len(cfg["h_o"]) + 1)
+    if {"power", "claims_tests"} <= tables.keys():
+        check(len(tables["power"]) == len(tables["claims_tests"]), "power.csv: not one row per claims test")
+    if "power_claims" in tables:
+        check(sorted(tables["power_claims"]["claim"]) == list(range(1, 8)), "power_claims.csv: not claims 1..7")
+    if "independence" in tables:
+        inf = tables["independence"]["inflation"]
+        check(bool((inf >= 1).all()), "independence.csv: an inflation factor below 1")
+    if "steadiness" in tables:
+        check(len(tables["steadiness"]) == runs, f"steadiness.csv: expected {runs} runs")
 
 
 def check_claims_tables(check, res):
@@ -440,13 +472,18 @@ def main():
         report = res / "REPORT.md"
         if check(report.exists(), "missing REPORT.md"):
             text = report.read_text()
-            for needle in ["## Setup", "## Cost of each stage", "## Claims", *(f"figures/{f}.png" for f in FIGURES)]:
+            for needle in ["## Setup", "## Cost of each stage", "## Claims", "## Steadiness",
+                           "## Are consecutive sets independent?", "## Statistics sized for the claims",
+                           "## The symmetry finding", "**The paper:**", "figures/steadiness.png",
+                           *(f"figures/{f}.png" for f in FIGURES)]:
                 check(needle in text, f"REPORT.md lacks {needle!r}")
             if cfg["report"]["validation"]:
                 check("## Cross-validation against LAMMPS" in text, "REPORT.md lacks the LAMMPS cross-validation")
             if cfg["report"]["accuracy_cost"]:
                 check("## What accuracy costs" in text and "accuracy-cost/accuracy-cost.png" in text,
                       "REPORT.md lacks the accuracy-cost section")
+        check_published(check, res, cfg)
+        check_statistics(check, tables, cfg)
         if cfg["report"]["validation"]:
             check_validation(check, res / "validation" / "lammps.csv", cfg)
         if cfg["report"]["accuracy_cost"]:

@@ -14,7 +14,8 @@ from synth import PARAMS, FallingColumns, write_set
 from test_tables_docs import documented_columns
 
 from analysis.coarse import Kernel, central_series, coarse_grain_set, frame_average
-from analysis.independence import (COLUMNS, MIN_INDEPENDENT, N_SIGMA, QUANTITIES, autocorrelation,
+from analysis.independence import (COLUMNS, MIN_INDEPENDENT, N_SIGMA, NOTE_NO_TAU, NOTE_WINDOW, QUANTITIES,
+                                   RHO_EXPECTED_MAX, autocorrelation,
                                    expected_set_correlation, independence_table, inflation, integrated_time,
                                    markdown_section, pooled_lag1, underestimate_factor, verdict, white_noise_lag1)
 
@@ -126,7 +127,7 @@ def test_long_sets_are_not_flagged():
     assert list(t.columns) == COLUMNS and len(t) == 6 * 3 + 3
     runs = t[t.scope == "run"]
     assert np.all(np.abs(runs.tau_int / 0.02 - tau_ar1(0.5)) < 4 * runs.tau_int_err / 0.02)
-    assert not runs.criterion_tau.any() and (runs.n_eff > MIN_INDEPENDENT).all()
+    assert not runs.short_sets.any() and (runs.n_eff > MIN_INDEPENDENT).all()
     assert not verdict(t) and (t.inflation == 1.0).all()
     assert inflation(t, ("smooth", "none")) == 1.0
     assert "independent" in markdown_section(t) and "**correlated**" not in markdown_section(t)
@@ -139,19 +140,22 @@ def test_sets_shorter_than_tau_are_flagged_with_positive_pooled_correlation():
     pooled = t[t.scope == "pooled"].set_index("quantity")
     for q in QUANTITIES:
         p = pooled.loc[q]
-        assert p.criterion_tau and p.criterion_sets and p.correlated
+        assert p.short_sets and p.criterion_sets and p.correlated
         assert p.rho_sets > N_SIGMA * p.rho_sets_err and p.rho_sets > 0.3
         assert p.inflation > 1.5
     runs = t[t.scope == "run"]
     # a run of 200 frames is 4 tau_int long: its own tau_int and rho_expected scatter widely (and are
     # biased low), but every run is flagged and widened by at least the pooled correlation's factor
-    assert runs.correlated.all() and runs.criterion_tau.all() and runs.rho_expected.mean() > 0.3
+    assert runs.correlated.all() and runs.short_sets.all() and runs.rho_expected.mean() > 0.3
+    # a window never reached says so: tau_int and rho_expected are lower bounds
+    assert (runs.note[~runs.window_ok] == NOTE_WINDOW).all() and (runs.note[runs.window_ok] == "").all()
     assert (runs.inflation >= underestimate_factor(pooled.rho_sets.min()) - 1e-12).all()
     assert verdict(t)
     assert inflation(t, ("rough", "3"), "Q") == pytest.approx(runs[(runs.walls == "rough") & (runs.h_o_label == "3")
                                                                   & (runs.quantity == "Q")].inflation.iloc[0])
-    assert "**correlated**" in markdown_section(t) and "**not** widened" in markdown_section(t)
-    assert "were widened" in markdown_section(t, widened=True)
+    assert "**correlated**" in markdown_section(t) and "**not** widened" in markdown_section(t, widened=False)
+    assert "widened by the factor of each run and quantity" in markdown_section(t)
+    assert "plain standard errors" in markdown_section(t)
     with pytest.raises(KeyError):
         inflation(t, ("rough", "99"))
 
@@ -172,7 +176,7 @@ def test_white_noise_flagged_at_the_expected_false_alarm_rate():
     trials, flagged = 20, 0
     for _ in range(trials):
         t = independence_table(*synthetic_tables(rng, frames=50))
-        assert not t.criterion_tau.any()
+        assert not t.short_sets.any()
         flagged += int(t[t.scope == "pooled"].correlated.sum())
     m = trials * len(QUANTITIES)
     assert flagged <= m * expected + 3 * math.sqrt(m * expected) + 1, flagged
@@ -238,21 +242,65 @@ def test_independence_columns_are_documented():
     assert documented_columns()["independence.csv"] == set(independence_table(series, sets).columns)
 
 
-def test_widen_multiplies_each_runs_errors_by_its_largest_factor():
-    """Known answer: run (s, 5) has factors 1.2 (v_c) and 1.0; the no-obstacle run 1.5: its own errors
-    x1.2, its ratio errors x1.5 (the larger of the two runs'), the no-obstacle run's x1.5; means untouched."""
-    import pandas as pd
+def test_short_sets_alone_are_reported_but_not_correlated():
+    """tau_int = 4.5 frames (AR(1), phi = 0.8), 20 sets of 50 frames: n_eff = 5.6 < 10 (short_sets), but
+    the implied correlation of set means is about tau_int / (2 T_set) = 0.045 < RHO_EXPECTED_MAX: not
+    correlated, factor 1; the report says the sets are short and that this is no reason to widen."""
+    series, sets = synthetic_tables(np.random.default_rng(31), sets=20, frames=50, phi=0.8)
+    t = independence_table(series, sets)
+    runs = t[t.scope == "run"]
+    assert runs.short_sets.all() and (runs.n_eff < MIN_INDEPENDENT).all()
+    assert (runs.rho_expected < RHO_EXPECTED_MAX).all() and not t.criterion_sets.any()
+    assert not t.correlated.any() and (t.inflation == 1.0).all() and not verdict(t)
+    md = markdown_section(t)
+    assert "short_sets" in md and "not a reason to widen" in md and "**correlated**" not in md
+
+
+def test_undefined_tau_is_noted_not_silently_independent():
+    """A run whose phi_c is constant (tau_int NaN): its row and the pooled row carry the note, the
+    report shows it; the decision rests on the pooled correlation alone."""
+    series, sets = synthetic_tables(np.random.default_rng(32), frames=500, phi=0.5)
+    at = lambda f: (f.walls == "rough") & (f.h_o_label == "3")  # noqa: E731
+    series.loc[at(series), "phi_c"] = 0.5
+    sets.loc[at(sets), "phi_c"] = 0.5
+    t = independence_table(series, sets)
+    row = t[(t.scope == "run") & at(t) & (t.quantity == "phi_c")].iloc[0]
+    assert math.isnan(row.tau_int) and math.isnan(row.rho_expected) and row.note == NOTE_NO_TAU
+    assert not row.correlated and row.inflation == 1.0
+    pooled = t[(t.scope == "pooled") & (t.quantity == "phi_c")].iloc[0]
+    assert pooled.note == f"1 run(s): {NOTE_NO_TAU}"
+    assert (t[(t.quantity != "phi_c")].note == "").all()
+    md = markdown_section(t)
+    assert "independent (see note)" in md and NOTE_NO_TAU in md
+
+
+def test_widen_multiplies_each_error_by_its_quantitys_factor():
+    """Known answer. Run (s, 5): factors Q 1.0, v_c 1.2, phi_c 1.1; the no-obstacle run (s, none): Q 1.5,
+    v_c 1.0, phi_c 1.3. Q_sem x1.0 / x1.5 (each run's Q factor), Q_ratio_sem x1.5 for both (the larger of
+    the run's and the no-obstacle run's Q factor), v_c_sem x1.2 / x1.0, phi_mean_sem by phi_c's,
+    an unlisted *_sem by the run's largest; profiles: v_y_sem by v_c's, phi_sem by phi_c's, flux_sem by
+    the larger of v_c's and phi_c's. Means untouched; the inputs not modified."""
     from analysis.independence import widen
 
-    table = pd.DataFrame({"scope": ["run"] * 4 + ["pooled"], "walls": ["s", "s", "s", "s", ""],
-                          "h_o_label": ["5", "5", "none", "none", ""], "quantity": ["Q", "v_c", "Q", "v_c", "Q"],
-                          "inflation": [1.0, 1.2, 1.5, 1.0, 9.0]})
+    f = {("5", "Q"): 1.0, ("5", "v_c"): 1.2, ("5", "phi_c"): 1.1,
+         ("none", "Q"): 1.5, ("none", "v_c"): 1.0, ("none", "phi_c"): 1.3}
+    table = pd.DataFrame({"scope": ["run"] * 6 + ["pooled"], "walls": ["s"] * 6 + ["all"],
+                          "h_o_label": [h for h, _ in f] + ["all"], "quantity": [q for _, q in f] + ["Q"],
+                          "inflation": list(f.values()) + [9.0]})
     runs = pd.DataFrame({"walls": ["s", "s"], "h_o_label": ["5", "none"], "h_o": [5.0, float("nan")],
-                         "Q": [3.0, 4.0], "Q_sem": [0.1, 0.2], "Q_ratio": [0.75, 1.0], "Q_ratio_sem": [0.01, 0.0]})
+                         "Q": [3.0, 4.0], "Q_sem": [0.1, 0.2], "Q_ratio": [0.75, 1.0], "Q_ratio_sem": [0.01, 0.02],
+                         "v_c_sem": [0.1, 0.1], "v_c_ratio_sem": [0.1, 0.1], "phi_mean_sem": [0.1, 0.1],
+                         "other_sem": [0.1, 0.1]})
     profiles = pd.DataFrame({"walls": ["s", "s"], "h_o": [5.0, float("nan")], "v_y": [-2.0, -2.5],
-                             "v_y_sem": [0.1, 0.1]})
+                             "v_y_sem": [0.1, 0.1], "phi_sem": [0.1, 0.1], "flux_sem": [0.1, 0.1]})
     r, p, factors = widen(runs, profiles, table)
-    assert factors == {("s", "5"): 1.2, ("s", "none"): 1.5}
-    assert r.Q_sem.tolist() == pytest.approx([0.12, 0.3]) and r.Q.tolist() == [3.0, 4.0]
-    assert r.Q_ratio_sem.tolist() == pytest.approx([0.015, 0.0])
-    assert p.v_y_sem.tolist() == pytest.approx([0.12, 0.15]) and runs.Q_sem.tolist() == [0.1, 0.2]
+    assert factors == {("s", h, q): x for (h, q), x in f.items()}
+    assert r.Q_sem.tolist() == pytest.approx([0.1, 0.3]) and r.Q.tolist() == [3.0, 4.0]
+    assert r.Q_ratio_sem.tolist() == pytest.approx([0.015, 0.03])
+    assert r.v_c_sem.tolist() == pytest.approx([0.12, 0.1]) and r.v_c_ratio_sem.tolist() == pytest.approx([0.12, 0.1])
+    assert r.phi_mean_sem.tolist() == pytest.approx([0.11, 0.13]) and r.other_sem.tolist() == pytest.approx([0.12, 0.15])
+    assert p.v_y_sem.tolist() == pytest.approx([0.12, 0.1]) and p.phi_sem.tolist() == pytest.approx([0.11, 0.13])
+    assert p.flux_sem.tolist() == pytest.approx([0.12, 0.13])
+    assert runs.Q_sem.tolist() == [0.1, 0.2] and profiles.v_y_sem.tolist() == [0.1, 0.1]
+    with pytest.raises(KeyError):
+        widen(runs, profiles, table[table.quantity != "phi_c"])

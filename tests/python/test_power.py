@@ -54,9 +54,10 @@ def test_greater_resolves_with_the_stated_power():
 def test_not_greater_is_always_resolved():
     k, k_exp, expected, _, _ = pw.factor_not_greater(-0.1, 0.05, 2.0, Z80)
     assert (k, k_exp, expected) == (0.0, 0.0, "yes")
-    # a rise of 1 sigma: yes now, and read as noise; were it real it turns no at k = (2 s / d)^2 = 4
+    # a drop (d > 0) of 1 sigma: yes now, and read as noise; were it real it turns no at k = (2 s / d)^2 = 4
     k, k_exp, expected, _, note = pw.factor_not_greater(0.05, 0.05, 2.0, 0.0, "yes")
-    assert (k, k_exp, expected) == (0.0, 0.0, "yes") and "from k = 4" in note
+    assert (k, k_exp, expected) == (0.0, 0.0, "yes") and "from k = 4" in note and "drop" in note
+    assert "no drop" in pw.factor_not_greater(-0.05, 0.05, 2.0, 0.0, "yes")[4]
     # a significant drop (d = 3 s): no now, and no with power 0.8 from k = ((2 + 0.84) / 3)^2 on
     k, k_exp, expected, _, _ = pw.factor_not_greater(0.15, 0.05, 2.0, Z80, "no")
     assert (k, expected) == (0.0, "no") and k_exp == pytest.approx(((2 + Z80) / 3) ** 2)
@@ -64,22 +65,33 @@ def test_not_greater_is_always_resolved():
 
 # -- '=' -------------------------------------------------------------------------------------
 def test_equal_known_answers():
-    # |d| = 0.01 inside t = 0.05: (n s / (t - |d|))^2 = (0.02 / 0.04)^2 at power 0.5
+    # |d| = 0.01 inside t = 0.05: two-sided, so beyond the one-sided (n s / (t - |d|))^2 = 0.25 at power 0.5,
+    # and P(yes) = Phi((t - |d| - n s_k) / s_k) - Phi((-t - |d| + n s_k) / s_k) = 0.5 at the k found
+    from scipy import stats
+
     k, expected = pw.factor_equal(0.01, 0.01, 0.05, 2.0, 0.0)[:2]
-    assert k == pytest.approx(0.25, rel=1e-12) and expected == "yes"
-    assert pw.factor_equal(-0.03, 0.01, 0.05, 2.0, Z80)[0] == pytest.approx(2.0187028087731127, rel=1e-12)
+    assert k > 0.25 and expected == "yes"
+    sk = 0.01 / math.sqrt(k)
+    assert stats.norm.cdf((0.04 - 2 * sk) / sk) - stats.norm.cdf((-0.06 + 2 * sk) / sk) == pytest.approx(0.5, abs=1e-10)
+    # far from the other side the one-sided answer holds: ((2 + 0.8416) 0.01 / 0.02)^2
+    assert pw.factor_equal(-0.03, 0.01, 0.05, 2.0, Z80)[0] == pytest.approx(2.0187028087731127, rel=1e-6)
     # outside: "no" once |d| > n s_k and |d| - t > z s_k: max((2.84 0.01 / 0.08)^2, (0.84 0.01 / 0.03)^2)
     k, expected = pw.factor_equal(0.08, 0.01, 0.05, 2.0, Z80)[:2]
     assert k == pytest.approx(0.12616892554831954, rel=1e-12) and expected == "no"
-    # just outside the tolerance the second condition decides: (0.8416 0.01 / 0.01)^2
-    assert pw.factor_equal(0.06, 0.01, 0.05, 2.0, Z80)[0] == pytest.approx(0.708326300800794, rel=1e-12)
+    # just outside the tolerance (by 1.5 s) the second condition decides: (0.8416 0.01 / 0.015)^2
+    assert pw.factor_equal(0.065, 0.01, 0.05, 2.0, Z80)[0] == pytest.approx((Z80 * 0.01 / 0.015) ** 2, rel=1e-12)
     assert pw.factor_equal(0.05, 0.01, 0.05, 2.0, Z80)[0] == math.inf
+    # knife-edge: ||d| - t| < s, the side of the tolerance is not known: k at the point estimate, said so
+    k, expected, _, note = pw.factor_equal(0.055, 0.01, 0.05, 2.0, Z80)
+    assert k == pytest.approx(max((2.8416212335729143 * 0.01 / 0.055) ** 2, (Z80 * 0.01 / 0.005) ** 2), rel=1e-9)
+    assert expected == "no" and "within its error of the boundary" in note
     assert math.isnan(pw.factor_equal(0.01, 0.0, 0.05, 2.0, Z80)[0])
 
 
-@pytest.mark.parametrize("d,want", [(0.03, cl.YES), (0.08, cl.NO), (0.06, cl.NO)])
+@pytest.mark.parametrize("d,want", [(0.03, cl.YES), (0.0, cl.YES), (0.08, cl.NO), (0.065, cl.NO)])
 def test_equal_resolves_with_the_stated_power(d, want):
-    """a = 1 + d against b = 1 (tolerance 5 % of b) through claims.equal, errors scaled to the k found."""
+    """a = 1 + d against b = 1 (tolerance 5 % of b) through claims.equal, errors scaled to the k found
+    (d = 0: both sides of the tolerance matter, the two-sided yes power)."""
     rng = np.random.default_rng(2)
     s, n, tol = 0.01, 2.0, 0.05
     k = pw.factor_equal(d, s, tol, n, Z80)[0]
@@ -172,10 +184,44 @@ def test_profile_no_reaches_the_power_in_chi2():
 def test_profile_boundaries():
     # D_true = 0.5 exactly (D = 5/8, E = 3/8, binary-exact) on a tolerance of 0.5: no set length moves it off
     k, expected, _, note = pw.factor_profiles(0.625, 0.375, 20, 0.01, 0.5, 2.0, Z80, 0.8)
-    assert pw.true_difference(0.625, 0.375) == 0.5 and k == math.inf and expected == "" and "exactly" in note
+    assert pw.true_difference(0.625, 0.375) == 0.5 and k == math.inf and expected == "" and "boundary" in note
+    # knife-edge: |D_true - t| < E (D_true = 0.04, E = 0.03, t = 0.05): k at the point estimate, said so
+    k, expected, _, note = pw.factor_profiles(0.05, 0.03, 20, 0.01, 0.05, 2.0, Z80, 0.8)
+    assert k == pytest.approx((0.03 / pw.yes_noise(0.04, 0.05, 2.0 + Z80)) ** 2, rel=1e-12)
+    assert expected == "yes" and "within its error of the boundary" in note
     k, _, _, note = pw.factor_profiles(0.05, 0.0, 20, 0.01, 0.05, 2.0, Z80, 0.8)
     assert math.isnan(k) and "no noise" in note
     assert math.isnan(pw.factor_profiles(math.nan, math.nan, 0, math.nan, 0.05, 2.0, Z80, 0.8)[0])
+
+
+def test_symmetry_rows_use_the_sign_flip_test():
+    """Claim 5's paired rows: "no" comes from the sign-flip test (its p >= 2 / 2^sets), not the chi^2."""
+    n, tol, Dt, E, bins, pth = 2.0, 0.05, 0.15, 0.03, 2, cl.Settings().alpha / 6
+    D = math.hypot(Dt, E)
+    # 5 sets: p >= 2/32 > p_threshold at every set length: more sets, not longer ones
+    k, expected, _, note = pw.factor_profiles(D, E, bins, pth, tol, n, Z80, 0.8, sign_flip_sets=5)
+    assert k == math.inf and expected == "" and "needs more sets, not longer ones" in note
+    # 10 sets: the Monte Carlo k; an independent simulation of the same test at that k says no ~80 %
+    k, expected, method, _ = pw.factor_profiles(D, E, bins, pth, tol, n, Z80, 0.8, sign_flip_sets=10)
+    assert expected == "no" and 0 < k < math.inf and "sign-flip" in method
+    assert k != pw.factor_profiles(D, E, bins, pth, tol, n, Z80, 0.8)[0]      # not the chi^2 answer
+    noise = np.random.default_rng(7).standard_normal((600, 10, bins))
+    assert pw.sign_flip_no_probability(k, Dt, E, tol, bins, 10, pth, noise) == pytest.approx(0.8, abs=0.06)
+    # through claims.symmetry_comparison on mirrored per-set profiles: v(x) - v(-x) = D_true + noise
+    rng = np.random.default_rng(8)
+    settings, m = cl.Settings(n_sigma=n, tolerance=tol), 6
+    assert settings.alpha / m == pytest.approx(pth)
+    x = np.array([-2.0, -1.0, 1.0, 2.0])
+    amp = E / math.sqrt(k) * math.sqrt(10)
+    no = []
+    for _ in range(300):
+        d = Dt + amp * rng.standard_normal((10, bins))      # relative to rms(v) = 1
+        v = np.column_stack([1 - d[:, 1] / 2, 1 - d[:, 0] / 2, 1 + d[:, 0] / 2, 1 + d[:, 1] / 2])
+        no.append(cl.symmetry_comparison(x, v, settings, m=m)[0] == cl.NO)
+    assert np.mean(no) == pytest.approx(0.8, abs=0.08)
+    # the "yes" branch is the other profile tests'
+    assert pw.factor_profiles(0.01, 0.005, bins, pth, tol, n, Z80, 0.8, sign_flip_sets=10)[:2] == \
+        pw.factor_profiles(0.01, 0.005, bins, pth, tol, n, Z80, 0.8)[:2]
 
 
 # -- the tables on a whole claims evaluation -----------------------------------------------
@@ -215,7 +261,9 @@ def test_power_frame_on_a_claims_evaluation():
         if r.relation not in (">", "<", "=") or not np.isfinite(r.k):
             continue
         checked += 1
-        for f, resolved in ((1 + 1e-6, True), (1 - 1e-6, False)):
+        # '=' yes is two-sided: at power 0.5 its point estimate is already inside at k (k above the edge)
+        edges = ((1 + 1e-6, True),) if (r.relation == "=" and r.expected == "yes") else ((1 + 1e-6, True), (1 - 1e-6, False))
+        for f, resolved in edges:
             q = 1 / math.sqrt(r.k * f)
             if r.relation == "=":
                 out = cl.equal(t.value, t.error * q, t.reference, np.nan_to_num(t.reference_error) * q, 2.0,
@@ -267,13 +315,16 @@ def test_cost_arithmetic_on_a_tiny_benchmark_table(tmp_path):
     b = tmp_path / "benchmarks"
     sample = [write_bench(b / f"sample/walls=smooth/h_o={h}/set={k}.tsv", 11.0, c)
               for h, k, c in (("none", 0, 10.0), ("none", 1, 8.0), ("3", 0, 0.0), ("3", 1, None))]
-    sample += [write_bench(b / "sample/walls=rough/h_o=none/set=0.tsv", 30.0, 20.0)]
+    sample += [write_bench(b / "sample/walls=rough/h_o=none/set=0.tsv", 30.0, 12.0)]
     cg = [write_bench(b / "coarse_grain/walls=smooth/h_o=none/set=0.tsv", 2.0, 1.0),
           write_bench(b / "coarse_grain/walls=rough/h_o=none/set=0.tsv", 2.0, 3.0)]
-    fill = [write_bench(b / "fill/walls=smooth.tsv", 100.0, 90.0), write_bench(b / "fill/walls=rough.tsv", 50.0, 0.0)]
+    fill = [write_bench(b / "fill/walls=smooth.tsv", 100.0, 60.0), write_bench(b / "fill/walls=rough.tsv", 50.0, 0.0)]
     eq = [write_bench(b / "equilibrate/walls=smooth/h_o=none.tsv", 40.0, 36.0)]
     frame = pw.benchmark_frame(sample)
-    assert list(frame.cpu_s) == [10.0, 8.0, 11.0, 11.0, 20.0]          # cpu_time, else the wall s
+    # cpu_time corrected for the last poll (at 11 s for a job of 11 s: none; at 15 s for one of 30 s: 12 x 30 / 15),
+    # else the wall s
+    assert list(frame.cpu_s) == [10.0, 8.0, 11.0, 11.0, 24.0]
+    assert list(frame.cpu_time.fillna(-1)) == [10.0, 8.0, 0.0, -1, 12.0]     # as recorded
     assert list(frame.clock) == ["cpu_time", "cpu_time", "s", "s", "cpu_time"]
     assert list(frame.h_o_label) == ["none", "none", "3", "3", "none"] and list(frame.set) == [0, 1, 0, 1, 0]
     systems = {"smooth": {"set_time": 0.5, "frames": 25, "runs": 2, "sets": 2},
@@ -281,15 +332,16 @@ def test_cost_arithmetic_on_a_tiny_benchmark_table(tmp_path):
     cost = pw.cost_frame(frame, systems, coarse_grain=pw.benchmark_frame(cg),
                          fill=pw.benchmark_frame(fill, pw.FILL_PATH), equilibrate=pw.benchmark_frame(eq, pw.RUN_PATH))
     s, r = cost.set_index("walls").loc["smooth"], cost.set_index("walls").loc["rough"]
-    assert s.cpu_s_per_time_unit == pytest.approx(40.0 / 4 / 0.5) and r.cpu_s_per_time_unit == pytest.approx(40.0)
+    assert s.cpu_s_per_time_unit == pytest.approx(40.0 / 4 / 0.5) and r.cpu_s_per_time_unit == pytest.approx(48.0)
     assert s.sample_jobs == 4 and s.sample_cpu_s == 40.0
     assert s.clock == "cpu_time; s (wall: cpu_time 0 or missing) for sample 2 of 4 jobs"
     assert r.clock == "cpu_time; s (wall: cpu_time 0 or missing) for fill 1 of 1 jobs"
-    assert (s.fill_cpu_s, r.fill_cpu_s, s.equilibrate_cpu_s, r.equilibrate_cpu_s) == (90.0, 50.0, 36.0, 0.0)
-    assert (s.coarse_grain_cpu_s_per_set, r.coarse_grain_cpu_s_per_set) == (1.0, 3.0)
-    # fixed 90 + 50 + 36 = 176 CPU s; per unit k: 2 x 2 x (0.5 x 20 + 1) + 2 x 2 x (0.5 x 40 + 3) = 44 + 92
-    assert pw.dag_cpu_hours(1.0, cost) == pytest.approx((176 + 136) / 3600)
-    assert pw.dag_cpu_hours(3.0, cost) == pytest.approx((176 + 3 * 136) / 3600)
+    # fill 60 CPU s by the poll at 75 s of 100: 80; equilibrate 36 by 15 s of 40: 96, capped at one core, 40
+    assert (s.fill_cpu_s, r.fill_cpu_s, s.equilibrate_cpu_s, r.equilibrate_cpu_s) == (80.0, 50.0, 40.0, 0.0)
+    assert (s.coarse_grain_cpu_s_per_set, r.coarse_grain_cpu_s_per_set) == (1.0, 2.0)     # 3 in 2 s: capped
+    # fixed 80 + 50 + 40 = 170 CPU s; per unit k: 2 x 2 x (0.5 x 20 + 1) + 2 x 2 x (0.5 x 48 + 2) = 44 + 104
+    assert pw.dag_cpu_hours(1.0, cost) == pytest.approx((170 + 148) / 3600)
+    assert pw.dag_cpu_hours(3.0, cost) == pytest.approx((170 + 3 * 148) / 3600)
     assert pw.dag_cpu_hours(math.inf, cost) == math.inf and math.isnan(pw.dag_cpu_hours(math.nan, cost))
 
 

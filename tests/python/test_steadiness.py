@@ -72,6 +72,17 @@ def test_window_from_the_configs_layout():
     assert st.choose_window(30.0, 200.0, 10000, 10) == pytest.approx(5.0)
     # never finer than the equilibration's record of 0.05
     assert st.choose_window(0.1, 1.0, 100, 2) == pytest.approx(0.05)
+    assert st.window_choice(3.0, 1.0, 50, 10) == (pytest.approx(0.5), "")   # the rule held: no note
+
+
+def test_the_windows_fallbacks_are_named():
+    # 0.1 of equilibration cannot hold 5 windows of >= 0.05: the shortest allowed, and the note says so
+    w, why = st.window_choice(0.1, 1.0, 100, 2)
+    assert w == pytest.approx(0.05) and why.startswith("no window gives 5 in the equilibration and 20 in the run")
+    assert "0.05 (2 and 42 windows)" in why
+    # a set shorter than the record's spacing: the whole set
+    w, why = st.window_choice(3.0, 0.02, 4, 10)
+    assert w == pytest.approx(0.02) and "finer than the record's spacing 0.05: the whole set, 0.02" in why
 
 
 # -- MSER ---------------------------------------------------------------------------------------
@@ -84,6 +95,31 @@ def test_mser_known_answers():
     assert d == 3 and len(stat) == 7 and stat[3] == 0.0
     with pytest.raises(ValueError, match="at least 4"):
         st.mser([1.0, 2.0])
+    # a transient longer than half the series: d stops at the limit, n/2, and says so
+    d, stat = st.mser(np.r_[np.arange(14.0), np.full(6, 14.0)])    # a ramp over 14 of 20 values
+    assert d == 10 and st.at_search_limit(d, stat)
+    d, stat = st.mser(np.r_[np.zeros(3), np.full(17, 5.0)])
+    assert d == 3 and not st.at_search_limit(d, stat)
+
+
+def test_a_transient_past_the_search_limit_reads_at_least():
+    # Q rising over 12 of 15 time units (30 windows of 0.5): MSER searches d <= 15 (7.5 time units) only
+    lay = layout(eq=5.0)
+    r = synthetic(ramp(10.0, 12.0), lay, noise=0.1, seed=1)
+    assert r.search_limit == 15 and r.truncation == 15 and r.at_search_limit
+    assert r.transient_time == pytest.approx(7.5)
+    ok = synthetic(ramp(10.0, 1.0), lay, seed=3)
+    assert not ok.at_search_limit
+    tab = st.table([r, ok])
+    assert list(tab["transient_at_search_limit"]) == [True, False] and list(tab["window_fallback"]) == ["", ""]
+    md = st.markdown(tab, "/r/figures/steadiness.png", "/r")
+    assert "**at least** that in `smooth` h_o = 3 (7.5)" in md and "search limit" in md
+    assert "transient at least 7.5" in md
+    assert "at least" not in st.markdown(tab.iloc[[1]], "/r/figures/steadiness.png", "/r")
+    fb = tab.copy()
+    fb.loc[1, "window_fallback"] = "no window gives 5 in the equilibration and 20 in the run: the shortest, 0.05"
+    assert "The window rule (docs/statistics.md) could not hold for `smooth` h_o = 3: no window gives" in \
+        st.markdown(fb, "/r/figures/steadiness.png", "/r")
 
 
 # -- the transient ------------------------------------------------------------------------------

@@ -20,7 +20,8 @@
 # From these, the decision (rule accuracy_decision, analysis/accuracy.py): for each target uncertainty
 # of accuracy_cost.targets on Q, on v_c and on both, the cheapest settings (one value per knob), the
 # sampling time they need and their CPU seconds: the reference's sem falling as 1/sqrt(T), each knob
-# value's bias bounded by |deviation| + its error, the bounds of combined knobs added.
+# value's bias bounded by |deviation| + claims.n_sigma x its error, the bounds of combined knobs added;
+# T in whole sets of the setting's own length.
 # Every solver call is its own job (fill, equilibrate, each sample set: no shell loop of solver calls,
 # whose ended children's CPU time the benchmark would miss); the CPU seconds are the benchmark files'
 # cpu_time, corrected for Snakemake's last-poll undercount (analysis.accuracy.job_cpu_seconds).
@@ -164,6 +165,7 @@ rule accuracy_decision:
     params:
         targets=ACC_CFG["targets"],
         reference=ACC_CFG["reference"],
+        n_sigma=config["claims"]["n_sigma"],
         dpi=config["figures"]["dpi"],
     resources:
         **ANALYSIS_RESOURCES,

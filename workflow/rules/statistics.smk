@@ -10,7 +10,7 @@ rule power:
         coarse_grain=per_set(BENCHMARK["coarse_grain"]),
         fill=[BENCHMARK["fill"].format(walls=w) for w in WALLS],
         equilibrate=per_run(BENCHMARK["equilibrate"]),
-        code=code("analysis/power.py"),
+        code=code("analysis/power.py", "analysis/costs.py"),
     output:
         tests=f"{TABLES}/power.csv",
         claims=f"{TABLES}/power_claims.csv",
@@ -24,7 +24,8 @@ rule power:
         n_sigma=config["claims"]["n_sigma"],
         systems={w: sample_design(w) for w in WALLS},
         placements=H_O,
-        cores=2,            # the project's machine: wall hours = CPU hours / 2 (snakemake -c2, one thread a job)
+        cores=workflow.cores,   # this invocation's -c: wall hours = CPU hours / cores (one job a core)
+        threads=config["solver"]["threads"],    # a solver job's: the cap of the CPU-time correction
     resources:
         **ANALYSIS_RESOURCES,
     script:

@@ -5,7 +5,8 @@
   claims.md         the Markdown table of REPORT.md (numbers as text), after a line saying which
                     systems played the smooth and rough roles
 input: runs, profiles, profiles_sets, independence (docs/tables.md): every error bar of a run is
-widened by its inflation factor from independence.csv before the tests (1 where the sets are independent).
+widened by the inflation factor of its run and quantity from independence.csv before the tests
+(analysis.independence.widen; 1 where the sets are independent).
 params: claims (the config's thresholds), roles ({role: system or None}, from claims.roles),
 systems (the config's, for their labels)."""
 from analysis.claims import CLAIM_ROLES, Settings, evaluate, long_frame, summary_frame, to_frame
@@ -19,8 +20,11 @@ systems = dict(snakemake.params.systems)
 # per-set profiles: claim 5's paired symmetry test (without them, the unpaired test, said so in its note)
 profiles_sets = read(snakemake.input.profiles_sets) if "profiles_sets" in snakemake.input.keys() else None
 runs, profiles = read(snakemake.input.runs), read(snakemake.input.profiles)
-# error bars widened where consecutive sets are correlated (analysis/independence.py; factor 1 elsewhere)
-runs, profiles, factors = widen(runs, profiles, read(snakemake.input.independence))
+# error bars widened per run and quantity where consecutive sets are correlated (factor 1 elsewhere);
+# without an independence table (a rule that gives none): the plain errors, said so in the log
+factors = None
+if "independence" in snakemake.input.keys():
+    runs, profiles, factors = widen(runs, profiles, read(snakemake.input.independence))
 claims = evaluate(runs, profiles, settings, roles=roles, profiles_sets=profiles_sets)
 summary = summary_frame(claims, settings)
 summary.to_csv(snakemake.output.csv, index=False)
@@ -56,7 +60,8 @@ with open(snakemake.output.md, "w") as f:
     f.write("\n".join(lines) + "\n")
 with open(snakemake.log[0], "w") as f:
     f.write(roles_line + "\n")
-    f.write("error bars widened (factor per run): "
-            + ", ".join(f"{w} h_o={h}: {x:.3f}" for (w, h), x in factors.items()) + "\n")
+    f.write("error bars not widened: no independence table given\n" if factors is None else
+            "error bars widened (factor per run and quantity): "
+            + ", ".join(f"{w} h_o={h} {q}: {x:.3f}" for (w, h, q), x in factors.items()) + "\n")
     counts = summary[["claim", "roles", "verdict", "tests", "tests_yes", "tests_no", "tests_unresolved"]]
     f.write(counts.to_string(index=False) + "\n")

@@ -203,7 +203,8 @@ def decision_section(csv_path, png_path):
     return ("### The cheapest settings for a target uncertainty\n\n"
             "For each target total uncertainty on Q, on v_c and on both: the cheapest combination of one value "
             "per knob, the sampling time T it needs and its CPU seconds. The reference's relative sem falls as "
-            "1/sqrt(T); each knob value's bias is bounded by |deviation| + its error, the bounds of combined "
+            f"1/sqrt(T), T in whole sets of the settings' own length; each knob value's bias is bounded by "
+            f"|deviation| + {float(cfg['claims']['n_sigma']):g} x its error (claims.n_sigma), the bounds of combined "
             "knobs added; total error = sqrt(bias^2 + sem^2) (docs/performance.md, \"What accuracy costs\").\n\n"
             + table(DECISION_HEADER, decision_rows(d))
             + f"\n\n{advice(d)}\n\n![accuracy-decision]({os.path.relpath(png_path, out.parent)})\n\n"

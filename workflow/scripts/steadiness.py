@@ -25,6 +25,12 @@ for r in tab.itertuples():
         print(f"warning: walls={r.walls} h_o={r.h_o_label}: the transient ({r.transient_time:.3g}) outlasts the "
               f"equilibration ({r.equilibration_time:.3g}): {r.set_windows_cut} sampled windows "
               f"{r.cut_shift_sigma:+.1f} sigma off the rest")
+    if r.transient_at_search_limit:
+        print(f"warning: walls={r.walls} h_o={r.h_o_label}: MSER's truncation ({r.transient_windows} windows) is its "
+              f"search limit, the first half of the {r.windows} windows: the transient lasted at least "
+              f"{r.transient_time:.3g}, its end is not resolved")
+    if r.window_fallback:
+        print(f"warning: walls={r.walls} h_o={r.h_o_label}: window fallback: {r.window_fallback}")
 
 dpi = snakemake.params.dpi
 plotstyle.save(st.overview_figure(results, systems, n_sigma), [snakemake.output.png, snakemake.output.pdf], dpi)
