@@ -51,12 +51,16 @@ void lattice_sites(const Scene& sc, double y_from, size_t count, double& top,
   }
 }
 
+}  // namespace
+
 std::vector<std::pair<double, double>> lattice_sites(const Scene& sc, double y_from, size_t count, double& top) {
   std::vector<std::pair<double, double>> sites;
   sites.reserve(count);
   lattice_sites(sc, y_from, count, top, &sites);
   return sites;
 }
+
+namespace {
 
 // Place a grain of radius r near a lattice site of spacing s, jittered without touching neighbours or walls.
 Vec3 place(const Scene& sc, std::pair<double, double> site, double r, Rng& rng) {

@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
 
 #include "contact_law.hpp"
 #include "fixture.hpp"
 #include "obstacle.hpp"
+#include "stages.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -906,6 +908,41 @@ TEST(Symmetry, ObstacleBumpsAreMirrorSymmetricForOddAndEvenCounts) {
     (count % 2 ? odd : even) = true;
   }
   EXPECT_TRUE(odd && even) << "the cases cover odd and even bump counts";
+}
+
+TEST(Symmetry, FillLatticeRowsAreMirrorSymmetric) {
+  // Every full row of the fill's loose lattice (stages.cpp lattice_sites) is mirror-symmetric about x = 0,
+  // sites s = 1.02 d_max apart and at least s/2 from the side walls: the paper's width 50 d, the CI's 20 d
+  // and widths that leave other remainders, with and without the obstacle (sites that would touch it are
+  // left out on both sides alike). The top row is partial (it fills from the left while grains remain).
+  const double s = 1.02 * 1.1;
+  for (const double width : {50.0, 20.0, 20.5, 11.3, 7.0}) {
+    for (const bool obstacle : {false, true}) {
+      if (obstacle && width < 11) continue;
+      const size_t count = (size_t)(10 * width);  // about ten rows, well inside the silo's capacity
+      const Scene sc = make_scene({{"width", std::to_string(width)}, {"count", std::to_string(count)}},
+                                  obstacle ? obstacle_block(6, 3) : "");
+      double top = 0;
+      const auto sites = lattice_sites(sc, 0.0, count, top);
+      ASSERT_EQ(sites.size(), count);
+      std::map<double, std::vector<Vec3>> rows;
+      for (const auto& [x, y] : sites) rows[y].push_back(Vec3(x, y, 0));
+      ASSERT_GE(rows.size(), 3u);
+      rows.erase(std::prev(rows.end()));  // the partial top row
+      double miss = 0;
+      for (const auto& [y, row] : rows) {
+        miss = std::max(miss, mirror_miss(row));
+        for (const auto& p : row) EXPECT_LE(std::abs(p.x()), 0.5 * width - 0.5 * s + 1e-12) << "y = " << y;
+        if (!obstacle) {
+          for (size_t i = 1; i < row.size(); ++i) EXPECT_NEAR(row[i].x() - row[i - 1].x(), s, 1e-12) << "y = " << y;
+        }
+      }
+      std::printf("[measured] W = %g%s: %zu full rows, largest mirror miss %.3g d\n", width,
+                  obstacle ? " with the obstacle" : "", rows.size(), miss);
+      EXPECT_LT(miss, 1e-12) << "W = " << width << (obstacle ? " with the obstacle" : "");
+      EXPECT_GT(top, 0.0);
+    }
+  }
 }
 
 TEST(Symmetry, ObstacleMeasuredToItsCentreIsSymmetricToo) {

@@ -10,7 +10,7 @@ import yaml
 from analysis.scene import build_scene, dump_scene
 from conftest import REPO
 
-CONFIGS = ["config.yaml", "ci.yaml", "paper.yaml"]
+CONFIGS = ["config.yaml", "ci.yaml", "paper.yaml", "claims.yaml"]
 SCHEMA = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text())
 
 
