@@ -22,6 +22,16 @@ QUOTE = re.compile(r'"([^"]+)"')
 NUMBER = re.compile(r"\d+(?:\.\d+)?")
 
 
+
+def _exact_keys(mapping, fields, at):
+    """Every key of `fields` present and no other, else a ValueError naming the place and the key."""
+    for key in fields:
+        if key not in mapping:
+            raise ValueError(f"{at} lacks `{key}`")
+    extra = set(mapping) - set(fields)
+    if extra:
+        raise ValueError(f"{at}: unknown key(s) {', '.join(sorted(map(str, extra)))} (allowed: {', '.join(fields)})")
+
 def _text(value, where):
     """A non-empty string (YAML may hand a number for `value: 10`: kept as its text)."""
     if isinstance(value, bool) or not isinstance(value, (str, int, float)) or not str(value).strip():
@@ -48,12 +58,7 @@ def validate(data, figure_names=None, claim_numbers=None, source="paper.yaml") -
         at = f"{source}: {fig}"
         if not isinstance(entry, dict):
             raise ValueError(f"{at}: expected a mapping with {', '.join(FIELDS)}, got {entry!r}")
-        for key in FIELDS:
-            if key not in entry:
-                raise ValueError(f"{at} lacks `{key}`")
-        extra = set(entry) - set(FIELDS)
-        if extra:
-            raise ValueError(f"{at}: unknown key(s) {', '.join(sorted(map(str, extra)))} (allowed: {', '.join(FIELDS)})")
+        _exact_keys(entry, FIELDS, at)
         shows = _text(entry["shows"], f"{at}.shows")
         if not isinstance(entry["numbers"], list):
             raise ValueError(f"{at}.numbers: expected a list (empty: the paper gives none), got {entry['numbers']!r}")
@@ -61,12 +66,7 @@ def validate(data, figure_names=None, claim_numbers=None, source="paper.yaml") -
         for i, num in enumerate(entry["numbers"]):
             if not isinstance(num, dict):
                 raise ValueError(f"{at}.numbers[{i}]: expected a mapping with {', '.join(NUMBER_FIELDS)}")
-            for key in NUMBER_FIELDS:
-                if key not in num:
-                    raise ValueError(f"{at}.numbers[{i}] lacks `{key}`")
-            extra = set(num) - set(NUMBER_FIELDS)
-            if extra:
-                raise ValueError(f"{at}.numbers[{i}]: unknown key(s) {', '.join(sorted(map(str, extra)))}")
+            _exact_keys(num, NUMBER_FIELDS, f"{at}.numbers[{i}]")
             numbers.append({k: _text(num[k], f"{at}.numbers[{i}].{k}") for k in NUMBER_FIELDS})
         claims = entry["claims"]
         if not isinstance(claims, list) or any(isinstance(c, bool) or not isinstance(c, int) for c in claims):
