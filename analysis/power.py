@@ -431,7 +431,12 @@ def _nanmax(values) -> float:
     return math.nan if not v or any(math.isnan(x) for x in v) else max(v)
 
 
-def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=2) -> pd.DataFrame:
+# Wall hours are priced on the project's machine (2 cores, one solver job a core), where the README's
+# times are measured; not on the invoking -c, which would make the table depend on how it was run.
+MACHINE_CORES = 2
+
+
+def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=MACHINE_CORES) -> pd.DataFrame:
     """One row per claim from power_frame's rows. k_all_tests: the largest k of its tests (every test
     resolved). k: the factor at which each of its deciding tests resolves with probability `power` (not
     the probability that the claim as a whole is decided: a claim that needs several tests resolves with
@@ -493,7 +498,7 @@ def _hours(h) -> str:
     return f"{60 * h:.0f} min" if h < 1 else f"{h:.1f} h" if h < 48 else f"{h / 24:.0f} days"
 
 
-def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, cores=2) -> str:
+def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, cores=MACHINE_CORES) -> str:
     """REPORT.md's "Statistics sized for the claims": per claim the verdict now, the set length it needs
     and its time on this machine, the cost model's numbers, and one sentence on what the run cannot
     resolve."""

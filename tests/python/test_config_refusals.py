@@ -161,7 +161,9 @@ def test_syntax_error_in_the_default_config_is_one_line(tmp_path):
         (shutil.copytree(src, copy_ / part, ignore=shutil.ignore_patterns("__pycache__")) if src.is_dir()
          else (copy_.mkdir(exist_ok=True), shutil.copy(src, copy_ / part)))
     cfg = copy_ / "config" / "config.yaml"
-    cfg.write_text(cfg.read_text().replace("h_o: [5, 10, 20]", "h_o: [5, 10, 20", 1))
+    text = cfg.read_text()
+    assert "h_o: [5, 10, 15, 20, 25]" in text, "the default's h_o line changed: update this test"
+    cfg.write_text(text.replace("h_o: [5, 10, 15, 20, 25]", "h_o: [5, 10, 15, 20, 25", 1))
     work = tmp_path / "work"
     work.mkdir()
     r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(copy_ / "Snakefile"), "-d", str(work)],
@@ -222,7 +224,8 @@ SOLVER_SIDE = {
                                     ["config scene.grains.diameter_max:", "diameter_min"]),
     "dt 1e-2": (_set(["scene", "integration", "dt"], 1e-2),
                 ["config scene.integration.dt:", "min_steps_per_collision"]),
-    "h_o above the fill": (_set(["h_o"], [3, 24]), ["config h_o[1]:", "key obstacle.h_o"]),
+    # the CI fill's loose lattice (rows of 17 and 16 sites centred on x = 0) reaches y = 24.4
+    "h_o above the fill": (_set(["h_o"], [3, 25]), ["config h_o[1]:", "key obstacle.h_o"]),
     "h_o above top_y": (_set(["h_o"], [3, 40]), ["config h_o[1]:", "top_y"]),
     "too many grains": (_set(["systems", "rough", "count"], 4000), ["config systems.rough.count:"]),
 }

@@ -276,6 +276,8 @@ def published():
     files = {"REPORT.md": f"{RES}/REPORT.md"}
     files.update({f"figures/{f}.png": f"{FIGURES}/{f}.png" for f in PUBLISHED_FIGURES})
     files.update({f"tables/{t}.csv": f"{TABLES}/{t}.csv" for t in PUBLISHED_TABLES})
+    # the optional sections' tables and figures (config report:), which REPORT.md links
+    files.update({os.path.relpath(p, RES): p for p in report_sections(None).values()})
     return files
 
 

@@ -24,7 +24,6 @@ rule power:
         n_sigma=config["claims"]["n_sigma"],
         systems={w: sample_design(w) for w in WALLS},
         placements=H_O,
-        cores=workflow.cores,   # this invocation's -c: wall hours = CPU hours / cores (one job a core)
         threads=config["solver"]["threads"],    # a solver job's: the cap of the CPU-time correction
     resources:
         **ANALYSIS_RESOURCES,
