@@ -1,6 +1,7 @@
 add_library(silo_core STATIC
   src/scene.cpp
   src/obstacle.cpp
+  src/surface.cpp
   src/neighbour.cpp
   src/simulation.cpp
   src/forces.cpp

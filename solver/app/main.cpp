@@ -17,6 +17,8 @@
 
 #include "output.hpp"
 #include "progress.hpp"
+#include <nlohmann/json.hpp>
+
 #include "silo_revision.hpp"  // generated at build time (solver/cmake/git_revision.cmake)
 #include "simulation.hpp"
 #include "stages.hpp"
@@ -49,6 +51,7 @@ const OptionSpec option_specs[] = {
     {"snapshot-every", "M", "a full snapshot every M frames, 0 = none (overrides sample.snapshot_every)"},
     {"steps", "N", "steps to run, N >= 1"},
     {"threads", "N", "OpenMP threads, 1 to 1024 (default: OMP_NUM_THREADS or all cores);\nthe results do not depend on it"},
+    {"format", "text|json", "what check prints: text (default) or one JSON object (collision times for scripts)"},
 };
 
 struct CommandSpec {
@@ -84,10 +87,11 @@ const CommandSpec command_specs[] = {
      {"out", "threads"}},
     {"check", "validate a scene; print t_c, e_n, steps per collision, the effects",
      "Validates the scene (keys, ranges, whether the grains fit) and prints the collision time and\n"
-     "restitution of grain-grain and grain-wall contacts, the steps per stiffest collision, the effects the\n"
-     "scene switches on and the obstacle's bumps.",
+     "restitution of every kind of contact (grain-grain, each surface, the obstacle; the contact law's own),\n"
+     "the steps per stiffest collision, the effects the scene switches on and the obstacle's bumps. With\n"
+     "--format json: one JSON object (scene, law, contacts, stiffest), which the pipeline's scripts read.",
      {"scene"},
-     {}},
+     {"format"}},
     {"info", "print a JSON summary of a state file",
      "Prints one JSON object: grains, step, time, stage, fill height, maximum overlap, outflow.",
      {"state"},
@@ -267,19 +271,40 @@ void bound_openmp_spinning(char** argv) {
 }
 
 void print_check(const Scene& s) {
-  const double m = grain_mass(1.0, s.grains.density);
-  const double tc = s.stiffest_collision_time();
-  std::printf("scene %s (%s)\n", s.name.c_str(), s.source.c_str());
-  std::printf("  mean grain d = 1: t_c = %.6g, e_n = %.6g (pair, m_e = m/2); t_c = %.6g, e_n = %.6g (wall, m_e = m)\n",
-              collision_time(s.contact.k_n, s.contact.gamma_n, 0.5 * m), restitution(s.contact.k_n, s.contact.gamma_n, 0.5 * m),
-              collision_time(s.contact.k_n, s.contact.gamma_n, m), restitution(s.contact.k_n, s.contact.gamma_n, m));
-  std::printf("  stiffest contact (two grains of d = %g): t_c = %.6g, %.1f steps of dt = %g (minimum %g)\n",
-              s.grains.diameter_min, tc, tc / s.integration.dt, s.integration.dt, s.integration.min_steps_per_collision);
+  const Scene::Collision stiff = s.stiffest_collision();
+  std::printf("scene %s (%s), contact law %s\n", s.name.c_str(), s.source.c_str(), s.contact.law.c_str());
+  for (const auto& i : s.interactions(1.0))
+    std::printf("  %-16s grains of d = 1: t_c = %.6g, e_n = %.6g (m_e = %.6g)\n", i.between.c_str(),
+                collision_time(*i.law, i.m_e), restitution(*i.law, i.m_e), i.m_e);
+  std::printf("  stiffest contact (%s, grains of d = %g): t_c = %.6g, %.1f steps of dt = %g (minimum %g)\n",
+              stiff.between.c_str(), s.grains.diameter_min, stiff.t_c, stiff.t_c / s.integration.dt, s.integration.dt,
+              s.integration.min_steps_per_collision);
   Simulation sim(s);
   std::printf("  effects: %s\n", sim.effects().describe().c_str());
   if (s.obstacle)
     std::printf("  obstacle: %zu bumps of d = %g, centre at y = %g\n", sim.obstacle_grains().size(),
                 s.obstacle->bump_diameter, s.obstacle->centre_y());
+}
+
+// The same as one JSON object: the one place scripts take a collision time or a restitution from.
+std::string check_json(const Scene& s) {
+  nlohmann::ordered_json j;
+  j["scene"] = s.name;
+  j["law"] = s.contact.law;
+  j["contacts"] = nlohmann::ordered_json::array();
+  for (const auto& i : s.interactions(1.0)) {
+    nlohmann::ordered_json c;
+    c["between"] = i.between;
+    c["m_e"] = i.m_e;
+    c["t_c"] = collision_time(*i.law, i.m_e);
+    c["e_n"] = restitution(*i.law, i.m_e);
+    for (const auto& [key, value] : i.law->values) c["parameters"][key] = value;
+    j["contacts"].push_back(c);
+  }
+  const Scene::Collision stiff = s.stiffest_collision();
+  j["stiffest"] = {{"between", stiff.between}, {"diameter", s.grains.diameter_min}, {"t_c", stiff.t_c},
+                   {"steps", stiff.t_c / s.integration.dt}, {"min_steps", s.integration.min_steps_per_collision}};
+  return j.dump(2);
 }
 
 }  // namespace
@@ -323,7 +348,13 @@ int main(int argc, char** argv) {
     Scene scene = Scene::from_file(a.at("scene"));
     if (a.command == "check") {
       check_feasible(scene);
-      print_check(scene);
+      const std::string format = a.has("format") ? a.at("format") : "text";
+      if (format != "text" && format != "json")
+        throw InputError("option --format: expected text or json, got '" + format + "'");
+      if (format == "json")
+        std::printf("%s\n", check_json(scene).c_str());
+      else
+        print_check(scene);
     } else if (a.command == "fill") {
       run_fill(scene, a.at("out"));
     } else if (a.command == "equilibrate") {

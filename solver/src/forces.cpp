@@ -21,14 +21,16 @@ struct alignas(64) PairLanes {
   double a[lane_fields][lanes];
 };
 
-// Pairs q0 .. q0 + n - 1; shear, force and nxft point at pair q0's packed xyz.
-template <bool Friction>
-[[gnu::always_inline]] inline long law_on_lanes(const SpringDashpot& law_in, double dt, int n, PairLanes& L,
-                                                double* __restrict shear, double* __restrict force,
-                                                double* __restrict nxft) {
+// Pairs q0 .. q0 + n - 1; shear, force and nxft point at pair q0's packed xyz. One copy per
+// instruction set, picked when the program loads; all give the same bits.
+template <class Law, bool Friction>
+[[gnu::target_clones("avx512f", "avx2", "default")]] long law_on_lanes(const Law& law_in, double dt, int n, PairLanes& L,
+                                                                        double* __restrict shear,
+                                                                        double* __restrict force,
+                                                                        double* __restrict nxft) {
   using law::V3;
   auto& a = L.a;
-  const SpringDashpot law = law_in;  // a local: nothing the loop stores can alias it
+  const Law law = law_in;  // a local: nothing the loop stores can alias it
   long touching = 0;
 #pragma GCC ivdep
   for (int l = 0; l < n; ++l) {
@@ -47,24 +49,12 @@ template <bool Friction>
   return touching;
 }
 
-// One copy per instruction set, picked when the program loads; all give the same bits.
-#define SILO_LAW_ON_LANES(name, friction)                                                                  \
-  [[gnu::target_clones("avx512f", "avx2", "default")]] long name(const SpringDashpot& law, double dt, int n, \
-                                                                 PairLanes& L, double* shear, double* force, \
-                                                                 double* nxft) {                            \
-    return law_on_lanes<friction>(law, dt, n, L, shear, force, nxft);                                      \
-  }
-SILO_LAW_ON_LANES(law_on_lanes_frictional, true)
-SILO_LAW_ON_LANES(law_on_lanes_frictionless, false)
-#undef SILO_LAW_ON_LANES
-
 }  // namespace
 
-template <bool Friction>
-void Simulation::pair_pass() {
+template <class Law, bool Friction>
+void Simulation::pair_pass(size_t) {
   const long np = (long)nl_.pair_i.size();
-  const auto& c = scene_.contact;
-  const SpringDashpot law{c.k_n, c.gamma_n, c.k_t, c.gamma_t, c.mu};
+  const Law law = make_law<Law>(scene_.contact);
   const double dt = scene_.integration.dt;
   const long nb = (np + lanes - 1) / lanes;
   long contacts = 0;
@@ -96,8 +86,7 @@ void Simulation::pair_pass() {
       }
       double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
       double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
-      contacts += (Friction ? law_on_lanes_frictional : law_on_lanes_frictionless)(law, dt, n, L, shear,
-                                                                                    &pair_force_.x(q0), nxft);
+      contacts += law_on_lanes<Law, Friction>(law, dt, n, L, shear, &pair_force_.x(q0), nxft);
       for (int l = 0; l < n; ++l) worst = std::max(worst, a[OVERLAP][l]);
     }
   }
@@ -105,123 +94,94 @@ void Simulation::pair_pass() {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-template <bool PairTorque, bool Rotation>
-void Simulation::gather_pass() {
+// The rest of a force evaluation but the surfaces, one visit per grain: the pair forces gathered
+// (partners in id order), gravity, then the obstacle's bumps (by index).
+template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction>
+void Simulation::grain_pass(size_t) {
+  const Law bump_law = Obstacle ? make_law<Law>(scene_.obstacle->law) : Law{};
   const long n = (long)g_.size();
-  const double gravity = scene_.gravity;
-#pragma omp parallel for schedule(static) if (parallel_)
+  const double gravity = scene_.gravity, dt = scene_.integration.dt, Rb = bumps_.radius;
+  long contacts = 0;
+  double worst = 0;
+#pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
   for (long k = 0; k < n; ++k) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    // The pair's force acts on its lower-id grain; the other gets the reaction. Partners in id order.
+    // The pair's force acts on its lower-id grain; the other gets the reaction. One loop over the
+    // entries: f - F == f + (-1 F) exactly, so the sign is a factor, not a branch.
     const uint32_t e0 = nl_.start[k], e1 = nl_.higher[k], e2 = nl_.start[k + 1];
-    // One loop over the entries: f - F == f + (-1 F) exactly, so the sign is a factor, not a branch.
-    const double R = g_.radius[k];
+    const double R = g_.radius[k], m = g_.mass[k];
     for (uint32_t e = e0; e < e2; ++e) {
       const uint32_t p = nl_.entry_pair[e];
       const double sign = e < e1 ? -1.0 : 1.0;
       f += sign * pair_force_.get(p);
       if (PairTorque) t -= R * pair_nxft_.get(p);
     }
-    f.y() -= g_.mass[k] * gravity;
+    f.y() -= m * gravity;
+    if constexpr (Obstacle) {
+      // Against a fixed grain, m_e is the grain's own mass.
+      const uint32_t b0 = nl_.fixed_start[k], b1 = nl_.fixed_start[k + 1];
+      if (b0 != b1) {
+        const Vec3 x = g_.pos.get(k), v = g_.vel.get(k), w = ObstacleFriction ? g_.omega.get(k) : Vec3::Zero();
+        Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
+        for (uint32_t e = b0; e < b1; ++e) {
+          const uint32_t b = nl_.fixed_bump[e];
+          const Vec3 r(x.x() - bumps_.pos.x(b), grid_.wrap_dy(x.y() - bumps_.pos.y(b)), x.z() - bumps_.pos.z(b));
+          Vec3 shear = ObstacleFriction ? fixed_shear_.get(e) : Vec3::Zero();
+          ContactForce cf;
+          double overlap;
+          if (grain_grain<ObstacleFriction>(bump_law, r, R, Rb, v, w, Vec3::Zero(), Vec3::Zero(), m, shear, dt, cf, overlap)) {
+            fb += cf.force;
+            if (ObstacleFriction) tb -= R * cf.n_cross_ft;
+            ++contacts;
+            worst = std::max(worst, overlap);
+          }
+          if (ObstacleFriction) fixed_shear_.set(e, shear);  // zero if the contact is open
+        }
+        f = f + fb;
+        if (ObstacleFriction) t = t + tb;
+      }
+    }
     g_.force.set(k, f);
     if (Rotation) g_.torque.set(k, t);
-  }
-}
-
-template <bool Friction>
-void Simulation::obstacle_pass() {
-  const long n = (long)g_.size();
-  const auto& c = scene_.contact;
-  const SpringDashpot law{c.k_n, c.gamma_n, c.k_t, c.gamma_t, scene_.obstacle->mu};
-  const double dt = scene_.integration.dt, Rb = bumps_.radius;
-  long contacts = 0;
-  double worst = 0;
-#pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
-  for (long k = 0; k < n; ++k) {
-    const uint32_t e0 = nl_.fixed_start[k], e1 = nl_.fixed_start[k + 1];
-    if (e0 == e1) continue;
-    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    const Vec3 x = g_.pos.get(k), v = g_.vel.get(k), w = Friction ? g_.omega.get(k) : Vec3::Zero();
-    const double R = g_.radius[k], m = g_.mass[k];  // against a fixed grain, m_e is the grain's own mass
-    for (uint32_t e = e0; e < e1; ++e) {
-      const uint32_t b = nl_.fixed_bump[e];
-      const Vec3 r(x.x() - bumps_.pos.x(b), grid_.wrap_dy(x.y() - bumps_.pos.y(b)), x.z() - bumps_.pos.z(b));
-      Vec3 shear = Friction ? fixed_shear_.get(e) : Vec3::Zero();
-      ContactForce cf;
-      double overlap;
-      if (grain_grain<Friction>(law, r, R, Rb, v, w, Vec3::Zero(), Vec3::Zero(), m, shear, dt, cf, overlap)) {
-        f += cf.force;
-        if (Friction) t -= R * cf.n_cross_ft;
-        ++contacts;
-        worst = std::max(worst, overlap);
-      }
-      if (Friction) fixed_shear_.set(e, shear);  // zero if the contact is open
-    }
-    g_.force.set(k, g_.force.get(k) + f);
-    if (Friction) g_.torque.set(k, g_.torque.get(k) + t);
   }
   contacts_ += contacts;
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-template <Wall W, bool Friction>
-void Simulation::wall_pass() {
+// One surface against every grain: the generic pass, for any surface kind and law. A frictional
+// surface keeps one history per grain (zero while they do not touch); a frictionless one none.
+// (Measured: folding the surfaces into grain_pass's visit, as a runtime loop over them, was slower.)
+template <class Law, class Kind, bool Friction>
+void Simulation::surface_pass(size_t index) {
+  const Surface& surface = surfaces_[index];
+  const Kind shape = surface.shape;
+  const Law law = make_law<Law>(surface.law);
   const long n = (long)g_.size();
-  const auto& c = scene_.contact;
-  const auto& mu = scene_.walls;
-  const double wall_mu = W == front ? mu.front : W == rear ? mu.rear : W == base ? mu.base : mu.side;
-  const SpringDashpot law{c.k_n, c.gamma_n, c.k_t, c.gamma_t, wall_mu};
-  const double dt = scene_.integration.dt, t = scene_.silo.thickness, hw = 0.5 * scene_.silo.width;
-  const double half_aperture = 0.5 * scene_.silo.aperture;
+  const double dt = scene_.integration.dt;
   const bool open = outlet_open_;
-  VecArray& history = wall_shear_[W];
+  double* history = Friction ? surface_shear_[index].v.data() : nullptr;
   long contacts = 0;
   double worst = 0;
 #pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
   for (long k = 0; k < n; ++k) {
-    const Vec3 x = g_.pos.get(k);
     const double R = g_.radius[k];
-    // Cheap test first: most grains touch no side wall and not the base.
-    bool near;
-    if constexpr (W == front) near = x.z() < R;
-    else if constexpr (W == rear) near = x.z() > t - R;
-    else if constexpr (W == side_left) near = x.x() < -hw + R;
-    else if constexpr (W == side_right) near = x.x() > hw - R;
-    else near = std::abs(x.y()) < R;
-    if (!near) {
-      if (Friction) history.zero(k);
+    SurfaceContact c;
+    // Most grains touch no side wall and not the base: the geometry first, the grain's motion only
+    // where there is a contact.
+    if (!shape.contact(g_.pos.get(k), R, open, c)) {
+      if (Friction) history[3 * k] = history[3 * k + 1] = history[3 * k + 2] = 0;
       continue;
     }
-    Vec3 shear = Friction ? history.get(k) : Vec3::Zero();
-    const Vec3 v = g_.vel.get(k), w = Friction ? g_.omega.get(k) : Vec3::Zero();
-    const double m = g_.mass[k];
-    ContactForce f;
-    double overlap;
-    bool touching;
-    if constexpr (W == front) touching = grain_plane<Friction>(law, x, R, v, w, m, Vec3::Zero(), Vec3::UnitZ(), shear, dt, f, overlap);
-    else if constexpr (W == rear) touching = grain_plane<Friction>(law, x, R, v, w, m, Vec3(0, 0, t), -Vec3::UnitZ(), shear, dt, f, overlap);
-    else if constexpr (W == side_left) touching = grain_plane<Friction>(law, x, R, v, w, m, Vec3(-hw, 0, 0), Vec3::UnitX(), shear, dt, f, overlap);
-    else if constexpr (W == side_right) touching = grain_plane<Friction>(law, x, R, v, w, m, Vec3(hw, 0, 0), -Vec3::UnitX(), shear, dt, f, overlap);
-    else {
-      // The base: the plane y = 0 outside the aperture, and the aperture's two edges (lines along z),
-      // whichever holds the point of the base nearest to the grain; a closed outlet is all plane.
-      if (!open || std::abs(x.x()) >= half_aperture) {
-        const Vec3 normal(0, x.y() >= 0 ? 1.0 : -1.0, 0);
-        touching = grain_plane<Friction>(law, x, R, v, w, m, Vec3::Zero(), normal, shear, dt, f, overlap);
-      } else {
-        const Vec3 edge(x.x() > 0 ? half_aperture : -half_aperture, 0, 0);
-        touching = grain_edge<Friction>(law, x, R, v, w, m, edge, Vec3::UnitZ(), shear, dt, f, overlap);
-      }
+    Vec3 shear = Friction ? Vec3(history[3 * k], history[3 * k + 1], history[3 * k + 2]) : Vec3::Zero();
+    const ContactForce cf = surface_force<Friction>(law, c, R, g_.vel.get(k), Friction ? g_.omega.get(k) : Vec3::Zero(),
+                                                     g_.mass[k], shear, dt);
+    g_.force.set(k, g_.force.get(k) + cf.force);
+    if (Friction) {
+      g_.torque.set(k, g_.torque.get(k) - R * cf.n_cross_ft);
+      history[3 * k] = shear.x(), history[3 * k + 1] = shear.y(), history[3 * k + 2] = shear.z();
     }
-    if (touching) {
-      g_.force.set(k, g_.force.get(k) + f.force);
-      if (Friction) g_.torque.set(k, g_.torque.get(k) - R * f.n_cross_ft);
-      ++contacts;
-      worst = std::max(worst, overlap);
-    } else {
-      shear.setZero();
-    }
-    if (Friction) history.set(k, shear);
+    ++contacts;
+    worst = std::max(worst, c.overlap);
   }
   contacts_ += contacts;
   max_overlap_ = std::max(max_overlap_, worst);
@@ -294,29 +254,30 @@ void Simulation::kick() {
   }
 }
 
-template <Wall W>
-Simulation::Pass Simulation::wall_pass_for(bool friction) {
-  return friction ? &Simulation::wall_pass<W, true> : &Simulation::wall_pass<W, false>;
-}
-
-void Simulation::assemble() {
+template <class Law>
+void Simulation::assemble_for() {
   const Effects& e = effects_;
   force_passes_.clear();
-  pass_names_ = {e.grain_friction ? "grain-grain (frictional)" : "grain-grain (frictionless)", "gather"};
-  if (e.obstacle) pass_names_.push_back(e.obstacle_friction ? "obstacle (frictional)" : "obstacle (frictionless)");
-  for (int w = 0; w < wall_count; ++w)
-    pass_names_.push_back(std::string("wall ") + wall_names[w] + (e.wall_friction[w] ? " (frictional)" : " (frictionless)"));
-  force_passes_.push_back(e.grain_friction ? &Simulation::pair_pass<true> : &Simulation::pair_pass<false>);
-  force_passes_.push_back(e.grain_friction ? &Simulation::gather_pass<true, true>
-                          : e.rotation     ? &Simulation::gather_pass<false, true>
-                                           : &Simulation::gather_pass<false, false>);
-  if (e.obstacle)
-    force_passes_.push_back(e.obstacle_friction ? &Simulation::obstacle_pass<true> : &Simulation::obstacle_pass<false>);
-  force_passes_.push_back(wall_pass_for<front>(e.wall_friction[front]));
-  force_passes_.push_back(wall_pass_for<rear>(e.wall_friction[rear]));
-  force_passes_.push_back(wall_pass_for<side_left>(e.wall_friction[side_left]));
-  force_passes_.push_back(wall_pass_for<side_right>(e.wall_friction[side_right]));
-  force_passes_.push_back(wall_pass_for<base>(e.wall_friction[base]));
+  pass_names_ = {e.grain_friction ? "grain-grain (frictional)" : "grain-grain (frictionless)",
+                 std::string("gather, gravity") +
+                     (e.obstacle ? (e.obstacle_friction ? ", obstacle (frictional)" : ", obstacle (frictionless)") : "")};
+  force_passes_.push_back({e.grain_friction ? &Simulation::pair_pass<Law, true> : &Simulation::pair_pass<Law, false>, 0});
+  // PairTorque, Rotation, Obstacle, ObstacleFriction: the instantiation this scene needs.
+#define SILO_GRAIN_PASS(pt, rot)                                                                          \
+  (!e.obstacle ? &Simulation::grain_pass<Law, pt, rot, false, false>                                     \
+   : e.obstacle_friction ? &Simulation::grain_pass<Law, pt, rot, true, true>                             \
+                         : &Simulation::grain_pass<Law, pt, rot, true, false>)
+  force_passes_.push_back({e.grain_friction ? SILO_GRAIN_PASS(true, true)
+                           : e.rotation    ? SILO_GRAIN_PASS(false, true)
+                                           : SILO_GRAIN_PASS(false, false),
+                           0});
+#undef SILO_GRAIN_PASS
+  for (size_t k = 0; k < surfaces_.size(); ++k) {
+    pass_names_.push_back("surface " + e.surface_names[k] + (e.surface_friction[k] ? " (frictional)" : " (frictionless)"));
+    force_passes_.push_back({e.surface_friction[k] ? &Simulation::surface_pass<Law, Plane, true>
+                                                   : &Simulation::surface_pass<Law, Plane, false>,
+                             k});
+  }
   pass_seconds_.assign(force_passes_.size(), 0.0);
   if (e.rotation) {
     kick_drift_ = &Simulation::kick_drift<true, false>;
@@ -327,6 +288,11 @@ void Simulation::assemble() {
     kick_carry_drift_ = &Simulation::kick_drift<false, true>;
     kick_ = &Simulation::kick<false>;
   }
+}
+
+void Simulation::assemble() {
+  if (!with_law_type(scene_.contact.law, [&](auto tag) { assemble_for<typename decltype(tag)::type>(); }))
+    throw InputError(scene_.source + ": contact.law: no law called '" + scene_.contact.law + "'");
 }
 
 }  // namespace silo

@@ -52,6 +52,18 @@ Handle open_file(const std::string& path) {
   return Handle(f, H5Fclose);
 }
 
+std::vector<std::string> member_names(hid_t parent, const std::string& path) {
+  Handle g = open_group(parent, path);
+  std::vector<std::string> out;
+  auto add = [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+    static_cast<std::vector<std::string>*>(data)->push_back(name);
+    return 0;
+  };
+  hsize_t idx = 0;
+  H5Literate(g, H5_INDEX_NAME, H5_ITER_INC, &idx, add, &out);
+  return out;
+}
+
 bool exists(hid_t parent, const std::string& path) {
   Quiet q;
   // Check each component, as H5Lexists requires.

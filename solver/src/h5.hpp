@@ -41,6 +41,8 @@ Handle open_file(const std::string& path);  // read-only; InputError if missing,
 Handle group(hid_t parent, const std::string& path);       // create (with parents)
 Handle open_group(hid_t parent, const std::string& path);  // open existing
 bool exists(hid_t parent, const std::string& path);
+// The names of a group's members, in HDF5's name order.
+std::vector<std::string> member_names(hid_t parent, const std::string& group);
 
 // Datasets: dims as given; chunked + deflate when larger than a few KiB.
 void write(hid_t parent, const std::string& name, const std::vector<double>& v, const std::vector<hsize_t>& dims);

@@ -227,8 +227,7 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
     h5::attr(p, "obstacle_h_o", sc.obstacle ? sc.obstacle->h_o : nan);
     h5::attr(p, "obstacle_diameter", sc.obstacle ? sc.obstacle->diameter : nan);
     h5::attr(p, "obstacle_centre_y", sc.obstacle ? sc.obstacle->centre_y() : nan);
-    h5::attr(p, "mu_front", sc.walls.front);
-    h5::attr(p, "mu_rear", sc.walls.rear);
+    for (const SurfaceSpec& sp : sc.surfaces) h5::attr(p, "mu_" + sp.name, sp.law.get("mu"));
     h5::attr(p, "grain_count", (int64_t)sim.grain_count());
     h5::write_string(p, "scene", sc.text);
   }

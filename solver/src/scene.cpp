@@ -100,6 +100,22 @@ class Section {
   std::set<std::string> seen_;
 };
 
+// A law's parameters (its table: contact_law.hpp) from a section. With `grains`, a surface's own: mu
+// is required, every other key optional and defaulting to the grains' value.
+LawSpec parse_law(Section& sec, const std::string& name, const LawSpec* grains) {
+  LawSpec spec;
+  if (grains) spec = *grains;
+  spec.law = name;
+  with_law_type(name, [&](auto tag) {
+    for (const auto& p : decltype(tag)::type::parameters) {
+      const std::string key = p.key;
+      if (grains && key != "mu" && !sec.has(key)) continue;
+      spec.set(key, p.positive ? sec.positive(key) : sec.non_negative(key));
+    }
+  });
+  return spec;
+}
+
 // yaml-cpp keeps the first of two equal keys and says nothing; a scene with `width: 20` and
 // `width: 30` must be refused. Walks the parser's events and remembers each mapping's keys.
 class DuplicateKeys : public YAML::EventHandler {
@@ -155,15 +171,6 @@ class DuplicateKeys : public YAML::EventHandler {
 }  // namespace
 
 double grain_mass(double diameter, double density) { return density * M_PI * diameter * diameter * diameter / 6.0; }
-
-double collision_time(double k_n, double gamma_n, double m_e) {
-  double w2 = k_n / m_e - 0.25 * gamma_n * gamma_n;
-  return w2 > 0 ? M_PI / std::sqrt(w2) : INFINITY;  // overdamped: no bounce
-}
-
-double restitution(double k_n, double gamma_n, double m_e) {
-  return std::exp(-0.5 * gamma_n * collision_time(k_n, gamma_n, m_e));
-}
 
 Scene Scene::from_file(const std::string& path) {
   std::ifstream in(path);
@@ -233,11 +240,34 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
     r.finish();
   }
   {
+    // The grains' law first: the surfaces and the obstacle default to it.
+    Section c = top.sub("contact");
+    const std::string law = c.has("law") ? c.raw("law").as<std::string>("") : SpringDashpot::name;
+    if (!with_law_type(law, [](auto) {}))
+      c.fail(c.key("law"), "expected one of " + law_names() + ", got '" + law + "'");
+    s.contact = parse_law(c, law, nullptr);
+    c.finish();
+  }
+  if (top.has("walls") && top.has("surfaces"))
+    top.fail("walls", "give surfaces: (scene format 2) or walls: (format 1), not both");
+  if (top.has("walls")) {
+    // Format 1: a friction coefficient per wall, the side walls sharing one; the grains' law otherwise.
     Section w = top.sub("walls");
-    s.walls.front = w.non_negative("front");
-    s.walls.rear = w.non_negative("rear");
-    s.walls.side = w.non_negative("side");
-    s.walls.base = w.non_negative("base");
+    const double mu[] = {w.non_negative("front"), w.non_negative("rear"), w.non_negative("side"),
+                         w.non_negative("side"), w.non_negative("base")};
+    w.finish();
+    for (int k = 0; k < surface_count; ++k) {
+      SurfaceSpec sp{surface_names[k], s.contact};
+      sp.law.set("mu", mu[k]);
+      s.surfaces.push_back(sp);
+    }
+  } else {
+    Section w = top.sub("surfaces");
+    for (const char* name : surface_names) {
+      Section one = w.sub(name);
+      s.surfaces.push_back({name, parse_law(one, s.contact.law, &s.contact)});
+      one.finish();
+    }
     w.finish();
   }
   if (top.has("obstacle") && !(top.raw("obstacle").IsScalar() && top.raw("obstacle").as<std::string>() == "none")) {
@@ -248,7 +278,7 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
     ob.reference = o.word("h_o_reference", {"lowest_point", "centre"}) == "centre" ? HoReference::centre
                                                                                    : HoReference::lowest_point;
     ob.bump_diameter = o.positive("bump_diameter");
-    ob.mu = o.non_negative("mu");
+    ob.law = parse_law(o, s.contact.law, &s.contact);
     o.finish();
     double R = 0.5 * ob.diameter, yc = ob.centre_y();
     if (ob.bump_diameter * 2 > ob.diameter) o.fail(o.key("bump_diameter"), "larger than the obstacle's radius");
@@ -257,15 +287,6 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
     if (yc + R > s.recirculation.top_y) o.fail(o.key("h_o"), "the obstacle reaches above recirculation.top_y");
     if (ob.bump_diameter > s.silo.thickness) o.fail(o.key("bump_diameter"), "thicker than the silo");
     s.obstacle = ob;
-  }
-  {
-    Section c = top.sub("contact");
-    s.contact.k_n = c.positive("k_n");
-    s.contact.gamma_n = c.non_negative("gamma_n");
-    s.contact.k_t = c.non_negative("k_t");
-    s.contact.gamma_t = c.non_negative("gamma_t");
-    s.contact.mu = c.non_negative("mu");
-    c.finish();
   }
   s.gravity = top.non_negative("gravity");
   {
@@ -363,19 +384,36 @@ void Scene::check_capacity() const {
   }
 }
 
-double Scene::stiffest_collision_time() const {
-  double m_min = grain_mass(grains.diameter_min, grains.density);
-  // Two smallest grains (m_e = m/2), or a smallest grain against a fixed surface (m_e = m).
-  return collision_time(contact.k_n, contact.gamma_n, 0.5 * m_min);
+const SurfaceSpec& Scene::surface(const std::string& name) const {
+  for (const auto& sp : surfaces)
+    if (sp.name == name) return sp;
+  throw InputError(source + ": surfaces." + name + ": no such surface");
+}
+
+std::vector<Scene::Interaction> Scene::interactions(double d) const {
+  const double m = grain_mass(d, grains.density);
+  std::vector<Interaction> out{{"grain-grain", &contact, 0.5 * m}};
+  for (const auto& sp : surfaces) out.push_back({"grain-" + sp.name, &sp.law, m});
+  if (obstacle) out.push_back({"grain-obstacle", &obstacle->law, m});
+  return out;
+}
+
+Scene::Collision Scene::stiffest_collision() const {
+  Collision c{"", INFINITY};
+  for (const auto& i : interactions(grains.diameter_min)) {
+    const double t = collision_time(*i.law, i.m_e);
+    if (t < c.t_c) c = {i.between, t};
+  }
+  return c;
 }
 
 void Scene::check_time_step() const {
-  double tc = stiffest_collision_time();
-  double steps = tc / integration.dt;
+  const Collision c = stiffest_collision();
+  double steps = c.t_c / integration.dt;
   if (steps < integration.min_steps_per_collision) {
     std::ostringstream m;
     m << source << ": integration.dt: a time step of " << integration.dt << " resolves the stiffest collision (t_c = "
-      << tc << ", two grains of diameter " << grains.diameter_min << ") in " << steps
+      << c.t_c << ", " << c.between << " with grains of diameter " << grains.diameter_min << ") in " << steps
       << " steps, fewer than integration.min_steps_per_collision = " << integration.min_steps_per_collision;
     throw InputError(m.str());
   }
@@ -396,15 +434,13 @@ std::string Scene::physics_difference(const Scene& o, bool compare_obstacle) con
   cmp("silo.aperture", silo.aperture, o.silo.aperture);
   cmp("recirculation.exit_y", recirculation.exit_y, o.recirculation.exit_y);
   cmp("recirculation.top_y", recirculation.top_y, o.recirculation.top_y);
-  cmp("walls.front", walls.front, o.walls.front);
-  cmp("walls.rear", walls.rear, o.walls.rear);
-  cmp("walls.side", walls.side, o.walls.side);
-  cmp("walls.base", walls.base, o.walls.base);
-  cmp("contact.k_n", contact.k_n, o.contact.k_n);
-  cmp("contact.gamma_n", contact.gamma_n, o.contact.gamma_n);
-  cmp("contact.k_t", contact.k_t, o.contact.k_t);
-  cmp("contact.gamma_t", contact.gamma_t, o.contact.gamma_t);
-  cmp("contact.mu", contact.mu, o.contact.mu);
+  auto cmp_law = [&](const std::string& where, const LawSpec& a, const LawSpec& b) {
+    if (d.tellp() == 0 && a.law != b.law) d << where << ".law is " << b.law << " in the state's scene, " << a.law << " here";
+    for (const auto& [key, value] : a.values) cmp((where + "." + key).c_str(), value, b.get(key));
+  };
+  cmp_law("contact", contact, o.contact);
+  for (size_t k = 0; k < surfaces.size() && k < o.surfaces.size(); ++k)
+    cmp_law("surfaces." + surfaces[k].name, surfaces[k].law, o.surfaces[k].law);
   cmp("gravity", gravity, o.gravity);
   // time = step x dt: another dt would rescale the clock of everything the state has done.
   cmp("integration.dt", integration.dt, o.integration.dt);
@@ -416,7 +452,7 @@ std::string Scene::physics_difference(const Scene& o, bool compare_obstacle) con
       cmp("obstacle.diameter", obstacle->diameter, o.obstacle->diameter);
       cmp("obstacle centre height", obstacle->centre_y(), o.obstacle->centre_y());
       cmp("obstacle.bump_diameter", obstacle->bump_diameter, o.obstacle->bump_diameter);
-      cmp("obstacle.mu", obstacle->mu, o.obstacle->mu);
+      cmp_law("obstacle", obstacle->law, o.obstacle->law);
     }
   }
   return d.str();

@@ -5,6 +5,9 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "laws.hpp"
 
 namespace silo {
 
@@ -33,10 +36,16 @@ struct Recirculation {
   double height() const { return top_y - exit_y; }
 };
 
-// Friction coefficient of each wall; 0 selects the normal-only path.
-struct WallFriction {
-  double front = 0, rear = 0, side = 0.4, base = 0.4;
+// A surface a grain touches (surface.hpp gives its geometry) with its own law: the grains' law with
+// the surface's overrides (at least mu; mu = 0 selects the normal-only path).
+struct SurfaceSpec {
+  std::string name;
+  LawSpec law;
 };
+// The silo's surfaces, in the order their forces are summed: the front wall z = 0, the rear wall
+// z = thickness, the left and right walls x = -+width/2, the base y = 0 with the aperture.
+inline constexpr const char* surface_names[] = {"front", "rear", "left", "right", "base"};
+inline constexpr int surface_count = 5;
 
 enum class HoReference { lowest_point, centre };
 
@@ -44,13 +53,9 @@ struct ObstacleSpec {
   double diameter = 10, h_o = 5;
   HoReference reference = HoReference::lowest_point;
   double bump_diameter = 0.3;
-  double mu = 0.4;
+  LawSpec law;  // the bumps' law: the grains' with the obstacle's overrides (at least mu)
   // Height of the cylinder's axis above the outlet plane.
   double centre_y() const { return reference == HoReference::lowest_point ? h_o + 0.5 * diameter : h_o; }
-};
-
-struct ContactSpec {
-  double k_n = 1e6, gamma_n = 200, k_t = 2e6 / 7, gamma_t = 200, mu = 0.4;
 };
 
 struct IntegrationSpec {
@@ -84,9 +89,9 @@ struct Scene {
   GrainSpec grains;
   SiloSpec silo;
   Recirculation recirculation;
-  WallFriction walls;
+  std::vector<SurfaceSpec> surfaces;  // surface_names' order
   std::optional<ObstacleSpec> obstacle;
-  ContactSpec contact;
+  LawSpec contact;  // the grain-grain law (contact:)
   double gravity = 1.0;
   IntegrationSpec integration;
   FillSpec fill;
@@ -101,9 +106,22 @@ struct Scene {
   static Scene from_yaml(const std::string& yaml_text, const std::string& source);
   static Scene from_file(const std::string& path);
 
-  // Collision time of the stiffest contact in the scene (the lightest effective mass: two smallest
-  // grains, or a smallest grain against a wall or obstacle bump) and the restitution of a grain pair.
-  double stiffest_collision_time() const;
+  const SurfaceSpec& surface(const std::string& name) const;
+  // Every kind of contact the scene has, with its law and its effective mass for grains of diameter
+  // d: grain-grain (m_e = m/2), grain-<surface> and grain-obstacle (m_e = m, the other body fixed).
+  struct Interaction {
+    std::string between;
+    const LawSpec* law;
+    double m_e;
+  };
+  std::vector<Interaction> interactions(double d) const;
+  // The stiffest of them for the smallest grains: the shortest collision time (the law's own).
+  struct Collision {
+    std::string between;
+    double t_c;
+  };
+  Collision stiffest_collision() const;
+  double stiffest_collision_time() const { return stiffest_collision().t_c; }
   // Throws InputError if dt resolves the stiffest collision in fewer than min_steps_per_collision steps.
   void check_time_step() const;
   // Throws InputError naming the key (sample.frames, fill.max_time, equilibrate.*) if a set's or a
@@ -121,8 +139,5 @@ struct Scene {
 };
 
 double grain_mass(double diameter, double density);
-// Collision time and restitution of the linear spring-dashpot with effective mass m_e, Eq. (1).
-double collision_time(double k_n, double gamma_n, double m_e);
-double restitution(double k_n, double gamma_n, double m_e);
 
 }  // namespace silo

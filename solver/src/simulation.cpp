@@ -11,15 +11,14 @@
 
 namespace silo {
 
-const std::array<const char*, wall_count> wall_names = {"front", "rear", "side_left", "side_right", "base"};
-
 std::string Effects::describe() const {
   std::ostringstream s;
   auto onoff = [](bool b) { return b ? "frictional" : "frictionless (normal-only, no history)"; };
   s << "grain-grain " << onoff(grain_friction) << "; obstacle "
     << (obstacle ? onoff(obstacle_friction) : "absent (no obstacle grains in the neighbour search)")
-    << "; walls:";
-  for (int w = 0; w < wall_count; ++w) s << " " << wall_names[w] << " " << (wall_friction[w] ? "frictional" : "frictionless");
+    << "; surfaces:";
+  for (size_t k = 0; k < surface_names.size(); ++k)
+    s << " " << surface_names[k] << " " << (surface_friction[k] ? "frictional" : "frictionless");
   s << "; rotation " << (rotation ? "integrated" : "not integrated (no friction anywhere)");
   return s.str();
 }
@@ -54,13 +53,16 @@ std::string Simulation::threading() const {
 
 Simulation::Simulation(const Scene& scene, double top_y) : scene_(scene) {
   scene_.check_time_step();
-  const auto& w = scene_.walls;
-  effects_.grain_friction = scene_.contact.mu > 0;
+  surfaces_ = silo_surfaces(scene_);
+  effects_.grain_friction = frictional(scene_.contact);
   effects_.obstacle = scene_.obstacle.has_value();
-  effects_.obstacle_friction = effects_.obstacle && scene_.obstacle->mu > 0;
-  effects_.wall_friction = {w.front > 0, w.rear > 0, w.side > 0, w.side > 0, w.base > 0};
+  effects_.obstacle_friction = effects_.obstacle && frictional(scene_.obstacle->law);
+  for (const Surface& s : surfaces_) {
+    effects_.surface_names.push_back(s.name);
+    effects_.surface_friction.push_back(frictional(s.law));
+  }
   effects_.rotation = effects_.grain_friction || effects_.obstacle_friction ||
-                      std::any_of(effects_.wall_friction.begin(), effects_.wall_friction.end(), [](bool b) { return b; });
+                      std::any_of(effects_.surface_friction.begin(), effects_.surface_friction.end(), [](bool b) { return b; });
   const double cutoff = scene_.grains.diameter_max + scene_.integration.skin;
   const double half_w = 0.5 * scene_.silo.width;
   grid_ = CellGrid(-half_w, half_w, scene_.recirculation.exit_y, top_y, cutoff);
@@ -72,7 +74,7 @@ Simulation::Simulation(const Scene& scene, double top_y) : scene_(scene) {
 }
 
 void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>& pairs,
-                            const std::array<std::vector<Vec3>, wall_count>& wall_shear) {
+                            const SurfaceHistories& surface_shear) {
   const size_t n = s.position.size();
   if (s.velocity.size() != n || s.omega.size() != n || s.diameter.size() != n)
     throw InputError("grain arrays of unequal length");
@@ -101,14 +103,19 @@ void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>&
   for (size_t i = 0; i < n; ++i) index_of_id_[i] = (uint32_t)i;
   parallel_ = (long)n >= parallel_threshold();
   governor_.reset(omp_get_max_threads(), adaptive_threads());
-  for (int w = 0; w < wall_count; ++w) {
-    if (!effects_.wall_friction[w]) {
-      wall_shear_[w] = VecArray();
-      continue;
-    }
-    wall_shear_[w].resize(n);
-    if (!wall_shear[w].empty())
-      for (size_t i = 0; i < n; ++i) wall_shear_[w].set(i, wall_shear[w][i]);
+  for (const auto& [name, shear] : surface_shear) {
+    const auto& names = effects_.surface_names;
+    if (std::find(names.begin(), names.end(), name) == names.end())
+      throw InputError("a tangential history for surface '" + name + "', which the scene does not have");
+    if (shear.size() != n) throw InputError("the history for surface '" + name + "' does not have one row per grain");
+  }
+  surface_shear_.assign(surfaces_.size(), VecArray());
+  for (size_t w = 0; w < surfaces_.size(); ++w) {
+    if (!effects_.surface_friction[w]) continue;
+    surface_shear_[w].resize(n);
+    auto it = surface_shear.find(surfaces_[w].name);
+    if (it != surface_shear.end())
+      for (size_t i = 0; i < n; ++i) surface_shear_[w].set(i, it->second[i]);
   }
   pending_ = pairs;
   std::sort(pending_.begin(), pending_.end(),
@@ -164,11 +171,12 @@ std::vector<PairHistory> Simulation::pair_histories() const {
   return out;
 }
 
-std::array<std::vector<Vec3>, wall_count> Simulation::wall_histories() const {
-  std::array<std::vector<Vec3>, wall_count> out;
-  for (int w = 0; w < wall_count; ++w) {
-    if (wall_shear_[w].empty()) continue;
-    for (size_t id = 0; id < g_.size(); ++id) out[w].push_back(wall_shear_[w].get(index_of_id_[id]));
+SurfaceHistories Simulation::surface_histories() const {
+  SurfaceHistories out;
+  for (size_t w = 0; w < surfaces_.size(); ++w) {
+    if (surface_shear_[w].empty()) continue;
+    auto& h = out[surfaces_[w].name];
+    for (size_t id = 0; id < g_.size(); ++id) h.push_back(surface_shear_[w].get(index_of_id_[id]));
   }
   return out;
 }
@@ -185,7 +193,7 @@ void Simulation::rebuild() {
   permute(g_.id, order, si);
   for (VecArray* v : {&g_.pos, &g_.vel, &g_.omega, &g_.force, &g_.torque}) permute(*v, order, sd);
   for (auto* v : {&g_.radius, &g_.mass, &g_.inv_mass, &g_.inv_inertia}) permute(*v, order, sd);
-  for (auto& w : wall_shear_) permute(w, order, sd);
+  for (auto& w : surface_shear_) permute(w, order, sd);
   for (size_t k = 0; k < g_.size(); ++k) index_of_id_[g_.id[k]] = (uint32_t)k;
 
   const double skin = scene_.integration.skin;
@@ -227,7 +235,7 @@ void Simulation::compute_forces() {
   max_overlap_ = 0;
   for (size_t k = 0; k < force_passes_.size(); ++k) {
     const double t0 = omp_get_wtime();
-    (this->*force_passes_[k])();
+    (this->*force_passes_[k].run)(force_passes_[k].arg);
     pass_seconds_[k] += omp_get_wtime() - t0;
   }
 }
@@ -332,15 +340,15 @@ void Simulation::check_stability() const {
       const double ov = g_.radius[k] + bumps_.radius - r.norm();
       if (ov > worst) worst = ov, what = "contact between " + where(g_, k) + " and obstacle bump " + std::to_string(b);
     }
-  if (what.empty() || worst < max_overlap_ * (1 - 1e-9)) what = "a wall contact";
-  for (size_t k = 0; k < g_.size() && what == "a wall contact"; ++k) {
-    const double R = g_.radius[k], t = scene_.silo.thickness, hw = 0.5 * scene_.silo.width;
-    const double x = g_.pos.x(k), y = g_.pos.y(k), a = 0.5 * scene_.silo.aperture;
-    // The base: the plane outside the aperture (or everywhere when closed), else the nearer edge.
-    const double base = (!outlet_open_ || std::abs(x) >= a) ? R - std::abs(y) : R - std::hypot(std::abs(x) - a, y);
-    const double ov = std::max({R - g_.pos.z(k), g_.pos.z(k) + R - t, x + R - hw, R - hw - x, base});
-    if (ov >= max_overlap_ * (1 - 1e-9)) what = "wall contact of " + where(g_, k);
-  }
+  if (what.empty() || worst < max_overlap_ * (1 - 1e-9)) what = "a surface contact";
+  for (size_t k = 0; k < g_.size() && what == "a surface contact"; ++k)
+    for (const Surface& s : surfaces_) {
+      SurfaceContact c;
+      if (s.shape.contact(g_.pos.get(k), g_.radius[k], outlet_open_, c) && c.overlap >= max_overlap_ * (1 - 1e-9)) {
+        what = "contact with the " + s.name + " surface of " + where(g_, k);
+        break;
+      }
+    }
   throw RunError(m.str() + what);
 }
 

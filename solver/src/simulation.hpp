@@ -4,25 +4,29 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "grains.hpp"
 #include "neighbour.hpp"
 #include "scene.hpp"
+#include "surface.hpp"
 #include "thread_governor.hpp"
 
 namespace silo {
 
-// Frictional walls keep one tangential history per grain; frictionless walls keep none.
-enum Wall { front = 0, rear, side_left, side_right, base, wall_count };
-extern const std::array<const char*, wall_count> wall_names;
-
+// What the scene calls for, decided once: a frictionless surface keeps no history and runs the
+// normal-only path; no obstacle means no bumps anywhere; no friction anywhere, no rotation.
 struct Effects {
   bool grain_friction, obstacle, obstacle_friction, rotation;
-  std::array<bool, wall_count> wall_friction;
+  std::vector<std::string> surface_names;
+  std::vector<bool> surface_friction;  // per surface, in the scene's order
   std::string describe() const;
 };
+
+// The tangential history of every grain against each frictional surface, by surface name, in id order.
+using SurfaceHistories = std::map<std::string, std::vector<Vec3>>;
 
 // A stored tangential history, keyed by the pair of ids (lower, higher). Obstacle bumps have ids
 // grain_count + bump index.
@@ -57,10 +61,12 @@ class Simulation {
     std::vector<double> diameter;
   };
   void set_grains(const GrainState& s, const std::vector<PairHistory>& pairs = {},
-                  const std::array<std::vector<Vec3>, wall_count>& wall_shear = {});
+                  const SurfaceHistories& surface_shear = {});
   GrainState grains_by_id() const;
   std::vector<PairHistory> pair_histories() const;
-  std::array<std::vector<Vec3>, wall_count> wall_histories() const;
+  SurfaceHistories surface_histories() const;
+  // The surfaces, as the passes see them (geometry and law).
+  const std::vector<Surface>& surfaces() const { return surfaces_; }
 
   void set_outlet_open(bool open) { outlet_open_ = open; }
   bool outlet_open() const { return outlet_open_; }
@@ -106,15 +112,20 @@ class Simulation {
   void compute_forces();
   // Force passes (forces.cpp); assemble() picks, once, the instantiations this scene needs.
   void assemble();
-  template <bool Friction> void pair_pass();
-  template <bool PairTorque, bool Rotation> void gather_pass();
-  template <bool Friction> void obstacle_pass();
-  template <Wall W, bool Friction> void wall_pass();
+  template <class Law> void assemble_for();
+  // A force pass and its argument (the surface's index for a surface pass).
+  template <class Law, bool Friction> void pair_pass(size_t);
+  // Per grain, once: the pair forces gathered, gravity, the obstacle's bumps.
+  template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction> void grain_pass(size_t);
+  template <class Law, class Kind, bool Friction> void surface_pass(size_t surface);
   template <bool Rotation, bool Carry> bool kick_drift();
   template <bool Rotation> void kick();
   using Pass = void (Simulation::*)();
-  template <Wall W> static Pass wall_pass_for(bool friction);
-  std::vector<Pass> force_passes_;
+  struct ForcePass {
+    void (Simulation::*run)(size_t);
+    size_t arg;
+  };
+  std::vector<ForcePass> force_passes_;
   std::vector<std::string> pass_names_;
   std::vector<double> pass_seconds_;  // per force pass, then integration, then neighbour rebuilds
   double integrate_seconds_ = 0, rebuild_seconds_ = 0;
@@ -138,7 +149,8 @@ class Simulation {
   VecArray pair_shear_, fixed_shear_;
   // Per-pair results of the pair pass, gathered per grain in id order.
   VecArray pair_force_, pair_nxft_;
-  std::array<VecArray, wall_count> wall_shear_;
+  std::vector<Surface> surfaces_;
+  std::vector<VecArray> surface_shear_;  // per surface; empty for a frictionless one
   std::vector<PairHistory> pending_;  // histories to attach at the next rebuild
   VecArray reference_;                // positions at the last rebuild
 

@@ -195,7 +195,7 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
   // The state belongs to the flow's box: rebuild the simulation there before writing it.
   Simulation flow(sc);
   flow.set_outlet_open(false);
-  flow.set_grains(state, sim.pair_histories(), sim.wall_histories());
+  flow.set_grains(state, sim.pair_histories(), sim.surface_histories());
   flow.set_step_count(sim.step_count());
   write_state(out_file, flow, "fill", rng);
   out_file.commit();
@@ -215,7 +215,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
   const size_t n = st.grains.position.size();
   Simulation::GrainState g = st.grains;
   std::vector<PairHistory> pairs = st.pairs;
-  auto walls = st.wall_shear;
+  auto walls = st.surface_shear;
   g.force.clear();  // the outlet opens (and maybe an obstacle appears): forces are computed afresh
   g.torque.clear();
   if (carve) {
@@ -237,7 +237,7 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
       g.position[i] = place(sc, sites[k], 0.5 * g.diameter[i], st.rng);
       g.velocity[i].setZero();
       g.omega[i].setZero();
-      for (auto& w : walls)
+      for (auto& [name, w] : walls)
         if (!w.empty()) w[i].setZero();
     }
     pairs.erase(std::remove_if(pairs.begin(), pairs.end(),
@@ -406,7 +406,7 @@ std::string state_info_json(const std::string& path) {
   Simulation::GrainState g = st.grains;
   g.force.clear();
   g.torque.clear();
-  sim.set_grains(g, st.pairs, st.wall_shear);  // computes forces, hence contacts and overlaps
+  sim.set_grains(g, st.pairs, st.surface_shear);  // computes forces, hence contacts and overlaps
   // nlohmann::json writes a non-finite number (the fill height of a sparse state) as null.
   const nlohmann::ordered_json j = {
       {"grains", g.position.size()},

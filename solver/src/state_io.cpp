@@ -1,5 +1,6 @@
 #include "state_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "h5.hpp"
@@ -55,9 +56,14 @@ void write_state(hid_t f, const Simulation& sim, const std::string& stage, const
   for (auto& p : pairs) keys.push_back(p.lo), keys.push_back(p.hi), shear.push_back(p.shear);
   h5::write(f, "contacts/pairs", keys, {(hsize_t)pairs.size(), 2});
   h5::write(f, "contacts/shear", flatten(shear), {(hsize_t)pairs.size(), 3});
-  const auto walls = sim.wall_histories();
-  for (int w = 0; w < wall_count; ++w)
-    if (!walls[w].empty()) h5::write(f, std::string("walls/") + wall_names[w] + "/shear", flatten(walls[w]), {n, 3});
+  for (const auto& [name, shear] : sim.surface_histories()) h5::write(f, "surfaces/" + name + "/shear", flatten(shear), {n, 3});
+  if (sim.effects().obstacle) {
+    // The outline as the solver built it: readers (the LAMMPS deck, the figures) take it from here.
+    const FixedGrains& b = sim.obstacle_grains();
+    h5::write(f, "obstacle/position", b.pos.v, {(hsize_t)b.size(), 3});
+    auto ob = h5::open_group(f, "obstacle");
+    h5::attr(ob, "bump_diameter", 2 * b.radius);
+  }
 
   auto counters = h5::group(f, "counters");
   h5::attr(counters, "outflow_mass", sim.outflow_mass());
@@ -113,10 +119,12 @@ void validate(const State& st, const std::vector<int64_t>& ids, double time, con
                                 std::to_string(st.pairs[p - 1].hi) + "))");
     if (!h.shear.allFinite()) bad("contacts/shear", "row " + std::to_string(p) + " has a non-finite value");
   }
-  for (int w = 0; w < wall_count; ++w)
-    for (size_t i = 0; i < st.wall_shear[w].size(); ++i)
-      if (!st.wall_shear[w][i].allFinite())
-        bad(std::string("walls/") + wall_names[w] + "/shear", "grain " + std::to_string(i) + " has a non-finite value");
+  for (const auto& [name, shear] : st.surface_shear) {
+    if (!std::count(std::begin(surface_names), std::end(surface_names), name))
+      bad("surfaces/" + name, "not a surface of the silo");
+    for (size_t i = 0; i < shear.size(); ++i)
+      if (!shear[i].allFinite()) bad("surfaces/" + name + "/shear", "grain " + std::to_string(i) + " has a non-finite value");
+  }
   const auto& r = st.rng.state();
   if (r[0] == 0 && r[1] == 0 && r[2] == 0 && r[3] == 0) bad("rng", "the all-zero state (xoshiro256** never leaves it)");
 }
@@ -127,8 +135,8 @@ State read_state(const std::string& path) {
   if (!h5::has_attr(f, "format") || h5::attr_string(f, "format") != "silo-state")
     throw InputError(path + ": not a silo state file (no format = silo-state attribute)");
   const int64_t v = h5::attr_int(f, "format_version");
-  if (v != state_format_version)
-    throw InputError(path + ": state format version " + std::to_string(v) + ", this solver reads version " +
+  if (v != state_format_version && v != 1)
+    throw InputError(path + ": state format version " + std::to_string(v) + ", this solver reads versions 1 and " +
                      std::to_string(state_format_version));
   State st;
   st.scene = Scene::from_yaml(h5::read_string(f, "scene"), path + " (stored scene)");
@@ -152,12 +160,27 @@ State read_state(const std::string& path) {
   const auto shear = unflatten(h5::read_doubles(f, "contacts/shear"));
   if (keys.size() != 2 * shear.size()) throw InputError(path + ": contacts/pairs and contacts/shear disagree");
   for (size_t p = 0; p < shear.size(); ++p) st.pairs.push_back({keys[2 * p], keys[2 * p + 1], shear[p]});
-  for (int w = 0; w < wall_count; ++w) {
-    std::string name = std::string("walls/") + wall_names[w] + "/shear";
-    if (h5::exists(f, name)) {
-      st.wall_shear[w] = unflatten(h5::read_doubles(f, name));
-      if (st.wall_shear[w].size() != n) throw InputError(path + ": " + name + " has the wrong length");
+  // Version 1 kept the histories under walls/ with the side walls' old names.
+  const std::pair<const char*, const char*> v1_names[] = {
+      {"front", "front"}, {"rear", "rear"}, {"side_left", "left"}, {"side_right", "right"}, {"base", "base"}};
+  for (const auto& [old_name, name] : v1_names) {
+    const std::string where = v == 1 ? std::string("walls/") + old_name + "/shear" : std::string("surfaces/") + name + "/shear";
+    if (h5::exists(f, where)) {
+      st.surface_shear[name] = unflatten(h5::read_doubles(f, where));
+      if (st.surface_shear[name].size() != n) throw InputError(path + ": " + where + " has the wrong length");
     }
+  }
+  if (v >= 2 && h5::exists(f, "surfaces"))
+    for (const std::string& name : h5::member_names(f, "surfaces"))
+      if (!st.surface_shear.count(name)) throw InputError(path + ": surfaces/" + name + ": not a surface of the silo");
+  if (v >= 2 && st.scene.obstacle) {
+    // Derived data, checked: a state whose bumps are not where this solver puts them (another
+    // layout, another version) is refused rather than continued against another obstacle.
+    if (!h5::exists(f, "obstacle/position")) throw InputError(path + ": obstacle/position: missing (the scene has an obstacle)");
+    const FixedGrains made = make_obstacle(*st.scene.obstacle, st.scene.silo.thickness);
+    if (h5::read_doubles(f, "obstacle/position") != made.pos.v)
+      throw InputError(path + ": obstacle/position: the bumps are not where this solver lays out the scene's obstacle "
+                       "(a state from another solver version?)");
   }
   auto counters = h5::open_group(f, "counters");
   st.outflow_fixed = h5::attr_int(counters, "outflow_mass_fixed");
@@ -175,7 +198,7 @@ Simulation resume(const Scene& scene, const State& st, const std::string& state_
     throw InputError(state_path + ": state file from another scene (" + scene.source + "): " + diff);
   Simulation sim(scene);
   sim.set_outlet_open(st.outlet_open);
-  sim.set_grains(st.grains, st.pairs, st.wall_shear);
+  sim.set_grains(st.grains, st.pairs, st.surface_shear);
   sim.set_step_count(st.step);
   sim.set_outflow(st.outflow_fixed, st.outflow_count);
   return sim;

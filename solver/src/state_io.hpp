@@ -10,7 +10,8 @@
 
 namespace silo {
 
-inline constexpr int64_t state_format_version = 1;
+// 2: surface histories by name (surfaces/<name>/shear), obstacle/position. Version 1 is still read.
+inline constexpr int64_t state_format_version = 2;
 
 struct State {
   Scene scene;  // the scene the state was made with
@@ -20,7 +21,7 @@ struct State {
   int64_t outflow_fixed = 0, outflow_count = 0;
   Simulation::GrainState grains;
   std::vector<PairHistory> pairs;
-  std::array<std::vector<Vec3>, wall_count> wall_shear;
+  SurfaceHistories surface_shear;
   Rng rng;
 };
 

@@ -62,7 +62,7 @@ void expect_same_state(const std::string& a, const std::string& b) {
     ASSERT_EQ(x.pairs[p].hi, y.pairs[p].hi);
     ASSERT_EQ(x.pairs[p].shear, y.pairs[p].shear);
   }
-  for (int w = 0; w < wall_count; ++w) ASSERT_EQ(x.wall_shear[w], y.wall_shear[w]) << wall_names[w];
+  ASSERT_EQ(x.surface_shear, y.surface_shear);
 }
 
 class Determinism : public ::testing::Test {

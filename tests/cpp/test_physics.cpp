@@ -124,16 +124,16 @@ TEST(Collision, HeadOnEqualGrains) {
 TEST(Collision, HeadOnUnequalGrains) { head_on_pair(0.9, 1.1); }
 
 // A grain hitting a wall head-on: the effective mass is the grain's own mass.
-void head_on_wall(Wall w, double d, const std::string& wall_mu) {
-  const std::string key = w == front ? "front" : w == base ? "base" : "side";
+void head_on_wall(const std::string& w, double d, const std::string& wall_mu) {
+  const std::string key = w == "right" ? "side" : w;  // the fixture's walls: section (side: both side walls)
   Simulation sim(make_scene({{"gravity", "0"}, {"dt", "1.0e-6"}, {key.c_str(), wall_mu}}));
   sim.set_outlet_open(true);  // the base beside the aperture is a plane either way
   const double R = 0.5 * d, gap = 5e-4;
   Vec3 x, v;
   int axis;
-  if (w == front)
+  if (w == "front")
     x = {0, 10, R + gap}, v = {0, 0, -1}, axis = 2;
-  else if (w == base)
+  else if (w == "base")
     x = {3.5, R + gap, 0.6}, v = {0, -1, 0}, axis = 1;
   else
     x = {5 - R - gap, 10, 0.6}, v = {1, 0, 0}, axis = 0;  // right side wall, x = W/2 = 5
@@ -152,17 +152,17 @@ void head_on_wall(Wall w, double d, const std::string& wall_mu) {
 }
 
 TEST(Collision, HeadOnFrontWall) {
-  head_on_wall(front, 1.0, "0.0");
-  head_on_wall(front, 0.9, "0.0");
-  head_on_wall(front, 1.1, "0.4");  // the frictional (history-keeping) path of the same wall
+  head_on_wall("front", 1.0, "0.0");
+  head_on_wall("front", 0.9, "0.0");
+  head_on_wall("front", 1.1, "0.4");  // the frictional (history-keeping) path of the same wall
 }
 
 TEST(Collision, HeadOnBase) {
-  head_on_wall(base, 1.0, "0.4");
-  head_on_wall(base, 1.1, "0.4");
+  head_on_wall("base", 1.0, "0.4");
+  head_on_wall("base", 1.1, "0.4");
 }
 
-TEST(Collision, HeadOnSideWall) { head_on_wall(side_right, 1.0, "0.4"); }
+TEST(Collision, HeadOnSideWall) { head_on_wall("right", 1.0, "0.4"); }
 
 // At the paper's dt = 1e-4 a grain pair is resolved in only ~16 steps, and the result depends on
 // where within a step the contact begins (the dashpot, largest at entry and exit, acts only at whole
@@ -274,7 +274,7 @@ TEST(Friction, CoulombCapOnRandomContacts) {
     const double dt = 1e-4;
     const Vec3 shear_rotated = shear - shear.dot(n) * n;
     const Vec3 shear0 = shear;
-    const ContactForce f = spring_dashpot<true>(law, delta, n, v_rel, m_e, shear, dt);
+    const ContactForce f = contact_force<true>(law, delta, n, v_rel, m_e, shear, dt);
     const double fn = f.force.dot(n);
     const Vec3 ft = f.force - fn * n;
     const double ft_norm = f.n_cross_ft.norm();  // |n x F_t| = |F_t|: no round-off from the projection
@@ -314,7 +314,7 @@ TEST(Friction, CoulombCapOnRandomContacts) {
   // Without friction the force is purely normal.
   Vec3 shear = Vec3(1, 2, 3) * 1e-3;
   const SpringDashpot law{kn, gn, kt, gt, mu};
-  const ContactForce f = spring_dashpot<false>(law, 0.01, Vec3::UnitY(), Vec3(3, -1, 2), 0.5, shear, 1e-4);
+  const ContactForce f = contact_force<false>(law, 0.01, Vec3::UnitY(), Vec3(3, -1, 2), 0.5, shear, 1e-4);
   EXPECT_EQ(f.force.x(), 0.0);
   EXPECT_EQ(f.force.z(), 0.0);
   EXPECT_EQ(f.n_cross_ft, Vec3::Zero());
@@ -421,14 +421,14 @@ TEST(Friction, CoulombCapOnGrainPlaneEdge) {
       }
       case 1: {
         const Vec3 x(u(rng), R - 0.04 * pos(rng), u(rng));
-        t = grain_plane<true>(law, x, R, v, w, 0.5, Vec3::Zero(), Vec3::UnitY(), shear, 1e-4, f, overlap);
+        t = touch<true>(law, Plane{Vec3::Zero(), Vec3::UnitY()}, x, R, v, w, 0.5, shear, 1e-4, f, overlap, false);
         n = Vec3::UnitY();
         break;
       }
       default: {
         const double a = M_PI * pos(rng);
         const Vec3 x = Vec3(2, 0, 0.6) + (R - 0.04 * pos(rng)) * Vec3(std::cos(a), std::sin(a), 0);
-        t = grain_edge<true>(law, x, R, v, w, 0.5, Vec3(2, 0, 0), Vec3::UnitZ(), shear, 1e-4, f, overlap);
+        t = touch<true>(law, Line{Vec3(2, 0, 0), Vec3::UnitZ()}, x, R, v, w, 0.5, shear, 1e-4, f, overlap);
         n = Vec3(x.x() - 2, x.y(), 0).normalized();
         break;
       }

@@ -64,11 +64,11 @@ Energy energy(const Simulation& sim) {
   const Scene& sc = sim.scene();
   const auto s = sim.grains_by_id();
   const size_t n = s.position.size();
-  const double t = sc.silo.thickness, hw = 0.5 * sc.silo.width, a = 0.5 * sc.silo.aperture;
   const double Ly = sc.recirculation.height();
   Energy e;
+  const SpringDashpot grain_law = make_law<SpringDashpot>(sc.contact);
   auto spring = [&](double delta) {
-    if (delta > 0) e.elastic += 0.5 * sc.contact.k_n * delta * delta;
+    if (delta > 0) e.elastic += grain_law.stored_energy(delta, Vec3::Zero());
   };
   for (size_t i = 0; i < n; ++i) {
     const double m = mass_of(s.diameter[i]) * sc.grains.density, R = 0.5 * s.diameter[i];
@@ -83,18 +83,16 @@ Energy energy(const Simulation& sim) {
     }
     const auto& b = sim.obstacle_grains();
     for (size_t k = 0; k < b.size(); ++k) spring(R + b.radius - (x - b.pos.get(k)).norm());
-    spring(R - x.z());
-    spring(x.z() + R - t);
-    spring(x.x() + R - hw);
-    spring(R - hw - x.x());
-    if (!sim.outlet_open() || std::abs(x.x()) >= a)
-      spring(R - std::abs(x.y()));
-    else
-      spring(R - std::hypot(std::abs(x.x()) - a, x.y()));
+    // The walls, the base and its aperture's rims: the solver's own surface objects.
+    for (const Surface& w : sim.surfaces()) {
+      SurfaceContact c;
+      if (w.shape.contact(x, R, sim.outlet_open(), c))
+        e.elastic += make_law<SpringDashpot>(w.law).stored_energy(c.overlap, Vec3::Zero());
+    }
   }
-  for (const auto& p : sim.pair_histories()) e.tangential += 0.5 * sc.contact.k_t * p.shear.squaredNorm();
-  for (const auto& w : sim.wall_histories())
-    for (const auto& sh : w) e.tangential += 0.5 * sc.contact.k_t * sh.squaredNorm();
+  for (const auto& p : sim.pair_histories()) e.tangential += grain_law.stored_energy(0, p.shear);
+  for (const auto& [name, shear] : sim.surface_histories())
+    for (const auto& sh : shear) e.tangential += make_law<SpringDashpot>(sc.surface(name).law).stored_energy(0, sh);
   return e;
 }
 

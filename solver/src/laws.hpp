@@ -1,0 +1,77 @@
+// The contact laws a scene can name (`contact.law`), and a law's parameters as the scene gives them.
+// Registering a law: its type (contact_law.hpp shows the members one needs) and one line in
+// with_law_type. The passes are templated on the law; nothing else changes.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "contact_law.hpp"
+
+namespace silo {
+
+template <class Law>
+struct LawTag {
+  using type = Law;
+};
+
+// Calls f(LawTag<Law>{}) for the law called `name`; returns false if no law has that name.
+template <class F>
+bool with_law_type(const std::string& name, F&& f) {
+  if (name == SpringDashpot::name) return f(LawTag<SpringDashpot>{}), true;
+  // if (name == HertzMindlin::name) return f(LawTag<HertzMindlin>{}), true;   <- a second law
+  return false;
+}
+
+// The registered laws' names, for error messages.
+inline std::string law_names() { return SpringDashpot::name; }
+
+// A law by name with its parameters by key, in the law's parameter order: the scene's `contact:`,
+// or a surface's own (the grains' values with the surface's overrides).
+struct LawSpec {
+  std::string law = SpringDashpot::name;
+  std::vector<std::pair<std::string, double>> values;
+
+  double get(const std::string& key) const {
+    for (const auto& [k, v] : values)
+      if (k == key) return v;
+    return NAN;
+  }
+  void set(const std::string& key, double value) {
+    for (auto& [k, v] : values)
+      if (k == key) {
+        v = value;
+        return;
+      }
+    values.emplace_back(key, value);
+  }
+  bool operator==(const LawSpec& o) const { return law == o.law && values == o.values; }
+};
+
+// The typed law of a spec (its law must be Law).
+template <class Law>
+Law make_law(const LawSpec& s) {
+  Law law{};
+  for (const auto& p : Law::parameters) law.*(p.value) = s.get(p.key);
+  return law;
+}
+
+// The law's own answers for a spec whose type is known only by name.
+inline double collision_time(const LawSpec& s, double m_e) {
+  double t = NAN;
+  with_law_type(s.law, [&](auto tag) { t = make_law<typename decltype(tag)::type>(s).collision_time(m_e); });
+  return t;
+}
+inline double restitution(const LawSpec& s, double m_e) {
+  double e = NAN;
+  with_law_type(s.law, [&](auto tag) { e = make_law<typename decltype(tag)::type>(s).restitution(m_e); });
+  return e;
+}
+inline bool frictional(const LawSpec& s) {
+  bool f = false;
+  with_law_type(s.law, [&](auto tag) { f = make_law<typename decltype(tag)::type>(s).frictional(); });
+  return f;
+}
+
+}  // namespace silo

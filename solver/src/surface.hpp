@@ -1,0 +1,101 @@
+// Surfaces: what a grain touches that is not another moving grain. A surface says where a contact
+// is (overlap and normal; it is fixed, so its contact point does not move); the law says what force
+// it gives (contact_law.hpp); touch() joins the two, and forces.cpp runs it for every surface in
+// one pass. The obstacle's bumps are the third kind: fixed grains, joined by the grain-grain law.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "contact_law.hpp"
+#include "laws.hpp"
+
+namespace silo {
+
+struct Scene;
+
+// Where a grain of radius R touches a surface: overlap > 0 and the unit normal from the surface
+// towards the grain's centre.
+struct SurfaceContact {
+  double overlap;
+  Vec3 normal;
+};
+
+// A straight line through `point` along the unit vector `axis` (an aperture's rim): the normal runs
+// from the nearest point of the line to the grain's centre.
+struct Line {
+  Vec3 point, axis;
+  [[gnu::always_inline]] bool contact(const Vec3& x, double R, SurfaceContact& c) const {
+    Vec3 r = x - point;
+    r -= r.dot(axis) * axis;
+    const double r2 = r.squaredNorm();
+    if (r2 >= R * R) return false;
+    const double dist = std::sqrt(r2);
+    c = {R - dist, r / dist};
+    return true;
+  }
+};
+
+// A plane through `point` with unit `normal` towards the grains. With an aperture (half_aperture
+// > 0) it is the base: a slot |(x - point) . across| < half_aperture cut through it, the slot's rims
+// lines perpendicular to `across` in the plane, and both faces solid (a grain that fell through the
+// aperture is pushed away from below). A closed aperture (the fill's) is all plane.
+struct Plane {
+  Vec3 point, normal;
+  double half_aperture = 0;
+  Vec3 across = Vec3::Zero(), rim_axis = Vec3::Zero();
+
+  [[gnu::always_inline]] bool contact(const Vec3& x, double R, bool aperture_open, SurfaceContact& c) const {
+    const double gap = (x - point).dot(normal);
+    if (half_aperture == 0) {
+      if (gap >= R) return false;
+      c = {R - gap, normal};
+      return true;
+    }
+    if (!(std::abs(gap) < R)) return false;
+    const double along = (x - point).dot(across);
+    if (!aperture_open || std::abs(along) >= half_aperture) {
+      // The face the grain is on; n - 2 n is -n with +0 for zero components, as a literal would be.
+      const Vec3 n = gap >= 0 ? normal : Vec3(normal - 2.0 * normal);
+      const double g = (x - point).dot(n);
+      if (g >= R) return false;
+      c = {R - g, n};
+      return true;
+    }
+    // Inside the slot: the nearer rim.
+    return Line{point + (along > 0 ? half_aperture : -half_aperture) * across, rim_axis}.contact(x, R, c);
+  }
+};
+
+// A surface of the scene: its name (the scene's key, the state file's), where it is, and its law.
+struct Surface {
+  std::string name;
+  Plane shape;
+  LawSpec law;
+};
+
+// The silo's surfaces (scene.hpp: surface_names), built from its width, thickness and aperture:
+// the one description of the walls that the passes, the watchdog and the tests use.
+std::vector<Surface> silo_surfaces(const Scene& scene);
+
+// The law's force on a grain (radius R, velocity v, spin w, mass m) at a surface's contact c.
+// Against a fixed body m_e is the grain's own mass.
+template <bool Friction, class Law>
+[[gnu::always_inline]] inline ContactForce surface_force(const Law& law, const SurfaceContact& c, double R, const Vec3& v,
+                                                         const Vec3& w, double m, Vec3& shear, double dt) {
+  return contact_force<Friction>(law, c.overlap, c.normal, Friction ? Vec3(v - R * w.cross(c.normal)) : v, m, shear, dt);
+}
+
+// Both steps for one grain (centre x), if they touch.
+template <bool Friction, class Law, class Shape, class... Open>
+[[gnu::always_inline]] inline bool touch(const Law& law, const Shape& s, const Vec3& x, double R, const Vec3& v,
+                                         const Vec3& w, double m, Vec3& shear, double dt, ContactForce& out,
+                                         double& overlap, Open... aperture_open) {
+  SurfaceContact c;
+  if (!s.contact(x, R, aperture_open..., c)) return false;
+  overlap = c.overlap;
+  out = surface_force<Friction>(law, c, R, v, w, m, shear, dt);
+  return true;
+}
+
+}  // namespace silo
