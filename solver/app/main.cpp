@@ -15,6 +15,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "obstacle.hpp"
 #include "output.hpp"
 #include "progress.hpp"
 #include "silo_revision.hpp"  // generated at build time (solver/cmake/git_revision.cmake)
@@ -278,8 +279,8 @@ void print_check(const Scene& s) {
   Simulation sim(s);
   std::printf("  effects: %s\n", sim.effects().describe().c_str());
   if (s.obstacle)
-    std::printf("  obstacle: %zu bumps of d = %g, centre at y = %g\n", sim.obstacle_grains().size(),
-                s.obstacle->bump_diameter, s.obstacle->centre_y());
+    std::printf("  obstacle: %s, %zu bumps of d = %g, centre at y = %g\n", shape_name(s.obstacle->shape).c_str(),
+                sim.obstacle_grains().size(), s.obstacle->bump_diameter, s.obstacle->centre_y());
 }
 
 }  // namespace

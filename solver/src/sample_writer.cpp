@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "h5.hpp"
+#include "obstacle.hpp"
 
 namespace silo {
 
@@ -227,6 +228,9 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
     h5::attr(p, "obstacle_h_o", sc.obstacle ? sc.obstacle->h_o : nan);
     h5::attr(p, "obstacle_diameter", sc.obstacle ? sc.obstacle->diameter : nan);
     h5::attr(p, "obstacle_centre_y", sc.obstacle ? sc.obstacle->centre_y() : nan);
+    h5::attr(p, "obstacle_shape", sc.obstacle ? shape_name(sc.obstacle->shape) : std::string("none"));
+    h5::attr(p, "obstacle_rotation", sc.obstacle ? sc.obstacle->rotation : nan);
+    h5::attr(p, "obstacle_height", sc.obstacle && shape_has_height(sc.obstacle->shape) ? sc.obstacle->height : nan);
     h5::attr(p, "mu_front", sc.walls.front);
     h5::attr(p, "mu_rear", sc.walls.rear);
     h5::attr(p, "grain_count", (int64_t)sim.grain_count());

@@ -1,8 +1,11 @@
 #include "scene.hpp"
 
+#include "obstacle.hpp"
+
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -243,18 +246,31 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
   if (top.has("obstacle") && !(top.raw("obstacle").IsScalar() && top.raw("obstacle").as<std::string>() == "none")) {
     Section o = top.sub("obstacle");
     ObstacleSpec ob;
+    if (o.has("shape")) {  // format 1 files have none: the paper's circle
+      const auto& names = obstacle_shape_names();
+      const std::string name = o.word("shape", std::set<std::string>(names.begin(), names.end()));
+      ob.shape = (ObstacleShape)(std::find(names.begin(), names.end(), name) - names.begin());
+    }
     ob.diameter = o.positive("diameter");
+    if (shape_has_height(ob.shape))
+      ob.height = o.positive("height");
+    else if (o.has("height"))
+      o.fail(o.key("height"), "only a bar has a height (shape: " + shape_name(ob.shape) + ")");
     ob.h_o = o.number("h_o");
     ob.reference = o.word("h_o_reference", {"lowest_point", "centre"}) == "centre" ? HoReference::centre
                                                                                    : HoReference::lowest_point;
+    if (o.has("rotation")) ob.rotation = o.number("rotation");
     ob.bump_diameter = o.positive("bump_diameter");
     ob.mu = o.non_negative("mu");
     o.finish();
-    double R = 0.5 * ob.diameter, yc = ob.centre_y();
-    if (ob.bump_diameter * 2 > ob.diameter) o.fail(o.key("bump_diameter"), "larger than the obstacle's radius");
-    if (yc - R < 0) o.fail(o.key("h_o"), "the obstacle cuts the base (lowest point at y = " + Section::fmt(yc - R) + ")");
-    if (R > 0.5 * s.silo.width) o.fail(o.key("diameter"), "the obstacle cuts the side walls");
-    if (yc + R > s.recirculation.top_y) o.fail(o.key("h_o"), "the obstacle reaches above recirculation.top_y");
+    if (auto p = obstacle_size_problem(ob)) o.fail(o.key(p->key), p->what);
+    // The bumps' envelope as laid (obstacle.cpp), after rotation.
+    const ObstacleExtent e = obstacle_extent(ob);
+    if (e.y_min < 0) o.fail(o.key("h_o"), "the obstacle cuts the base (lowest point at y = " + Section::fmt(e.y_min) + ")");
+    if (std::max(-e.x_min, e.x_max) > 0.5 * s.silo.width)
+      o.fail(o.key("diameter"), "the obstacle cuts the side walls" +
+                                    (ob.rotation != 0 ? " (at obstacle.rotation = " + Section::fmt(ob.rotation) + ")" : std::string()));
+    if (e.y_max > s.recirculation.top_y) o.fail(o.key("h_o"), "the obstacle reaches above recirculation.top_y");
     if (ob.bump_diameter > s.silo.thickness) o.fail(o.key("bump_diameter"), "thicker than the silo");
     s.obstacle = ob;
   }
@@ -349,7 +365,7 @@ void Scene::check_capacity() const {
   // never fit: refused here, before anything is allocated.
   const double height = recirculation.top_y - grains.diameter_max;
   double area = silo.width * height;
-  if (obstacle) area -= M_PI * 0.25 * obstacle->diameter * obstacle->diameter;
+  if (obstacle) area -= obstacle_area(*obstacle);
   const double capacity = random_close_packing * area * silo.thickness / mean_grain_volume();
   if ((double)grains.count > capacity) {
     std::ostringstream m;
@@ -413,7 +429,12 @@ std::string Scene::physics_difference(const Scene& o, bool compare_obstacle) con
       d << "obstacle is " << (o.obstacle ? "present" : "absent") << " in the state's scene, "
         << (obstacle ? "present" : "absent") << " here";
     } else if (obstacle) {
+      if (obstacle->shape != o.obstacle->shape)
+        d << "obstacle.shape is " << shape_name(o.obstacle->shape) << " in the state's scene, " << shape_name(obstacle->shape)
+          << " here";
       cmp("obstacle.diameter", obstacle->diameter, o.obstacle->diameter);
+      cmp("obstacle.height", obstacle->height, o.obstacle->height);
+      cmp("obstacle.rotation", obstacle->rotation, o.obstacle->rotation);
       cmp("obstacle centre height", obstacle->centre_y(), o.obstacle->centre_y());
       cmp("obstacle.bump_diameter", obstacle->bump_diameter, o.obstacle->bump_diameter);
       cmp("obstacle.mu", obstacle->mu, o.obstacle->mu);

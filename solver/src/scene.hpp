@@ -40,13 +40,21 @@ struct WallFriction {
 
 enum class HoReference { lowest_point, centre };
 
+// The obstacle's outline (obstacle.cpp lays the bumps on it): the paper's circle and the shapes of
+// Endo, Reddy & Katsuragi (2017), all diameter wide across x before rotation.
+enum class ObstacleShape { circle, triangle_up, triangle_down, bar };
+
 struct ObstacleSpec {
-  double diameter = 10, h_o = 5;
+  ObstacleShape shape = ObstacleShape::circle;
+  double diameter = 10, h_o = 5;  // d_o: circle's diameter, triangle's side, bar's length
+  double height = 0;              // the bar's (0 for the other shapes)
+  double rotation = 0;            // degrees about z, counter-clockwise, about the centre
   HoReference reference = HoReference::lowest_point;
   double bump_diameter = 0.3;
   double mu = 0.4;
-  // Height of the cylinder's axis above the outlet plane.
-  double centre_y() const { return reference == HoReference::lowest_point ? h_o + 0.5 * diameter : h_o; }
+  // Height of the centre (circle: axis; triangle: centroid; bar: its centre) above the outlet plane;
+  // for lowest_point, such that the bumps' envelope reaches down to h_o (obstacle.cpp: the outline's).
+  double centre_y() const;
 };
 
 struct ContactSpec {

@@ -110,7 +110,7 @@ State load_for(const Scene& scene, const std::string& path, bool allow_obstacle_
 }
 
 void refuse_obstacle_above(const Scene& sc, double surface, const char* what) {
-  const double lowest = sc.obstacle->centre_y() - 0.5 * sc.obstacle->diameter;
+  const double lowest = obstacle_extent(*sc.obstacle).y_min;
   if (lowest >= surface) {
     std::ostringstream m;
     m << sc.source << ": obstacle.h_o: the obstacle's lowest point (y = " << lowest << ") lies above " << what
