@@ -15,6 +15,7 @@ silo_test(test_determinism stability)
 silo_test(test_governor stability)
 silo_test(test_input physics)
 silo_test(test_shapes physics)
+silo_test(test_surfaces physics)
 silo_test(test_faults input)
 # The fault tests run the real binary (as a user would), under the same build flags.
 target_compile_definitions(test_faults PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
