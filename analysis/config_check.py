@@ -4,6 +4,8 @@ The Snakefile calls these right after `validate(...)`; each refusal is a `Config
 one line naming the config key, e.g. `config h_o[1]: expected a finite number, got nan`.
 
 - `load_yaml`: a YAML syntax error as `FILE, line L, column C: ...`.
+- `check_changed_keys`: a key whose meaning changed (scene format 2, issue 8: `scene.walls`), refused
+  before the schema sees it, naming the key and what to write instead.
 - `check_config`: every number finite (jsonschema lets NaN through every bound), h_o path labels
   (`h_o_label`) that are plain decimals at the placement resolution and distinct, `snapshot.runs`
   among the runs and systems, a system's `scene:` overrides not setting what the system, the run or
@@ -17,7 +19,7 @@ one line naming the config key, e.g. `config h_o[1]: expected a finite number, g
 - `author_env`: the environment (H5MD_AUTHOR, H5MD_EMAIL) of the config's `author:`.
 
 `python3 -m analysis.config_check FILE...` runs the checks that need neither the DAG nor the solver
-(YAML syntax, finite numbers, labels, coarse graining) on config files, one line per refusal.
+(YAML syntax, changed keys, finite numbers, labels, coarse graining) on config files, one line per refusal.
 """
 from __future__ import annotations
 
@@ -74,6 +76,42 @@ def load_yaml(path):
         raise ConfigError(f"{path}{where}: not valid YAML: {what}{context}") from None
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+
+
+# ------------------------------------------------------------------------------------- changed keys
+
+def _walls_instead(walls):
+    """What to write for a format-1 `walls:` mapping (docs/scene.md): side gives left and right."""
+    walls = walls if isinstance(walls, dict) else {}
+    parts = [f"{name}: {{mu: {walls[old]!r}}}" if old in walls else f"{name}: {{mu: MU}}"
+             for name, old in (("left", "side"), ("right", "side"), ("base", "base"))]
+    return "surfaces: {" + ", ".join(parts) + "}"
+
+
+def check_changed_keys(config):
+    """Keys of an older config whose meaning changed, refused before the schema (whose message would
+    only say 'unexpected'): `walls: {side, base}` became `surfaces: {left, right, base}` with one
+    mapping per surface (scene format 2); the front/rear friction stays in systems.<walls>.front/rear."""
+    if not isinstance(config, dict):
+        return
+    places = [("scene", config.get("scene"))]
+    systems = config.get("systems")
+    if isinstance(systems, dict):
+        places += [(f"systems.{w}.scene", s.get("scene")) for w, s in systems.items() if isinstance(s, dict)]
+    for where, section in places:
+        if not isinstance(section, dict):
+            continue
+        if "walls" in section:
+            raise ConfigError(
+                f"config {where}.walls: replaced by {where}.surfaces (scene format 2, docs/scene.md): write "
+                f"{where}.{_walls_instead(section['walls'])} (the front/rear friction stays in "
+                "systems.<walls>.front/rear)")
+        surfaces = section.get("surfaces")
+        if where == "scene" and isinstance(surfaces, dict):
+            for name in ("front", "rear"):
+                if isinstance(surfaces.get(name), dict) and "mu" in surfaces[name]:
+                    raise ConfigError(f"config scene.surfaces.{name}.mu: set by systems.<walls>.{name} "
+                                      f"(each system's own); scene.surfaces.{name} may give k_n, gamma_n, k_t, gamma_t")
 
 
 # ------------------------------------------------------------------------------------------ numbers
@@ -330,7 +368,7 @@ def config_key(item: SceneCheck, scene_key: str) -> str:
         return item.keys[scene_key]
     if scene_key == "grains.count":
         return f"systems.{item.walls}.count"
-    if scene_key in ("walls.front", "walls.rear"):
+    if scene_key in ("surfaces.front.mu", "surfaces.rear.mu", "surfaces.front", "surfaces.rear"):
         return f"systems.{item.walls}.{scene_key.split('.')[1]}"
     if scene_key == "obstacle.h_o":
         return item.h_o_key
@@ -444,6 +482,7 @@ def main(argv=None):
             cfg = load_yaml(path)
             if not isinstance(cfg, dict):
                 raise ConfigError(f"{path}: expected a mapping of keys at the top level")
+            check_changed_keys(cfg)
             check_config(cfg)
         except ConfigError as e:
             print(f"{path}: {e}" if not str(e).startswith(path) else str(e), file=sys.stderr)

@@ -1,7 +1,9 @@
 """Scene files (docs/scene.md) from the pipeline config.
 
-The config's `scene:` section holds everything a scene says except what varies between runs:
-`systems.<walls>` gives the grain count and the front/rear friction, and may override any other key
+The config's `scene:` section holds everything a scene (format 2) says except what varies between
+runs: `systems.<walls>` gives the grain count and the front/rear friction (surfaces.front.mu,
+surfaces.rear.mu; the config's scene.surfaces.front/rear may give their other contact parameters),
+and may override any other key
 of `scene:` for that system alone (its optional `scene:` mapping, deep-merged over the config's:
 `system_scene`); the run's h_o places the obstacle and names the scene (free text that the solver
 copies into its output). The scenes of one system differ only in the obstacle and the name, so that
@@ -14,7 +16,7 @@ import copy
 import yaml
 
 # Key order of docs/scene.md, so that a scene file reads like the contract.
-SECTIONS = ("name", "grains", "silo", "recirculation", "walls", "obstacle", "contact", "gravity",
+SECTIONS = ("name", "grains", "silo", "recirculation", "surfaces", "obstacle", "contact", "gravity",
             "integration", "fill", "equilibrate", "sample", "output")
 
 
@@ -35,8 +37,11 @@ def h_o_value(label: str):
 
 
 # Scene keys a system's `scene:` override cannot set: the system itself, the run and h_o set them.
-SET_ELSEWHERE = {"name": "run", "grains.count": "systems.<walls>.count", "walls.front": "systems.<walls>.front",
-                 "walls.rear": "systems.<walls>.rear", "obstacle.h_o": "h_o"}
+SET_ELSEWHERE = {"name": "run", "grains.count": "systems.<walls>.count",
+                 "surfaces.front.mu": "systems.<walls>.front", "surfaces.rear.mu": "systems.<walls>.rear",
+                 "obstacle.h_o": "h_o"}
+# The scene's surfaces (docs/scene.md, format 2), in its order.
+SURFACES = ("front", "rear", "left", "right", "base")
 
 
 def deep_merge(base: dict, over: dict) -> dict:
@@ -64,17 +69,40 @@ def build_scene(config: dict, walls: str, h_o) -> dict:
     for key in SECTIONS[1:]:
         if key == "obstacle":
             if h_o is not None:
-                obstacle = {k: v for k, v in copy.deepcopy(base["obstacle"]).items() if k != "h_o"}
-                # h_o sits right after the diameter, as in docs/scene.md
-                scene["obstacle"] = {"diameter": obstacle.pop("diameter"), "h_o": h_o, **obstacle}
+                scene["obstacle"] = obstacle_section(base["obstacle"], h_o)
             continue
         scene[key] = copy.deepcopy(base[key])
     # a key no scene has (an override's typo) goes to the solver, whose check refuses it by name
     scene.update({k: copy.deepcopy(v) for k, v in base.items() if k not in SECTIONS})
     # what the system and h_o set comes first and wins (check_config refuses an override of it)
     scene["grains"] = {"count": system["count"], **_without(scene["grains"], "count")}
-    scene["walls"] = {"front": system["front"], "rear": system["rear"], **_without(scene["walls"], "front", "rear")}
+    scene["surfaces"] = surfaces_section(scene["surfaces"], system)
     return scene
+
+
+def surfaces_section(surfaces: dict, system: dict) -> dict:
+    """The scene's five surfaces in docs/scene.md's order: front and rear with the system's mu (and
+    any other contact parameter the config's scene.surfaces.front/rear give), left, right and base
+    as the config gives them (a surface the config lacks is left out: the solver refuses that scene,
+    naming it)."""
+    out = {}
+    for name in SURFACES:
+        given = copy.deepcopy(surfaces.get(name) or {})
+        if name in ("front", "rear"):
+            given = {"mu": system[name], **_without(given, "mu")}
+        elif name not in surfaces:
+            continue
+        out[name] = given
+    out.update({k: copy.deepcopy(v) for k, v in surfaces.items() if k not in SURFACES})   # a typo: the solver names it
+    return out
+
+
+def obstacle_section(obstacle: dict, h_o) -> dict:
+    """The scene's obstacle at this h_o, keys in docs/scene.md's order: shape, diameter, height,
+    h_o, then the rest as the config gives them (h_o_reference, rotation, bump_diameter, mu, ...)."""
+    rest = {k: copy.deepcopy(v) for k, v in obstacle.items() if k != "h_o"}
+    head = {k: rest.pop(k) for k in ("shape", "diameter", "height") if k in rest}
+    return {**head, "h_o": h_o, **rest}
 
 
 def _without(section: dict, *keys) -> dict:

@@ -17,8 +17,8 @@ scene:
   silo: {width: 20, thickness: 1.2, aperture: 6}
   # the loose fill lattice (~1.1 d spacing, 18 per row) needs ~25 d; re-entering grains fall from 32
   recirculation: {exit_y: -7, top_y: 32}
-  walls: {side: 0.4, base: 0.4}
-  obstacle: {diameter: 6, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
+  surfaces: {left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}   # front/rear mu: systems.<walls>
+  obstacle: {shape: circle, diameter: 6, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}

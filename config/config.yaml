@@ -33,12 +33,12 @@ systems:
 
 h_o: [5, 10, 15, 20, 25]   # obstacle placements, as the paper; the no-obstacle reference is always run
 
-scene:                # everything of docs/scene.md except name, grains.count, walls.front/rear, obstacle.h_o
+scene:                # everything of docs/scene.md except name, grains.count, surfaces.front/rear.mu, obstacle.h_o
   grains: {diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 1}
   silo: {width: 50, thickness: 1.2, aperture: 10}
   recirculation: {exit_y: -7, top_y: 400}
-  walls: {side: 0.4, base: 0.4}
-  obstacle: {diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
+  surfaces: {left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}   # front/rear mu: systems.<walls>
+  obstacle: {shape: circle, diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
   # dt and k_n as the paper: a coarser step (2e-4) or softer grains (k_n = 1e5, dt scaled) raise Q by

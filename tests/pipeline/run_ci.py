@@ -300,7 +300,7 @@ def check_third_system(check, copy, work, run, cfg, cores):
     check(all(jobs.get(k) == v for k, v in want.items()) and "build_solver" not in jobs and "snapshot" not in jobs,
           f"third system: ran {jobs}; expected only its own simulations {want} (smooth and rough reused)")
     scene = yaml.safe_load((res3 / "scenes" / f"walls={THIRD}" / f"h_o={third['h_o'][0]}.yaml").read_text())
-    check(scene["walls"]["front"] == 0.2 and scene["walls"]["rear"] == 0.2 and scene["grains"]["count"] == 400
+    check(scene["surfaces"]["front"]["mu"] == 0.2 and scene["surfaces"]["rear"]["mu"] == 0.2 and scene["grains"]["count"] == 400
           and scene["output"]["progress_seconds"] == 2
           and scene["contact"] == cfg["scene"]["contact"], f"third system: its scene {scene}")
     runs, sets_t = read(res3 / "tables" / "runs.csv"), read(res3 / "tables" / "sets.csv")

@@ -115,7 +115,7 @@ name: cli-test
 grains: {count: 20, diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 7}
 silo: {width: 10, thickness: 1.2, aperture: 4}
 recirculation: {exit_y: -7, top_y: 30}
-walls: {front: 0.0, rear: 0.0, side: 0.4, base: 0.4}
+surfaces: {front: {mu: 0.0}, rear: {mu: 0.0}, left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}
 contact: {k_n: 1.0e6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
 gravity: 1.0
 integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}

@@ -24,8 +24,17 @@ def contract_scene():
     return yaml.safe_load(re.search(r"```yaml\n(.*?)```", text, re.S).group(1))
 
 
-def key_tree(d):
-    return {k: key_tree(v) if isinstance(v, dict) else None for k, v in d.items()}
+def key_tree(d, optional=(), path=""):
+    """The nested keys of d, without the optional ones (dotted paths, * for any key at that level)."""
+    def skip(key):
+        return any(re.fullmatch(o.replace(".", r"\.").replace("*", r"[^.]+"), key) for o in optional)
+    return {k: key_tree(v, optional, f"{path}{k}.") if isinstance(v, dict) else None
+            for k, v in d.items() if not skip(f"{path}{k}")}
+
+
+# Scene keys a scene may leave out (docs/scene.md): each has a default there.
+OPTIONAL = ("obstacle.height", "obstacle.rotation", "obstacle.k_n", "obstacle.gamma_n", "obstacle.k_t",
+            "obstacle.gamma_t", "surfaces.*.k_n", "surfaces.*.gamma_n", "surfaces.*.k_t", "surfaces.*.gamma_t")
 
 
 @pytest.mark.parametrize("name", CONFIGS)
@@ -36,14 +45,60 @@ def test_configs_follow_the_schema(name):
 @pytest.mark.parametrize("name", CONFIGS)
 def test_scenes_have_exactly_the_contract_keys(name):
     cfg = load(name)
-    want = key_tree(contract_scene())
+    want = key_tree(contract_scene(), OPTIONAL)
     for walls in ("smooth", "rough"):
         with_obstacle = build_scene(cfg, walls, str(cfg["h_o"][0]))
-        assert key_tree(with_obstacle) == want
+        assert key_tree(with_obstacle, OPTIONAL) == want
         assert yaml.safe_load(dump_scene(with_obstacle)) == with_obstacle
         without = build_scene(cfg, walls, "none")
         assert "obstacle" not in without
-        assert key_tree(without) == {k: v for k, v in want.items() if k != "obstacle"}
+        assert key_tree(without, OPTIONAL) == {k: v for k, v in want.items() if k != "obstacle"}
+
+
+def test_config_chooses_the_obstacle_shape():
+    """scene.obstacle.shape (and height, rotation where given) reach the scene as given, in the order of
+    docs/scene.md; the schema takes the four shapes, fills in circle and rotation 0, refuses others."""
+    from snakemake.utils import validate
+
+    cfg = load("ci.yaml")
+    cfg["scene"]["obstacle"] = {"shape": "triangle_up", "diameter": 6, "h_o_reference": "lowest_point",
+                                "rotation": 15, "bump_diameter": 0.3, "mu": 0.4}
+    jsonschema.Draft7Validator(SCHEMA).validate(cfg)
+    ob = build_scene(cfg, "rough", "3")["obstacle"]
+    assert list(ob.items()) == [("shape", "triangle_up"), ("diameter", 6), ("h_o", 3), ("h_o_reference", "lowest_point"),
+                                ("rotation", 15), ("bump_diameter", 0.3), ("mu", 0.4)]
+    assert "obstacle" not in build_scene(cfg, "rough", "none")
+    cfg["scene"]["obstacle"] = {"mu": 0.4, "bump_diameter": 0.3, "h_o_reference": "centre", "height": 2,
+                                "diameter": 8, "shape": "bar", "k_n": 2.0e6}
+    assert list(build_scene(cfg, "smooth", "7.5")["obstacle"].items()) == [
+        ("shape", "bar"), ("diameter", 8), ("height", 2), ("h_o", 7.5), ("mu", 0.4), ("bump_diameter", 0.3),
+        ("h_o_reference", "centre"), ("k_n", 2.0e6)]
+    cfg = load("ci.yaml")
+    del cfg["scene"]["obstacle"]["shape"]
+    validate(cfg, str(REPO / "workflow/schemas/config.schema.yaml"), set_default=True)
+    assert cfg["scene"]["obstacle"]["shape"] == "circle" and cfg["scene"]["obstacle"]["rotation"] == 0
+    cfg["scene"]["obstacle"]["shape"] = "square"
+    with pytest.raises(jsonschema.ValidationError, match="'square' is not one of"):
+        jsonschema.Draft7Validator(SCHEMA).validate(cfg)
+
+
+def test_surfaces_of_the_scene():
+    """The five surfaces in docs/scene.md's order: front/rear mu from the system, their other contact
+    parameters and left, right, base from scene.surfaces."""
+    cfg = load("ci.yaml")
+    cfg["scene"]["surfaces"] = {"base": {"mu": 0.5, "k_n": 2.0e6}, "left": {"mu": 0.3}, "right": {"mu": 0.4},
+                                "rear": {"gamma_n": 150}}
+    jsonschema.Draft7Validator(SCHEMA).validate(cfg)
+    sc = build_scene(cfg, "rough", "none")["surfaces"]
+    assert list(sc.items()) == [("front", {"mu": 0.4}), ("rear", {"mu": 0.4, "gamma_n": 150}), ("left", {"mu": 0.3}),
+                                ("right", {"mu": 0.4}), ("base", {"mu": 0.5, "k_n": 2.0e6})]
+    assert build_scene(cfg, "smooth", "3")["surfaces"]["front"] == {"mu": 0.0}
+    for bad, message in (({"left": {"mu": 0.4}, "right": {"mu": 0.4}}, "'base' is a required property"),
+                         ({**cfg["scene"]["surfaces"], "side": {"mu": 0.4}}, "'side' was unexpected"),
+                         ({**cfg["scene"]["surfaces"], "left": {"k_n": 1.0e6}}, "'mu' is a required property")):
+        cfg["scene"]["surfaces"] = bad
+        with pytest.raises(jsonschema.ValidationError, match=message):
+            jsonschema.Draft7Validator(SCHEMA).validate(cfg)
 
 
 def test_scenes_of_one_wall_type_differ_only_in_the_obstacle_and_name():

@@ -1,6 +1,7 @@
 """Nothing silently accepted (issue 9): configs that pass the schema but cannot run are refused before
 any job, in one line naming the config key (analysis/config_check.py, the Snakefile, docs/pipeline.md)."""
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -81,6 +82,39 @@ PYTHON_SIDE = {
 def test_dry_run_refuses_in_one_line_naming_the_key(tmp_path, case):
     edit, expected = PYTHON_SIDE[case]
     assert_refused(*dry_run(tmp_path, changed(edit)), *expected)
+
+
+def test_old_walls_key_refused_naming_it_and_what_to_write(tmp_path):
+    """Scene format 2 (issue 8): scene.walls {side, base} became scene.surfaces {left, right, base}; a
+    config with the old key stops before the schema (which would only call it unexpected), in one line
+    naming the key and the replacement with the config's own numbers."""
+    def old_walls(cfg):
+        cfg["scene"].pop("surfaces")
+        cfg["scene"]["walls"] = {"side": 0.3, "base": 0.5}
+    want = ("config scene.walls: replaced by scene.surfaces (scene format 2, docs/scene.md): write "
+            "scene.surfaces: {left: {mu: 0.3}, right: {mu: 0.3}, base: {mu: 0.5}} (the front/rear friction "
+            "stays in systems.<walls>.front/rear)")
+    with pytest.raises(ConfigError) as e:
+        config_check.check_changed_keys(changed(old_walls))
+    assert str(e.value) == want
+    assert_refused(*dry_run(tmp_path, changed(old_walls)), want)
+    override = changed(lambda c: c["systems"]["rough"].update(scene={"walls": {"side": 0.1}}))
+    with pytest.raises(ConfigError, match=re.escape("config systems.rough.scene.walls: replaced by "
+                                                    "systems.rough.scene.surfaces (scene format 2")):
+        config_check.check_changed_keys(override)
+    front = changed(lambda c: c["scene"]["surfaces"].update(front={"mu": 0.2}))
+    with pytest.raises(ConfigError, match=re.escape("config scene.surfaces.front.mu: set by systems.<walls>.front")):
+        config_check.check_changed_keys(front)
+    config_check.check_changed_keys(changed(lambda c: c["scene"]["surfaces"].update(front={"k_n": 2.0e6})))
+    r = subprocess.run([sys.executable, "-m", "analysis.config_check", str(_write(tmp_path, changed(old_walls)))],
+                       capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert r.returncode == 1 and r.stderr.strip().endswith(want)
+
+
+def _write(tmp_path, cfg):
+    path = tmp_path / "old.yaml"
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return path
 
 
 def test_check_config_accepts_the_shipped_configs():
@@ -190,7 +224,9 @@ def test_solver_message_is_mapped_to_the_config_key(tmp_path):
     cfg = ci()
     item = SceneCheck("results/ci/scenes/walls=rough/h_o=6.yaml", build_scene(cfg, "rough", "6"), "rough", "h_o[1]")
     for scene_key, config_key in (("obstacle.h_o", "h_o[1]"), ("grains.count", "systems.rough.count"),
-                                  ("walls.front", "systems.rough.front"), ("silo.aperture", "scene.silo.aperture")):
+                                  ("surfaces.front.mu", "systems.rough.front"), ("surfaces.rear", "systems.rough.rear"),
+                                  ("surfaces.base.k_n", "scene.surfaces.base.k_n"),
+                                  ("silo.aperture", "scene.silo.aperture")):
         solver, _ = stub_solver(tmp_path, f"{scene_key}: too big")
         with pytest.raises(ConfigError) as e:
             check_scenes([item], solver)

@@ -88,8 +88,9 @@ def test_scene_overrides_are_deep_merged_for_that_system_alone():
     cfg = with_third(scene={"contact": {"mu": 0.2}, "obstacle": {"mu": 0.1}, "gravity": 0.5})
     sc = build_scene(cfg, "mu02", "3")
     assert sc["contact"] == {**cfg["scene"]["contact"], "mu": 0.2} and sc["gravity"] == 0.5
-    assert list(sc["obstacle"])[:2] == ["diameter", "h_o"] and sc["obstacle"]["mu"] == 0.1
-    assert sc["walls"] == {"front": 0.2, "rear": 0.2, **cfg["scene"]["walls"]} and sc["grains"]["count"] == 400
+    assert list(sc["obstacle"])[:3] == ["shape", "diameter", "h_o"] and sc["obstacle"]["mu"] == 0.1
+    assert sc["surfaces"] == {"front": {"mu": 0.2}, "rear": {"mu": 0.2}, **cfg["scene"]["surfaces"]}
+    assert list(sc["surfaces"]) == ["front", "rear", "left", "right", "base"] and sc["grains"]["count"] == 400
     assert "label" not in yaml.safe_dump(sc) and "scene" not in sc
     assert build_scene(cfg, "smooth", "3") == build_scene(ci(), "smooth", "3")   # the others unchanged
     fill = build_scene(cfg, "mu02", "none")
@@ -101,11 +102,11 @@ def test_scene_overrides_are_deep_merged_for_that_system_alone():
 
 def test_override_of_what_the_system_or_h_o_sets_is_refused():
     for scene, key, by in (({"grains": {"count": 3}}, "grains.count", "systems.mu02.count"),
-                           ({"walls": {"front": 0.3}}, "walls.front", "systems.mu02.front"),
+                           ({"surfaces": {"front": {"mu": 0.3}}}, "surfaces.front.mu", "systems.mu02.front"),
                            ({"obstacle": {"h_o": 3}}, "obstacle.h_o", "h_o")):
         with pytest.raises(ConfigError, match=re.escape(f"config systems.mu02.scene.{key}: set by {by}")):
             check_config(with_third(scene=scene))
-    check_config(with_third(scene={"walls": {"side": 0.1}}))
+    check_config(with_third(scene={"surfaces": {"left": {"mu": 0.1}, "front": {"k_n": 2.0e6}}}))
 
 
 def test_kernel_against_a_system_own_exit_region():
@@ -139,7 +140,8 @@ def test_solver_refusal_of_an_overridden_key_names_the_system(tmp_path):
     for scene_key, config_key in (("contact.mu", "systems.mu02.scene.contact.mu"),
                                   ("grains.colour", "systems.mu02.scene.grains.colour"),
                                   ("contact.k_n", "scene.contact.k_n"), ("grains.count", "systems.mu02.count"),
-                                  ("walls.front", "systems.mu02.front")):
+                                  ("surfaces.front.mu", "systems.mu02.front"),
+                                  ("surfaces.left.k_n", "scene.surfaces.left.k_n")):
         solver, _ = stub_solver(tmp_path, f"{scene_key}: refused")
         with pytest.raises(ConfigError) as e:
             check_scenes([item], solver)

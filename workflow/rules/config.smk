@@ -3,7 +3,7 @@
 import os
 import sys
 
-from analysis.config_check import ConfigError, check_config, load_yaml
+from analysis.config_check import ConfigError, check_changed_keys, check_config, load_yaml
 
 
 def refuse(message):
@@ -43,6 +43,9 @@ USER_SECTIONS = frozenset(name for name in ("validation", "accuracy_cost") if na
 # role (the system of the role's name) that the config lacks leaves the claims that need it unresolved.
 _claims = config.get("claims")
 USER_ROLES = frozenset(_claims["roles"]) if isinstance(_claims, dict) and isinstance(_claims.get("roles"), dict) else frozenset()
+# A key whose meaning changed (scene.walls -> scene.surfaces, issue 8): named, with what to write instead,
+# before the schema (which would only call it unexpected).
+refusing(check_changed_keys, config)
 validate(config, "../schemas/config.schema.yaml", set_default=True)
 # What the schema cannot say (analysis/config_check.py): NaN and infinities, h_o path labels,
 # snapshot runs, systems' scene overrides, the claims' roles, the author, the coarse-graining kernel

@@ -14,6 +14,30 @@ definitions:
   positive: {type: number, exclusiveMinimum: 0}
   posint: {type: integer, minimum: 1}
   friction: {type: number, minimum: 0, maximum: 10}
+  # a surface's own contact law (docs/scene.md, format 2): each key it lacks is contact:'s
+  k_n: {$ref: "#/definitions/positive", description: "optional; its own normal stiffness (default: contact.k_n)"}
+  gamma_n: {$ref: "#/definitions/nonneg", description: "optional; its own normal damping (default: contact.gamma_n)"}
+  k_t: {$ref: "#/definitions/nonneg", description: "optional; its own tangential stiffness (default: contact.k_t)"}
+  gamma_t: {$ref: "#/definitions/nonneg", description: "optional; its own tangential damping (default: contact.gamma_t)"}
+  surface:
+    type: object
+    additionalProperties: false
+    required: [mu]
+    properties:
+      mu: {$ref: "#/definitions/friction"}
+      k_n: {$ref: "#/definitions/k_n"}
+      gamma_n: {$ref: "#/definitions/gamma_n"}
+      k_t: {$ref: "#/definitions/k_t"}
+      gamma_t: {$ref: "#/definitions/gamma_t"}
+  front_rear:
+    type: object
+    additionalProperties: false
+    description: "optional; the front or rear wall's own contact law (its mu: systems.<walls>.front/rear)"
+    properties:
+      k_n: {$ref: "#/definitions/k_n"}
+      gamma_n: {$ref: "#/definitions/gamma_n"}
+      k_t: {$ref: "#/definitions/k_t"}
+      gamma_t: {$ref: "#/definitions/gamma_t"}
   system:
     type: object
     additionalProperties: false
@@ -28,14 +52,14 @@ definitions:
         additionalProperties: false
         description: >
           optional; keys of the config's `scene:` section this system changes, deep-merged over it
-          (e.g. {contact: {mu: 0.2}}); every scene key but grains.count, walls.front/rear (the system's
-          own keys), obstacle.h_o (h_o) and name (run). The solver's check refuses an unknown key,
+          (e.g. {contact: {mu: 0.2}}); every scene key but grains.count, surfaces.front.mu and
+          surfaces.rear.mu (the system's own keys), obstacle.h_o (h_o) and name (run). The solver's check refuses an unknown key,
           naming systems.<name>.scene.<key>.
         properties:
           grains: {type: object}
           silo: {type: object}
           recirculation: {type: object}
-          walls: {type: object}
+          surfaces: {type: object}
           obstacle: {type: object}
           contact: {type: object}
           gravity: {$ref: "#/definitions/positive"}
@@ -182,7 +206,7 @@ properties:
   scene:
     type: object
     additionalProperties: false
-    required: [grains, silo, recirculation, walls, obstacle, contact, gravity, integration, fill,
+    required: [grains, silo, recirculation, surfaces, obstacle, contact, gravity, integration, fill,
                equilibrate, sample, output]
     properties:
       grains:
@@ -209,22 +233,38 @@ properties:
         properties:
           exit_y: {type: number, exclusiveMaximum: 0}
           top_y: {$ref: "#/definitions/positive"}
-      walls:
+      surfaces:
         type: object
         additionalProperties: false
-        required: [side, base]
+        description: >
+          the scene's surfaces (docs/scene.md, format 2; replaces walls: side/base): left (x = -W/2),
+          right (x = +W/2) and base (y = 0, with the aperture) each with its mu and optionally its own
+          k_n, gamma_n, k_t, gamma_t; front and rear take their mu from systems.<walls>.front/rear and
+          may give the others here
+        required: [left, right, base]
         properties:
-          side: {$ref: "#/definitions/friction"}
-          base: {$ref: "#/definitions/friction"}
+          front: {$ref: "#/definitions/front_rear"}
+          rear: {$ref: "#/definitions/front_rear"}
+          left: {$ref: "#/definitions/surface"}
+          right: {$ref: "#/definitions/surface"}
+          base: {$ref: "#/definitions/surface"}
       obstacle:
         type: object
         additionalProperties: false
         required: [diameter, h_o_reference, bump_diameter, mu]
         properties:
-          diameter: {$ref: "#/definitions/positive"}
+          shape: {enum: [circle, triangle_up, triangle_down, bar], default: circle,
+                  description: "the outline's shape, the outer envelope of the bumps (docs/scene.md)"}
+          diameter: {$ref: "#/definitions/positive", description: "d_o: the width across x before rotation (circle: diameter; triangle: side; bar: length)"}
+          height: {$ref: "#/definitions/positive", description: "bar only (required for bar; the solver refuses it for the other shapes)"}
           h_o_reference: {enum: [lowest_point, centre]}
+          rotation: {type: number, default: 0, description: "degrees about z, counter-clockwise, about the centre"}
           bump_diameter: {$ref: "#/definitions/positive"}
           mu: {$ref: "#/definitions/friction"}
+          k_n: {$ref: "#/definitions/k_n"}
+          gamma_n: {$ref: "#/definitions/gamma_n"}
+          k_t: {$ref: "#/definitions/k_t"}
+          gamma_t: {$ref: "#/definitions/gamma_t"}
       contact:
         type: object
         additionalProperties: false
