@@ -149,17 +149,43 @@ class SampleSet:
             }
 
     def obstacle(self) -> dict | None:
-        """Fixed obstacle grains (positions [M, 3], diameters [M]) and the envelope, or None."""
+        """The obstacle as the solver laid it, or None: its bumps (position [M, 3], diameter [M],
+        particles/obstacle: the outline, never recomputed), their envelope (`outline`, obstacle_outline)
+        and what the scene said (parameters/: shape, d_o, height, rotation, h_o; a set written before
+        the shapes is a circle, unrotated)."""
         if not self.has_obstacle:
             return None
         with h5py.File(self.path, "r") as f:
             g = f["particles/obstacle"]
-            return {
-                "position": np.asarray(_read_value(g["position"])),
-                "diameter": np.asarray(_read_value(g["diameter"])),
-                "centre_y": float(self.parameters["obstacle_centre_y"]),
-                "envelope_diameter": float(self.parameters["obstacle_diameter"]),
-            }
+            position = np.asarray(_read_value(g["position"]), dtype=float).reshape(-1, 3)
+            diameter = np.asarray(_read_value(g["diameter"]), dtype=float).reshape(-1)
+        p = self.parameters
+        return {
+            "position": position,
+            "diameter": diameter,
+            "outline": obstacle_outline(position, diameter),
+            "shape": str(p.get("obstacle_shape", "circle")) or "circle",
+            "diameter_o": float(p.get("obstacle_diameter", math.nan)),
+            "height": float(p.get("obstacle_height", math.nan)),
+            "rotation": float(p.get("obstacle_rotation", 0.0)),
+            "h_o": float(p.get("obstacle_h_o", math.nan)),
+        }
+
+
+def obstacle_outline(position, diameter, points_per_bump: int = 32) -> np.ndarray:
+    """The bumps' outer envelope in the x-y plane: the convex hull of their discs, [K, 2], counter-
+    clockwise (the shapes are convex). Its extents are the obstacle's as the grains see it: the
+    lowest point is h_o (lowest_point reference), the width across x is d_o for an unrotated shape."""
+    from scipy.spatial import ConvexHull
+
+    xy = np.unique(np.round(np.asarray(position, dtype=float)[:, :2], 12), axis=0)
+    r = 0.5 * float(np.max(diameter))   # one bump diameter (obstacle.bump_diameter)
+    a = 2.0 * math.pi * np.arange(points_per_bump) / points_per_bump   # includes 0, pi/2, pi, 3pi/2: exact extents
+    ring = np.column_stack([np.cos(a), np.sin(a)])
+    rim = (xy[:, None, :] + r * ring[None, :, :]).reshape(-1, 2)
+    if len(rim) < 3:
+        return rim
+    return rim[ConvexHull(rim).vertices]
 
 
 def absent_id(ids) -> int | None:

@@ -1,11 +1,12 @@
 """Tests of the scene -> LAMMPS translation (workflow/scripts/lammps_*.py).
 
-Deck-text tests always run. The numerical tests run LAMMPS (`lmp`, GRANULAR package) when it is on
-PATH: a head-on grain-grain collision, a grain hitting a side wall and a grain hitting a frozen
-obstacle grain must give e_n = exp(-gamma_n t_c / 2) with t_c = pi / sqrt(k_n/m_e - gamma_n^2/4)
-and m_e = m/2, m, m (the last proves that `fix freeze` makes LAMMPS use the moving grain's mass),
-within 1 %; and the base's two blocks must hold grains up, let them through the aperture, and push
-grains off the aperture edges.
+Deck-text tests always run: the surfaces of a format-2 scene each with its own law, the obstacle's
+bumps taken from the state (or a sample set) as the solver laid them, never recomputed. The
+numerical tests run LAMMPS (`lmp`, GRANULAR package) when it is on PATH: a head-on grain-grain
+collision, a grain hitting a side wall and a grain hitting a frozen obstacle grain must give the
+restitution the solver's contact law gives for m_e = m/2, m, m (`silo check --json`: the last proves
+that `fix freeze` makes LAMMPS use the moving grain's mass), within 1 %; and the base's two blocks
+must hold grains up, let them through the aperture, and push grains off the aperture edges.
 
 Run with /usr/bin/python3 -m pytest tests/python/test_lammps_export.py
 """
@@ -25,12 +26,35 @@ import yaml
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "workflow", "scripts"))
+sys.path.insert(0, ROOT)
 import lammps_convert as lc  # noqa: E402
 import lammps_deck as ld  # noqa: E402
+from analysis.contacts import contact, solver_check  # noqa: E402
 
 SCENE = os.path.join(HERE, "data", "small-smooth-ho5.yaml")
 LMP = shutil.which("lmp")
 needs_lmp = pytest.mark.skipif(LMP is None, reason="lmp (LAMMPS) not on PATH")
+SILO = os.environ.get("SILO_BINARY", os.path.join(ROOT, "build", "bin", "silo"))
+
+
+@pytest.fixture(scope="module")
+def check():
+    """The solver's contact numbers for the test scene (silo check --json): t_c, e_n of each contact."""
+    if not os.access(SILO, os.X_OK):
+        pytest.fail(f"no solver binary at {SILO}: build it (cmake --build build) or set SILO_BINARY")
+    return solver_check(SILO, SCENE)
+
+
+def triangle_bumps(b=0.3, side=6.0, y0=4.0, layers=(0.15, 0.45, 0.75, 1.05)):
+    """Some bump centres (not the solver's layout rule: any set the deck must copy as it is), a
+    triangle's three edges at b apart, lowest centre at y0 + b/2, in each layer."""
+    corners = np.array([[-side / 2, y0], [side / 2, y0], [0.0, y0 + side * math.sqrt(3) / 2]])
+    pts = []
+    for a, c in zip(corners, np.roll(corners, -1, axis=0)):
+        n = int(np.linalg.norm(c - a) // b)
+        pts += [a + (c - a) * k / n for k in range(n)]
+    xy = np.array(pts) + [0.0, b / 2]
+    return np.array([[x, y, z] for z in layers for x, y in xy])
 
 
 def scene_dict():
@@ -45,8 +69,10 @@ def write_scene(path, sc):
 
 
 def write_state(path, sc, pos, vel=None, omega=None, dia=None, step=0, time=0.0, outlet_open=1,
-                outflow_mass=0.0, outflow_count=0, pairs=0):
-    """A state file in the layout of docs/output-format.md (hand-made, as the solver would)."""
+                outflow_mass=0.0, outflow_count=0, pairs=0, bumps="scene"):
+    """A state file in the layout of docs/output-format.md, format version 2 (hand-made, as the solver
+    would): bumps: obstacle/position [M, 3] with attribute obstacle/bump_diameter ("scene": some bumps
+    where the scene has an obstacle; None: no obstacle group)."""
     pos = np.asarray(pos, dtype=float)
     n = len(pos)
     vel = np.zeros((n, 3)) if vel is None else np.asarray(vel, dtype=float)
@@ -54,7 +80,7 @@ def write_state(path, sc, pos, vel=None, omega=None, dia=None, step=0, time=0.0,
     dia = np.ones(n) if dia is None else np.asarray(dia, dtype=float)
     with h5py.File(path, "w") as f:
         f.attrs["format"] = "silo-state"
-        f.attrs["format_version"] = 1
+        f.attrs["format_version"] = 2
         f.attrs["stage"] = "equilibrate"
         f.attrs["step"] = np.int64(step)
         f.attrs["time"] = float(time)
@@ -73,6 +99,12 @@ def write_state(path, sc, pos, vel=None, omega=None, dia=None, step=0, time=0.0,
         cnt.attrs["outflow_mass"] = float(outflow_mass)
         cnt.attrs["outflow_count"] = np.int64(outflow_count)
         f.create_dataset("rng", data=np.zeros(4, dtype=np.uint64))
+        if isinstance(bumps, str) and bumps == "scene":
+            bumps = triangle_bumps() if "obstacle" in sc else None
+        if bumps is not None:
+            ob = f.create_group("obstacle")
+            ob.create_dataset("position", data=np.asarray(bumps, dtype=float))
+            ob.attrs["bump_diameter"] = float(sc["obstacle"]["bump_diameter"]) if "obstacle" in sc else 0.3
     return str(path)
 
 
@@ -117,19 +149,27 @@ def test_pair_style_coefficients_and_explicit_gamma_t(exported):
     assert "boundary f p f" in lines and "newton off" in lines and "comm_modify vel yes" in lines
 
 
+def wall_fixes(path):
+    return {ln.split()[1]: ln for ln in deck_lines(path) if ln.startswith("fix") and "wall/gran" in ln}
+
+
+def law_text(c, **own):
+    c = {**c, **own}
+    return " ".join(repr(float(c[k])) for k in ("k_n", "k_t", "gamma_n", "gamma_t", "mu"))
+
+
 def test_walls(exported):
     sc, out, meta, _ = exported
     lines = deck_lines(out / "in.silo")
     c = sc["contact"]
-    law = f"{float(c['k_n'])!r} {float(c['k_t'])!r} {float(c['gamma_n'])!r} {float(c['gamma_t'])!r}"
     W, t, D = sc["silo"]["width"], sc["silo"]["thickness"], sc["silo"]["aperture"]
-    w = sc["walls"]
-    walls = {ln.split()[1]: ln for ln in lines if ln.startswith("fix") and "wall/gran" in ln}
-    # equal front/rear friction: one fix for both planes (one loop over the grains, not two)
-    assert walls["wall_front_rear"].endswith(f"{law} {float(w['front'])!r} 1 zplane 0.0 {float(t)!r}")
-    assert walls["wall_side"].endswith(f"{law} {float(w['side'])!r} 1 xplane {-W / 2!r} {W / 2!r}")
+    s = sc["surfaces"]
+    walls = wall_fixes(out / "in.silo")
+    # equal laws on two parallel planes: one fix for both (one loop over the grains, not two)
+    assert walls["wall_front_rear"].endswith(f"{law_text(c, **s['front'])} 1 zplane 0.0 {float(t)!r}")
+    assert walls["wall_left_right"].endswith(f"{law_text(c, **s['left'])} 1 xplane {-W / 2!r} {W / 2!r}")
     for side in ("left", "right"):
-        assert walls[f"base_{side}"].endswith(f"{law} {float(w['base'])!r} 1 region base_{side}")
+        assert walls[f"base_{side}"].endswith(f"{law_text(c, **s['base'])} 1 region base_{side}")
         assert "wall/gran/region hooke/history" in walls[f"base_{side}"]
     regions = {ln.split()[1]: ln.split() for ln in lines if ln.startswith("region")}
     left, right = regions["base_left"], regions["base_right"]
@@ -138,6 +178,56 @@ def test_walls(exported):
     assert "side out" in " ".join(left) and "side out" in " ".join(right)
     assert all("mobile" == ln.split()[2] for ln in walls.values())   # walls act on moving grains only
     assert not any(ln.startswith("fix base_closed") for ln in lines)  # state has the outlet open
+    assert meta["surfaces"]["base"] == {"k_n": c["k_n"], "k_t": c["k_t"], "gamma_n": c["gamma_n"],
+                                        "gamma_t": c["gamma_t"], "mu": s["base"]["mu"]}
+
+
+def test_each_surface_its_own_law(tmp_path):
+    """Surfaces with their own k_n, gamma_n, mu: each fix carries exactly its surface's law, the
+    parameters it does not give being contact:'s; the pair style keeps contact:'s."""
+    sc = scene_dict()
+    sc["surfaces"] = {"front": {"mu": 0.0}, "rear": {"mu": 0.0, "k_n": 3.0e6},
+                      "left": {"mu": 0.2}, "right": {"mu": 0.4, "gamma_n": 150},
+                      "base": {"mu": 0.5, "k_n": 2.0e6, "gamma_t": 50}}
+    p = write_scene(tmp_path / "s.yaml", sc)
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
+    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    walls = wall_fixes(tmp_path / "d" / "in.silo")
+    c, W, t = sc["contact"], sc["silo"]["width"], sc["silo"]["thickness"]
+    assert walls["wall_front"].endswith(f"{law_text(c, mu=0.0)} 1 zplane 0.0 NULL")
+    assert walls["wall_rear"].endswith(f"{law_text(c, mu=0.0, k_n=3.0e6)} 1 zplane NULL {float(t)!r}")
+    assert walls["wall_left"].endswith(f"{law_text(c, mu=0.2)} 1 xplane {-W / 2!r} NULL")
+    assert walls["wall_right"].endswith(f"{law_text(c, mu=0.4, gamma_n=150)} 1 xplane NULL {W / 2!r}")
+    for side in ("left", "right"):
+        assert walls[f"base_{side}"].endswith(f"{law_text(c, mu=0.5, k_n=2.0e6, gamma_t=50)} 1 region base_{side}")
+        assert " 2000000.0 " in walls[f"base_{side}"]
+    assert not {"wall_front_rear", "wall_left_right"} & set(walls)
+    pair = next(ln for ln in deck_lines(tmp_path / "d" / "in.silo") if ln.startswith("pair_style"))
+    assert pair.endswith(f"{law_text(c)} 1")
+    # the closed base (a state before equilibrate) has the base's law too
+    st = write_state(tmp_path / "c.h5", sc, [[0.0, 30.0, 0.6]], outlet_open=0)
+    ld.export(p, str(tmp_path / "c"), st, opts=ld.DeckOptions(mode="run"))
+    assert wall_fixes(tmp_path / "c" / "in.silo")["base_closed"].endswith(
+        f"{law_text(c, mu=0.5, k_n=2.0e6, gamma_t=50)} 1 region base_closed")
+
+
+def test_format_1_scene_refused_with_what_to_write(tmp_path):
+    sc = scene_dict()
+    sc.pop("surfaces")
+    sc["walls"] = {"front": 0.0, "rear": 0.1, "side": 0.4, "base": 0.5}
+    p = write_scene(tmp_path / "s.yaml", sc)
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
+    with pytest.raises(ValueError) as e:
+        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    assert str(e.value).startswith("scene walls: a format-1 scene")
+    assert ("surfaces: {front: {mu: 0.0}, rear: {mu: 0.1}, left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.5}}"
+            in str(e.value))
+    assert not (tmp_path / "d").exists()
+    sc = scene_dict()
+    sc["surfaces"].pop("left")
+    with pytest.raises(ValueError, match=re.escape("scene surfaces: expected exactly front, rear, left, right, base; "
+                                                   "missing ['left']")):
+        ld.export(write_scene(tmp_path / "m.yaml", sc), str(tmp_path / "m"), st, opts=ld.DeckOptions(mode="run"))
 
 
 def test_obstacle_frozen_and_excluded(exported):
@@ -148,19 +238,78 @@ def test_obstacle_frozen_and_excluded(exported):
     assert "fix integrate mobile nve/sphere" in lines
     assert any(ln.startswith("fix gravity mobile gravity") for ln in lines)
     assert any("exclude type 2 2" in ln for ln in lines)
-    # geometry: envelope diameter d_o, bumps of 0.3 touching, layers across the thickness
-    ob = np.loadtxt(out / "obstacle.txt")
-    assert len(ob) == meta["obstacle_grains"] > 0
-    yc = sc["obstacle"]["h_o"] + sc["obstacle"]["diameter"] / 2
-    r = np.hypot(ob[:, 0], ob[:, 1] - yc) + ob[:, 3] / 2
-    assert np.allclose(r, sc["obstacle"]["diameter"] / 2)
-    assert np.allclose(ob[:, 3], 0.3)
-    zs = np.unique(np.round(ob[:, 2], 9))
-    assert len(zs) == 4 and np.isclose(zs.min(), 0.15) and np.isclose(zs.max(), 1.05)
-    one = ob[np.isclose(ob[:, 2], zs[0])]
-    ang = np.sort(np.arctan2(one[:, 1] - yc, one[:, 0]))
-    chord = 2 * (sc["obstacle"]["diameter"] - 0.3) / 2 * np.sin(np.diff(ang) / 2)
-    assert chord.min() >= 0.3 - 1e-9 and chord.max() < 0.3 * 1.05
+
+
+def test_bumps_are_the_state_files(tmp_path):
+    """The deck's bump grains are the state's obstacle/position, bit for bit, with its bump_diameter
+    (a triangle here: the deck knows no layout rule); a sample set's particles/obstacle
+    (--obstacle-from) wins over the state's."""
+    sc = scene_dict()
+    sc["obstacle"]["shape"] = "triangle_up"
+    p = write_scene(tmp_path / "s.yaml", sc)
+    bumps = triangle_bumps()
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6], [1.0, 31.0, 0.6]], bumps=bumps)
+    meta = ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    ob = np.loadtxt(tmp_path / "d" / "obstacle.txt")
+    assert meta["obstacle_grains"] == len(bumps) == len(ob) and meta["obstacle_source"] == f"file {st}"
+    np.testing.assert_array_equal(ob[:, :3], bumps)
+    assert np.all(ob[:, 3] == sc["obstacle"]["bump_diameter"])
+    atoms = (tmp_path / "d" / "data.silo").read_text().split("Atoms # sphere")[1].split("Velocities")[0]
+    atoms = np.array([list(map(float, ln.split())) for ln in atoms.split("\n") if ln.strip()])
+    frozen = atoms[atoms[:, 1] == 2]
+    np.testing.assert_array_equal(frozen[:, 4:7], bumps)
+    assert np.all(frozen[:, 2] == 0.3) and np.array_equal(frozen[:, 0], 3 + np.arange(len(bumps)))
+    # a sample set's particles/obstacle instead
+    other = bumps[: len(bumps) // 4] + [0.0, 1.0, 0.0]
+    with h5py.File(tmp_path / "set.h5", "w") as f:
+        f["particles/obstacle/position"] = other
+        f["particles/obstacle/diameter"] = np.full(len(other), 0.3)
+    meta = ld.export(p, str(tmp_path / "e"), st, obstacle_from=str(tmp_path / "set.h5"),
+                     opts=ld.DeckOptions(mode="run"))
+    np.testing.assert_array_equal(np.loadtxt(tmp_path / "e" / "obstacle.txt")[:, :3], other)
+
+
+def test_bumps_missing_or_not_the_scenes_refused(tmp_path):
+    sc = scene_dict()
+    p = write_scene(tmp_path / "s.yaml", sc)
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]], bumps=None)   # e.g. the fill's state
+    with pytest.raises(ValueError, match="no obstacle/position .* give --obstacle-from"):
+        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    with pytest.raises(ValueError, match="give --obstacle-from"):   # mode full: no state to take them from
+        ld.export(p, str(tmp_path / "f"), opts=ld.DeckOptions(mode="full"))
+    other = dict(sc, obstacle={**sc["obstacle"], "bump_diameter": 0.4})
+    with pytest.raises(ValueError, match=re.escape("are not this scene's (obstacle.bump_diameter = 0.4)")):
+        ld.export(write_scene(tmp_path / "o.yaml", other), str(tmp_path / "o"),
+                  write_state(tmp_path / "t.h5", sc, [[0.0, 30.0, 0.6]]), opts=ld.DeckOptions(mode="run"))
+    # no obstacle in the scene: none in the deck, whatever the file holds
+    sc.pop("obstacle")
+    meta = ld.export(write_scene(tmp_path / "n.yaml", sc), str(tmp_path / "n"),
+                     write_state(tmp_path / "n.h5", sc, [[0.0, 30.0, 0.6]], bumps=triangle_bumps()),
+                     opts=ld.DeckOptions(mode="run"))
+    assert meta["obstacle_grains"] == 0
+
+
+def test_full_mode_lattice_clears_the_bumps_outline(tmp_path):
+    """Mode full lays its own lattice: no grain on or inside the obstacle's outline (the bumps' convex
+    hull), for a triangle as for any shape, and the grains it does lay fill the rows around it."""
+    sc = scene_dict()
+    sc["grains"]["count"] = 150
+    bumps = triangle_bumps(y0=2.0)
+    with h5py.File(tmp_path / "set.h5", "w") as f:
+        f["particles/obstacle/position"] = bumps
+        f["particles/obstacle/diameter"] = np.full(len(bumps), 0.3)
+    meta = ld.export(write_scene(tmp_path / "s.yaml", sc), str(tmp_path / "d"), obstacle_from=str(tmp_path / "set.h5"),
+                     opts=ld.DeckOptions(mode="full"))
+    assert meta["grains"] == 150 and meta["obstacle_grains"] == len(bumps)
+    atoms = (tmp_path / "d" / "data.silo").read_text().split("Atoms # sphere")[1].split("Velocities")[0]
+    atoms = np.array([list(map(float, ln.split())) for ln in atoms.split("\n") if ln.strip()])
+    grains = atoms[atoms[:, 1] == 1]
+    from scipy.spatial import Delaunay
+    tri = Delaunay(bumps[:, :2])
+    assert not tri.find_simplex(grains[:, 4:6]).max() >= 0               # none inside the outline
+    gap = np.min(np.linalg.norm(grains[:, None, 4:6] - bumps[None, :, :2], axis=-1))
+    assert gap >= 0.15 + 0.5 * 1.05 * 1.1                                 # none on a bump
+    assert grains[:, 5].min() < 2.0 + 0.3 and grains[:, 5].max() > 2.0 + 6 * math.sqrt(3) / 2   # rows beside it
 
 
 def test_data_file_state_roundtrip(exported):
@@ -187,11 +336,11 @@ def test_data_file_state_roundtrip(exported):
 
 def test_front_rear_with_different_friction(tmp_path):
     sc = scene_dict()
-    sc["walls"]["rear"] = 0.4
+    sc["surfaces"]["rear"]["mu"] = 0.4
     p = write_scene(tmp_path / "s.yaml", sc)
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
     ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
-    walls = {ln.split()[1]: ln for ln in deck_lines(tmp_path / "d" / "in.silo") if "wall/gran" in ln}
+    walls = wall_fixes(tmp_path / "d" / "in.silo")
     assert walls["wall_front"].endswith(" 0.0 1 zplane 0.0 NULL")
     assert walls["wall_rear"].endswith(" 0.4 1 zplane NULL 1.2")
 
@@ -206,10 +355,31 @@ def test_closed_outlet_state_gets_closed_base(tmp_path):
     assert "run ${steps}" in lines
 
 
-def test_physics_numbers():
+def test_solver_contact_numbers(check, tmp_path):
+    """t_c and e_n come from the solver's contact law (silo check --json), one place: for k_n = 1e6,
+    gamma_n = 200 and a grain of d = 1, rho = 1 (m = pi/6), m_e = m/2: t_c = pi / sqrt(k_n/m_e -
+    gamma_n^2/4) = 1.60955e-3, e_n = exp(-gamma_n t_c / 2) = 0.85133; a wall (m_e = m): 2.27924e-3,
+    0.79619; a wall of k_n = 4e6: 1.13737e-3, 0.89249."""
     m = math.pi / 6
-    assert abs(ld.collision_time(1e6, 200, m / 2) - 1.61e-3) < 1e-5
-    assert abs(ld.restitution(1e6, 200, m / 2) - 0.851) < 1e-3
+    gg, wall, ob = contact(check, "grain-grain"), contact(check, "grain-left"), contact(check, "grain-obstacle")
+    assert math.isclose(gg["m_e"], m / 2, rel_tol=1e-12) and math.isclose(wall["m_e"], m, rel_tol=1e-12)
+    assert abs(gg["t_c"] - 1.60955e-3) < 1e-8 and abs(gg["e_n"] - 0.85133) < 1e-5
+    assert abs(wall["t_c"] - 2.27924e-3) < 1e-8 and abs(wall["e_n"] - 0.79619) < 1e-5
+    assert ob["t_c"] == wall["t_c"] and ob["e_n"] == wall["e_n"]
+    assert {c["between"] for c in check["contacts"]} >= {f"grain-{s}" for s in ld.SURFACES}
+    # a surface's own k_n is its own t_c (4 x k_n: about half the collision time)
+    sc = scene_dict()
+    sc["surfaces"]["base"]["k_n"] = 4.0e6
+    own = solver_check(SILO, write_scene(tmp_path / "s.yaml", sc))
+    base = contact(own, "grain-base")
+    assert abs(base["t_c"] - 1.13737e-3) < 1e-8 and abs(base["e_n"] - 0.89249) < 1e-5
+    assert contact(own, "grain-left")["t_c"] == wall["t_c"]
+    # and the deck's header quotes them
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
+    meta = ld.export(str(tmp_path / "s.yaml"), str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
+    head = (tmp_path / "d" / "in.silo").read_text()
+    assert f"#   grain-base: m_e = {base['m_e']:.6g}, t_c = {base['t_c']:.6g}, e_n = {base['e_n']:.6f}" in head
+    assert meta["contacts"] == own["contacts"]
 
 
 def test_unequal_obstacle_friction_refused(tmp_path):
@@ -259,17 +429,14 @@ def impact_scene(dt, obstacle=False):
     return sc
 
 
-M1 = math.pi / 6  # mass of a grain of diameter 1, density 1
-
-
 @needs_lmp
 @pytest.mark.parametrize("dt", [1e-5, 1e-4])
-def test_restitution_head_on(tmp_path, dt):
+def test_restitution_head_on(tmp_path, dt, check):
     sc = impact_scene(dt)
-    c = sc["contact"]
-    e_th = ld.restitution(c["k_n"], c["gamma_n"], M1 / 2)
+    gg = contact(check, "grain-grain")   # m_e = m/2
+    e_th = gg["e_n"]
     gap, v0 = 0.2, 1.0
-    steps = int(round((gap / (2 * v0) + 3 * ld.collision_time(c["k_n"], c["gamma_n"], M1 / 2)) / dt))
+    steps = int(round((gap / (2 * v0) + 3 * gg["t_c"]) / dt))
     pos, vel = run_two_body(tmp_path, sc, [[-0.5 - gap / 2, 20, 0.6], [0.5 + gap / 2, 20, 0.6]],
                             [[v0, 0, 0], [-v0, 0, 0]], steps)
     e = (vel[1, 0] - vel[0, 0]) / (2 * v0)
@@ -280,14 +447,14 @@ def test_restitution_head_on(tmp_path, dt):
 
 
 @needs_lmp
-def test_restitution_side_wall(tmp_path):
+def test_restitution_side_wall(tmp_path, check):
     dt = 1e-5
     sc = impact_scene(dt)
-    c = sc["contact"]
     W = sc["silo"]["width"]
-    e_th = ld.restitution(c["k_n"], c["gamma_n"], M1)  # wall: m_e = m
+    wall = contact(check, "grain-right")   # wall: m_e = m
+    e_th = wall["e_n"]
     gap, v0 = 0.1, 1.0
-    steps = int(round((gap / v0 + 3 * ld.collision_time(c["k_n"], c["gamma_n"], M1)) / dt))
+    steps = int(round((gap / v0 + 3 * wall["t_c"]) / dt))
     pos, vel = run_two_body(tmp_path, sc, [[W / 2 - 0.5 - gap, 20, 0.6]], [[v0, 0, 0]], steps)
     e = -vel[0, 0] / v0
     print(f"side wall: e_n = {e:.5f}, theory {e_th:.5f} (m_e = m)")
@@ -295,14 +462,14 @@ def test_restitution_side_wall(tmp_path):
 
 
 @needs_lmp
-def test_restitution_frozen_obstacle_grain_uses_moving_mass(tmp_path):
+def test_restitution_frozen_obstacle_grain_uses_moving_mass(tmp_path, check):
     dt = 1e-5
     sc = impact_scene(dt, obstacle=True)
-    c = sc["contact"]
-    e_th = ld.restitution(c["k_n"], c["gamma_n"], M1)          # m_e = m_i (frozen partner)
-    e_wrong = ld.restitution(c["k_n"], c["gamma_n"], M1 / 2)   # what m_i m_j/(m_i+m_j) would give
+    bump = contact(check, "grain-obstacle")
+    e_th = bump["e_n"]                                    # m_e = m_i (frozen partner)
+    e_wrong = contact(check, "grain-grain")["e_n"]        # what m_i m_j/(m_i+m_j) would give
     gap, v0 = 0.1, 1.0
-    steps = int(round((gap / v0 + 3 * ld.collision_time(c["k_n"], c["gamma_n"], M1)) / dt))
+    steps = int(round((gap / v0 + 3 * bump["t_c"]) / dt))
     obstacle = (np.array([[0.0, 20.0, 0.6]]), np.array([1.0]))
     pos, vel = run_two_body(tmp_path, sc, [[-1.0 - gap, 20, 0.6]], [[v0, 0, 0]], steps, obstacle=obstacle)
     e = -vel[0, 0] / v0

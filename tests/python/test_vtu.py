@@ -4,6 +4,7 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 
+from analysis.h5md import SampleSet
 from analysis.vtu import export_set
 from synth import write_set
 
@@ -26,3 +27,26 @@ def test_snapshots_export_to_one_vtu_per_frame_and_a_pvd(tmp_path):
         np.testing.assert_allclose(m.points, pos[i])                  # the grains move frame to frame
         np.testing.assert_allclose(m.point_data["speed"], np.linalg.norm(vel[i], axis=1))
     assert len(meshio.read(tmp_path / "vtu" / "obstacle.vtu").points) == 20
+
+
+def test_obstacle_outline_is_the_bumps_envelope(tmp_path):
+    """SampleSet.obstacle(): the outline is the convex envelope of the bumps the file holds (any shape:
+    a bar of bumps here), its extents those of the bumps' discs; shape and size come from parameters/."""
+    b = 0.3
+    xs = np.linspace(-3.85, 3.85, 27)
+    top, bottom = np.column_stack([xs, np.full(27, 5.85)]), np.column_stack([xs, np.full(27, 5.15)])
+    ends = np.array([[-3.85, 5.5], [3.85, 5.5]])
+    xy = np.vstack([top, bottom, ends])
+    bumps = np.column_stack([np.tile(xy, (2, 1)), np.repeat([0.15, 1.05], len(xy))])
+    frames = [(np.zeros((1, 3)), np.zeros((1, 3)), np.ones(1))]
+    write_set(tmp_path / "s.h5", frames, [1], [0.1], [0.0], obstacle=(bumps, np.full(len(bumps), b)),
+              params={"obstacle_shape": "bar", "obstacle_height": 1.0, "obstacle_diameter": 8.0, "obstacle_h_o": 5.0})
+    ob = SampleSet(tmp_path / "s.h5").obstacle()
+    out = ob["outline"]
+    np.testing.assert_allclose([out[:, 0].min(), out[:, 0].max()], [-4.0, 4.0], atol=1e-12)   # d_o = 8
+    np.testing.assert_allclose([out[:, 1].min(), out[:, 1].max()], [5.0, 6.0], atol=1e-12)    # h_o = 5, height 1
+    assert (ob["shape"], ob["height"], ob["diameter_o"], ob["h_o"], ob["rotation"]) == ("bar", 1.0, 8.0, 5.0, 0.0)
+    # every bump's disc inside the outline (a convex polygon, counter-clockwise)
+    edges = np.roll(out, -1, axis=0) - out
+    cross = edges[:, 0] * (xy[:, None, 1] - out[:, 1]) - edges[:, 1] * (xy[:, None, 0] - out[:, 0])
+    assert (cross / np.linalg.norm(edges, axis=1) >= b / 2 - 1e-3).all()

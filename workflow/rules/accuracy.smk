@@ -7,9 +7,11 @@
 # frames and benchmark: files), how Q, v_c and phi_c (with error bars from the sets) move, and what
 # each setting costs in CPU seconds (the cpu_time of the benchmark: files of its fill, equilibrate
 # and each sample set, one job each), when one changes
-#   dt               the time step (simulated: own fill, equilibrate, sets)
+#   dt               the time step (simulated: own fill, equilibrate, sets), the solver's guard
+#                    integration.min_steps_per_collision scaled by dt_ref/dt (t_c/dt falls so)
 #   k_n              the stiffness, with dt scaled by sqrt(k_ref/k_n) so the collision stays as well
-#                    resolved, and gamma_n, gamma_t by sqrt(k_n/k_ref) so e_n stays the same; k_t = k_n k_t_ref/k_ref;
+#                    resolved, and gamma_n, gamma_t by sqrt(k_n/k_ref) so e_n stays the same; k_t = k_n k_t_ref/k_ref
+#                    (in contact: and in every surface's or the obstacle's own law);
 #                    the overlap guard integration.max_overlap by sqrt(k_ref/k_n), as a collision's peak
 #                    overlap at a given speed (a softer grain overlaps more; the guard stops runs, it
 #                    changes no force)

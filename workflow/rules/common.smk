@@ -163,24 +163,26 @@ def acc_scene(wildcards, h_o=None):
     v = float(wildcards.value)
     integ, c = sc["integration"], sc["contact"]
     if wildcards.knob == "dt":
+        # a coarser step must not be refused by the solver's guard (the knob is what we measure): the
+        # reference passes it (silo check), and t_c / dt falls by dt_ref / dt, so the guard does too
+        integ["min_steps_per_collision"] = min(float(integ["min_steps_per_collision"]),
+                                               float(integ["min_steps_per_collision"]) * float(integ["dt"]) / v)
         integ["dt"] = v
     elif wildcards.knob == "k_n":
+        # every law (contact:, and a surface's or the obstacle's own): k x s, gamma x sqrt(s), so that
+        # e_n is kept and t_c / dt with dt / sqrt(s) (the guard holds as for the reference)
         s = v / float(c["k_n"])
         integ["dt"] = float(integ["dt"]) / math.sqrt(s)
-        c["k_t"] = float(c["k_t"]) * s
-        c["gamma_n"] = float(c["gamma_n"]) * math.sqrt(s)
-        c["gamma_t"] = float(c["gamma_t"]) * math.sqrt(s)
-        c["k_n"] = v
         integ["max_overlap"] = float(integ["max_overlap"]) / math.sqrt(s)
+        for law in [c, *sc["surfaces"].values(), sc.get("obstacle") or {}]:
+            for key, factor in (("k_n", s), ("k_t", s), ("gamma_n", math.sqrt(s)), ("gamma_t", math.sqrt(s))):
+                if key in law:
+                    law[key] = float(law[key]) * factor
+        c["k_n"] = v   # exactly the knob's value (not v / k_ref x k_ref)
     elif wildcards.knob == "fill":
         sc["grains"]["count"] = int(round(v * sc["grains"]["count"]))
         rc = sc["recirculation"]
         rc["top_y"] = float(rc["exit_y"]) + v * (float(rc["top_y"]) - float(rc["exit_y"])) + 20.0
-    # a coarser step must not be refused by the solver's guard (the knob is what we measure)
-    m1 = math.pi / 6 * float(sc["grains"]["diameter_min"]) ** 3 * float(sc["grains"]["density"])
-    w2 = float(c["k_n"]) / (m1 / 2) - float(c["gamma_n"]) ** 2 / 4
-    steps = math.pi / math.sqrt(w2) / float(integ["dt"])
-    integ["min_steps_per_collision"] = min(int(integ["min_steps_per_collision"]), max(1, int(steps * 0.9)))
     sc["name"] = f"{sc['name']}-acc-{wildcards.knob}"
     return sc
 

@@ -90,13 +90,15 @@ use rule sample as validation_sample with:
 
 
 # LAMMPS: the same sets from the same state (tangential histories start at zero, docs/lammps.md).
+# The deck's obstacle: the bumps the solver laid (the state's obstacle/position); its header's t_c and
+# e_n: the solver's (silo check --json).
 rule validation_lammps:
     input:
+        **SOLVER_INPUT,
         code=code("workflow/scripts/lammps_run.py", "workflow/scripts/lammps_deck.py",
-                  "workflow/scripts/lammps_convert.py"),
+                  "workflow/scripts/lammps_convert.py", "analysis/contacts.py"),
         scene=f"{VAL}/scenes/{VAL_RUN_DIR}.yaml",
         state=f"{VAL}/states/{VAL_RUN_DIR}/equilibrate.h5",
-        ours0=f"{VAL}/ours/{VAL_RUN_DIR}/set=0.h5",   # its /particles/obstacle: the solver's bumps
     output:
         sets=[f"{VAL}/lammps/{VAL_RUN_DIR}/set={k}.h5" for k in VAL_SETS],
         work=directory(f"{VAL}/lammps/{VAL_RUN_DIR}/run"),
@@ -115,7 +117,7 @@ rule validation_lammps:
     shell:
         "$SILO_PYTHON {input.code[0]} --scene {input.scene} --state {input.state}"
         " --work-dir {output.work} --mode sample --sets {params.sets} --ranks {params.ranks}"
-        " --obstacle-from {input.ours0} --out '{params.out}' > {log} 2>&1"
+        " --solver {input.solver} --out '{params.out}' > {log} 2>&1"
 
 
 rule validation_table:

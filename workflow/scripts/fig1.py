@@ -1,5 +1,6 @@
 """Fig. 1: front view of the flowing silo from a full snapshot, grains coloured by speed, the obstacle
-and the geometry drawn: W, D (aperture), d_o and h_o as dimension arrows above the grains, the re-entry
+and the geometry drawn: W, D (aperture), d_o and h_o as dimension arrows above the grains (the obstacle's
+outline and extents from the bumps the solver laid, any shape), the re-entry
 line y = exit_y. The title says what is shown (walls, h_o) from the snapshot's parameters."""
 import math
 
@@ -85,14 +86,28 @@ if obstacle is not None:
     ax.add_collection(EllipseCollection(obstacle["diameter"], obstacle["diameter"], np.zeros(len(b)),
                                         units="xy", offsets=b[:, :2], offset_transform=ax.transData,
                                         facecolors="0.35", linewidths=0, zorder=3))
-    d_o, y_c = float(obstacle["envelope_diameter"]), float(obstacle["centre_y"])
-    ax.add_patch(plt.Circle((0.0, y_c), d_o / 2, fill=False, edgecolor="black", linewidth=0.8, zorder=4))
-    h_o = float(p["obstacle_h_o"])
-    # d_o: across the obstacle through its centre, label above the arrow
-    dimension(-d_o / 2, y_c, d_o / 2, y_c, f"$d_o = {d_o:g}\\,d$", 0.0, y_c + 0.22 * d_o)
-    # h_o: the gap between the outlet plane and the obstacle's lowest point, label beside it
-    if h_o > 0:
-        dimension(0.0, 0.0, 0.0, h_o, f"$h_o = {h_o:g}\\,d$", 0.5, h_o / 2, ha="left")
+    # the outline the solver laid (the bumps' envelope), whatever the shape: never recomputed here
+    outline = obstacle["outline"]
+    ax.add_patch(plt.Polygon(outline, closed=True, fill=False, edgecolor="black", linewidth=0.8, zorder=4))
+    x_lo, x_hi = outline[:, 0].min(), outline[:, 0].max()
+    y_lo, y_hi = outline[:, 1].min(), outline[:, 1].max()
+    d_o, h_o, rotation = obstacle["diameter_o"], obstacle["h_o"], obstacle["rotation"]
+    # d_o: the envelope's width across x (d_o itself for an unrotated shape), where it is widest (the
+    # circle's centre, a triangle's horizontal side), label above the arrow
+    ends = np.isclose(outline[:, 0], x_lo, atol=1e-6) | np.isclose(outline[:, 0], x_hi, atol=1e-6)
+    y_arrow = float(np.mean(outline[ends, 1]))
+    width = (f"$d_o = {d_o:g}\\,d$" if rotation == 0 else
+             f"${x_hi - x_lo:.3g}\\,d$ across ($d_o = {d_o:g}\\,d$, rotated {rotation:g}$^\\circ$)")
+    dimension(x_lo, y_arrow, x_hi, y_arrow, width, 0.5 * (x_lo + x_hi), y_arrow + 0.22 * (x_hi - x_lo))
+    # h_o: the gap between the outlet plane and the obstacle's lowest point, label beside it; with
+    # h_o_reference = centre the scene's h_o is another height, and the gap is labelled as such
+    gap = float(y_lo)
+    x_low = float(np.mean(outline[np.isclose(outline[:, 1], y_lo, atol=1e-6), 0]))
+    if gap > 0:
+        text = f"$h_o = {h_o:g}\\,d$" if math.isclose(gap, h_o, abs_tol=1e-3) else f"gap ${gap:.3g}\\,d$"
+        dimension(x_low, 0.0, x_low, gap, text, x_low + 0.5, gap / 2, ha="left")
+    if obstacle["shape"] != "circle":
+        title += f", {obstacle['shape'].replace('_', ' ')}"
     title += f", $h_o = {h_o:g}\\,d$"
 else:
     title += ", no obstacle"

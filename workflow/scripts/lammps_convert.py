@@ -216,15 +216,22 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
         p = f.create_group("parameters")
         ex_r = scene["sample"]["exit_region"]
         has_ob = ld.has_obstacle(scene)
+        ob = scene["obstacle"] if has_ob else {}
+        mu = {f"mu_{n}": law.mu for n, law in ld.surface_laws(scene).items()}
         pa = dict(
             solver_version="lammps", scene_name=str(scene.get("name", "")), width=W, thickness=t,
             aperture=float(scene["silo"]["aperture"]), density=float(scene["grains"].get("density", 1.0)),
             exit_y=float(rc["exit_y"]), top_y=float(rc["top_y"]), dt=dt,
             exit_margin=float(ex_r["margin"]), exit_half_height=float(ex_r["half_height"]),
-            obstacle_h_o=float(scene["obstacle"]["h_o"]) if has_ob else np.nan,
-            obstacle_diameter=float(scene["obstacle"]["diameter"]) if has_ob else np.nan,
-            obstacle_centre_y=ld.obstacle_centre_y(scene) if has_ob else np.nan,
-            mu_front=float(scene["walls"]["front"]), mu_rear=float(scene["walls"]["rear"]),
+            obstacle_h_o=float(ob["h_o"]) if has_ob else np.nan,
+            obstacle_diameter=float(ob["diameter"]) if has_ob else np.nan,
+            # the centre of each shape is the solver's definition (its sets carry it); the outline
+            # itself is particles/obstacle, the bumps the solver laid
+            obstacle_centre_y=np.nan,
+            obstacle_shape=str(ob.get("shape", "circle")) if has_ob else "",
+            obstacle_rotation=float(ob.get("rotation", 0.0)) if has_ob else np.nan,
+            obstacle_height=float(ob["height"]) if "height" in ob else np.nan,
+            **mu,
         )
         for k, v in pa.items():
             p.attrs[k] = _fixed(v) if isinstance(v, str) else v

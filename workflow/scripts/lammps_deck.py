@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,58 +65,105 @@ def has_obstacle(scene):
     return isinstance(ob, dict)
 
 
-def obstacle_centre_y(scene):
-    ob = scene["obstacle"]
-    ref = ob.get("h_o_reference", "lowest_point")
-    if ref == "lowest_point":
-        return float(ob["h_o"]) + 0.5 * float(ob["diameter"])
-    if ref == "centre":
-        return float(ob["h_o"])
-    raise ValueError(f"obstacle.h_o_reference: unknown value {ref!r}")
+# The surfaces of a format-2 scene (docs/scene.md) and the contact parameters each may give itself.
+SURFACES = ("front", "rear", "left", "right", "base")
+LAW_KEYS = ("k_n", "k_t", "gamma_n", "gamma_t")
 
 
-def obstacle_grains(scene):
-    """Fixed bump grains of the obstacle, rebuilt from the scene (state files do not store them).
+@dataclass(frozen=True)
+class Law:
+    """One linear spring-dashpot law with history, in the order fix wall/gran and the pair style take it."""
+    k_n: float
+    k_t: float
+    gamma_n: float
+    gamma_t: float
+    mu: float
 
-    Rule (the solver's, solver/src/obstacle.cpp, mirrored here): centres on a ring of radius
-    (d_o - b)/2 about the obstacle axis (x = 0, y = centre), so that the outer envelope has
-    diameter d_o; per ring max(3, floor(2 pi ring / b)) bumps evenly spaced (arc between centres
-    >= b, i.e. touching or nearly); across the thickness max(1, ceil((t - b)/b) + 1) layers from
-    z = b/2 to z = t - b/2, evenly spaced (touching each other and the front/rear walls), not
-    staggered. A sample set's /particles/obstacle is authoritative: prefer
-    `read_obstacle_from_set` (--obstacle-from) whenever one is available.
-    """
-    if not has_obstacle(scene):
-        return np.zeros((0, 3)), np.zeros(0)
-    ob = scene["obstacle"]
-    d_o = float(ob["diameter"])
-    b = float(ob.get("bump_diameter", 0.3))
-    t = float(scene["silo"]["thickness"])
-    ring = 0.5 * (d_o - b)
-    yc = obstacle_centre_y(scene)
-    per_ring = max(3, int(math.floor(2.0 * math.pi * ring / b)))
-    layers = max(1, int(math.ceil((t - b) / b - 1e-9)) + 1)
-    dz = (t - b) / (layers - 1) if layers > 1 else 0.0
-    pos = []
-    for k in range(layers):
-        z = 0.5 * b + k * dz if layers > 1 else 0.5 * t
-        for j in range(per_ring):
-            a = -0.5 * math.pi + 2.0 * math.pi * j / per_ring   # from the lowest point, as the solver
-            pos.append((ring * math.cos(a), yc + ring * math.sin(a), z))
-    pos = np.asarray(pos, dtype=float)
-    return pos, np.full(len(pos), b)
+    def args(self):
+        return f"{_f(self.k_n)} {_f(self.k_t)} {_f(self.gamma_n)} {_f(self.gamma_t)} {_f(self.mu)}"
 
 
-def read_obstacle_from_set(path):
+def contact_law(scene):
+    c = scene["contact"]
+    return Law(float(c["k_n"]), float(c["k_t"]), float(c["gamma_n"]), float(c["gamma_t"]), float(c["mu"]))
+
+
+def own_law(scene, section, key):
+    """The law of a surface or the obstacle: its mu, and contact:'s for each parameter it does not give."""
+    base = contact_law(scene)
+    given = {k: float(section[k]) for k in LAW_KEYS if k in section}
+    if "mu" not in section:
+        raise ValueError(f"scene {key}.mu: missing (every surface gives its friction)")
+    return Law(**{k: given.get(k, getattr(base, k)) for k in LAW_KEYS}, mu=float(section["mu"]))
+
+
+def surface_laws(scene):
+    """{surface name: Law} of the scene's `surfaces:` (format 2). A format-1 scene (`walls:`) is refused
+    with what to write instead: the deck translates one surface list, not two."""
+    if "walls" in scene:
+        w = scene["walls"] if isinstance(scene["walls"], dict) else {}
+        hint = ", ".join(f"{n}: {{mu: {w.get(o, 'MU')}}}" for n, o in
+                         (("front", "front"), ("rear", "rear"), ("left", "side"), ("right", "side"), ("base", "base")))
+        raise ValueError(f"scene walls: a format-1 scene; the LAMMPS export reads format 2 (docs/scene.md): "
+                         f"write surfaces: {{{hint}}}")
+    surfaces = scene.get("surfaces")
+    if not isinstance(surfaces, dict):
+        raise ValueError("scene surfaces: missing (a mapping of front, rear, left, right, base)")
+    names = set(surfaces)
+    if names != set(SURFACES):
+        raise ValueError(f"scene surfaces: expected exactly {', '.join(SURFACES)}; "
+                         f"missing {sorted(set(SURFACES) - names)}, unknown {sorted(names - set(SURFACES))}")
+    return {n: own_law(scene, surfaces[n], f"surfaces.{n}") for n in SURFACES}
+
+
+def read_obstacle(path):
+    """The obstacle's bumps (positions [M, 3], diameters [M]) the solver wrote: a state file's
+    obstacle/position with attribute bump_diameter (format version 2), or a sample set's
+    particles/obstacle. Readers take the outline from here, never recompute it. None where the file
+    has no obstacle."""
     import h5py
 
     with h5py.File(path, "r") as f:
-        if "particles/obstacle" not in f:
-            return np.zeros((0, 3)), np.zeros(0)
-        g = f["particles/obstacle"]
-        pos = np.asarray(g["position"][...], dtype=float)
-        dia = np.asarray(g["diameter"][...], dtype=float)
-    return pos, dia
+        if "particles/obstacle" in f:
+            g = f["particles/obstacle"]
+            pos = np.asarray(_value(g["position"]), dtype=float).reshape(-1, 3)
+            return pos, np.asarray(_value(g["diameter"]), dtype=float).reshape(-1)
+        if "obstacle/position" in f:
+            ds = f["obstacle/position"]
+            b = f["obstacle"].attrs.get("bump_diameter", ds.attrs.get("bump_diameter"))
+            if b is None:
+                raise ValueError(f"{path}: obstacle/position without the attribute obstacle/bump_diameter")
+            pos = np.asarray(ds[...], dtype=float).reshape(-1, 3)
+            return pos, np.full(len(pos), float(b))
+    return None
+
+
+def _value(node):
+    import h5py
+
+    return node["value"][()] if isinstance(node, h5py.Group) else node[()]
+
+
+def obstacle_bumps(scene, state_path=None, obstacle_from=None):
+    """(positions, diameters, where from) of the deck's frozen bump grains: from `obstacle_from` (a
+    state or sample set) if given, else from the state file; none where the scene has no obstacle."""
+    if not has_obstacle(scene):
+        return np.zeros((0, 3)), np.zeros(0), "none (the scene has no obstacle)"
+    source = obstacle_from or state_path
+    if source is None:
+        raise ValueError("the scene has an obstacle, whose bumps the solver lays: give --obstacle-from "
+                         "(a state file or sample set of this scene)")
+    got = read_obstacle(source)
+    if got is None:
+        raise ValueError(f"{source}: no obstacle/position (nor particles/obstacle): a state of a scene "
+                         "without obstacle (the fill?) or written before state format 2; give --obstacle-from "
+                         "a state or sample set of this scene")
+    pos, dia = got
+    b = float(scene["obstacle"]["bump_diameter"])
+    if len(dia) == 0 or not np.allclose(dia, b, rtol=1e-12, atol=0):
+        raise ValueError(f"{source}: its obstacle bumps (diameter {np.unique(dia)}) are not this scene's "
+                         f"(obstacle.bump_diameter = {b:g})")
+    return pos, dia, f"file {source}"
 
 
 # --------------------------------------------------------------------------------------- state
@@ -176,10 +224,24 @@ def read_state(path):
     return gr
 
 
-def lattice_fill(scene):
-    """Loose lattice of `grains.count` grains above the closed base, avoiding the obstacle, for a
-    deck that fills the silo itself (no state file). Diameters uniform in [min, max] with the
-    scene's seed (numpy's generator: not the solver's stream, so not the same packing)."""
+def outside_outline(obs_pos, obs_dia, clearance):
+    """A test of (x, y) points: farther than `clearance` outside the bumps' convex outline (the shapes
+    are convex: circle, triangle, bar), so that a lattice grain lands neither on nor inside the obstacle."""
+    if len(obs_pos) == 0:
+        return lambda x, y: True
+    from scipy.spatial import ConvexHull
+
+    xy = np.unique(np.round(obs_pos[:, :2], 12), axis=0)
+    hull = ConvexHull(xy)
+    normals, offsets = hull.equations[:, :2], hull.equations[:, 2]   # n . p + c <= 0 inside, |n| = 1
+    reach = 0.5 * float(np.max(obs_dia)) + clearance
+    return lambda x, y: bool(np.max(normals @ np.array([x, y]) + offsets) > reach)
+
+
+def lattice_fill(scene, obs_pos=np.zeros((0, 3)), obs_dia=np.zeros(0)):
+    """Loose lattice of `grains.count` grains above the closed base, avoiding the obstacle (its bumps'
+    outline), for a deck that fills the silo itself (no state file). Diameters uniform in [min, max]
+    with the scene's seed (numpy's generator: not the solver's stream, so not the same packing)."""
     g = scene["grains"]
     n = int(g["count"])
     dmin, dmax = float(g["diameter_min"]), float(g["diameter_max"])
@@ -189,9 +251,7 @@ def lattice_fill(scene):
     t = float(scene["silo"]["thickness"])
     a = 1.05 * dmax
     xs = np.arange(-0.5 * W + 0.5 * a, 0.5 * W - 0.5 * a + 1e-9, a)
-    obst = None
-    if has_obstacle(scene):
-        obst = (obstacle_centre_y(scene), 0.5 * float(scene["obstacle"]["diameter"]))
+    clear = outside_outline(obs_pos, obs_dia, 0.5 * a + 0.05)
     pos = []
     row = 0
     while len(pos) < n:
@@ -199,7 +259,7 @@ def lattice_fill(scene):
         shift = 0.25 * a if row % 2 else 0.0
         for x in xs:
             xx = min(x + shift, 0.5 * W - 0.5 * a)
-            if obst is not None and math.hypot(xx, y - obst[0]) < obst[1] + 0.5 * a + 0.05:
+            if not clear(xx, y):
                 continue
             pos.append((xx, y, 0.5 * t))
             if len(pos) == n:
@@ -230,24 +290,6 @@ class DeckOptions:
 def _f(x):
     """A float for the deck, exactly round-tripping."""
     return repr(float(x))
-
-
-def contact_params(scene):
-    c = scene["contact"]
-    kn, kt = float(c["k_n"]), float(c["k_t"])
-    gn, gt = float(c["gamma_n"]), float(c["gamma_t"])
-    return kn, kt, gn, gt, float(c["mu"])
-
-
-def collision_time(kn, gamma_n, m_eff):
-    w2 = kn / m_eff - 0.25 * gamma_n ** 2
-    if w2 <= 0:
-        raise ValueError("overdamped contact: gamma_n^2/4 >= k_n/m_e")
-    return math.pi / math.sqrt(w2)
-
-
-def restitution(kn, gamma_n, m_eff):
-    return math.exp(-0.5 * gamma_n * collision_time(kn, gamma_n, m_eff))
 
 
 def box_bounds(scene, grains=None):
@@ -309,42 +351,60 @@ def write_data(path, scene, grains, obs_pos, obs_dia, box=None):
     return order
 
 
-def _wall(fix_id, kn, kt, gn, gt, mu, wallstyle):
-    """fix wall/gran with the same Silbert law as the pair (m_e = grain mass in LAMMPS' walls)."""
-    return (f"fix {fix_id} mobile wall/gran hooke/history {_f(kn)} {_f(kt)} {_f(gn)} {_f(gt)} "
-            f"{_f(mu)} 1 {wallstyle}")
+def _wall(fix_id, law: Law, wallstyle):
+    """fix wall/gran with the surface's own Silbert law (m_e = grain mass in LAMMPS' walls)."""
+    return f"fix {fix_id} mobile wall/gran hooke/history {law.args()} 1 {wallstyle}"
 
 
-def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None):
-    kn, kt, gn, gt, mu = contact_params(scene)
+def _plane_pair(a, names, laws, axis, lo, hi):
+    """Two parallel planes: one fix where their laws agree (one loop over the grains, not two)."""
+    first, second = names
+    if laws[first] == laws[second]:
+        a(_wall(f"wall_{first}_{second}", laws[first], f"{axis} {_f(lo)} {_f(hi)}"))
+    else:
+        a(_wall(f"wall_{first}", laws[first], f"{axis} {_f(lo)} NULL"))
+        a(_wall(f"wall_{second}", laws[second], f"{axis} NULL {_f(hi)}"))
+
+
+def derived_lines(check):
+    """The deck's comment lines with the solver's t_c and e_n of each contact (silo check --json)."""
+    if check is None:
+        return ["# t_c and e_n of each contact: silo check --json --scene SCENE (the solver's contact law)"]
+    return ["# derived by the solver (silo check --json, grains of d = 1):"] + [
+        f"#   {c['between']}: m_e = {c['m_e']:.6g}, t_c = {c['t_c']:.6g}, e_n = {c['e_n']:.6f}"
+        for c in check["contacts"]]
+
+
+def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None, check=None):
+    """in.silo. check: the solver's `silo check --json` of the scene (analysis.contacts), for the
+    header's t_c and e_n; None leaves them to the solver."""
+    law = contact_law(scene)
+    walls = surface_laws(scene)
     W = float(scene["silo"]["width"])
     t = float(scene["silo"]["thickness"])
     D = float(scene["silo"]["aperture"])
-    walls = scene["walls"]
     rc = scene["recirculation"]
     exit_y, top_y = float(rc["exit_y"]), float(rc["top_y"])
     L = top_y - exit_y
     dt = float(scene["integration"]["dt"])
     skin = float(scene["integration"].get("skin", 0.2))
     g = float(scene.get("gravity", 1.0))
-    rho = float(scene["grains"].get("density", 1.0))
     ex = scene["sample"]["exit_region"]
     xr, yr = 0.5 * D + float(ex["margin"]), float(ex["half_height"])
     if has_obstacle(scene):
-        mu_ob = float(scene["obstacle"].get("mu", mu))
-        if abs(mu_ob - mu) > 1e-12:
+        ob_law = own_law(scene, {"mu": law.mu, **scene["obstacle"]}, "obstacle")
+        if ob_law != law:
             raise NotImplementedError(
-                "obstacle.mu differs from contact.mu: pair_style gran/hooke/history has a single "
-                "friction coefficient; use pair_style granular with per-type pair_coeff (not generated)")
+                "obstacle.mu (or its own k_n, gamma_n, k_t, gamma_t) differs from contact:'s: pair_style "
+                "gran/hooke/history has a single law; use pair_style granular with per-type pair_coeff "
+                "(not generated)")
     (bxlo, bxhi), (bylo, byhi), (bzlo, bzhi) = box if box is not None else box_bounds(scene, grains)
-    m1 = rho * math.pi / 6.0
     L_ = []
     a = L_.append
     a(f"# LAMMPS input deck for silo scene '{scene.get('name', '?')}', mode {opts.mode}")
     a("# written by workflow/scripts/lammps_export.py; the translation is explained in docs/lammps.md")
-    a(f"# derived (d = 1): t_c grain-grain = {collision_time(kn, gn, m1 / 2):.6g}, "
-      f"e_n = {restitution(kn, gn, m1 / 2):.6f}; grain-wall/obstacle t_c = {collision_time(kn, gn, m1):.6g}, "
-      f"e_n = {restitution(kn, gn, m1):.6f}")
+    for line in derived_lines(check):
+        a(line)
     for note in grains.notes:
         a(f"# NOTE: {note}")
     a("")
@@ -371,7 +431,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
     excl = f" exclude type {TYPE_OBSTACLE} {TYPE_OBSTACLE}" if n_obstacle else ""
     a(f"neigh_modify delay 0 every 1 check yes{excl}")
     a("# Silbert law, Eqs (1)-(2): Kn Kt gamma_n gamma_t mu dampflag=1 (gamma_t explicit; LAMMPS' default is gamma_n/2)")
-    a(f"pair_style gran/hooke/history {_f(kn)} {_f(kt)} {_f(gn)} {_f(gt)} {_f(mu)} 1")
+    a(f"pair_style gran/hooke/history {law.args()} 1")
     a("pair_coeff * *")
     a(f"timestep {_f(dt)}")
     a("")
@@ -380,23 +440,21 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
     if n_obstacle:
         a("# obstacle bumps: frozen, not integrated; the pair style then uses m_e = moving grain's mass")
         a("fix freeze obstacle freeze")
-    a("# front z = 0, rear z = t, sides x = -W/2, +W/2 (m_e = grain mass)")
-    if float(walls["front"]) == float(walls["rear"]):
-        a(_wall("wall_front_rear", kn, kt, gn, gt, walls["front"], f"zplane {_f(0.0)} {_f(t)}"))
-    else:
-        a(_wall("wall_front", kn, kt, gn, gt, walls["front"], f"zplane {_f(0.0)} NULL"))
-        a(_wall("wall_rear", kn, kt, gn, gt, walls["rear"], f"zplane NULL {_f(t)}"))
-    a(_wall("wall_side", kn, kt, gn, gt, walls["side"], f"xplane {_f(-0.5 * W)} {_f(0.5 * W)}"))
+    a("# surfaces, each with its own law (scene surfaces:): front z = 0, rear z = t, left x = -W/2,")
+    a("# right x = +W/2 (m_e = grain mass)")
+    _plane_pair(a, ("front", "rear"), walls, "zplane", 0.0, t)
+    _plane_pair(a, ("left", "right"), walls, "xplane", -0.5 * W, 0.5 * W)
     h = BASE_BLOCK_THICKNESS
+    base = walls["base"]
 
     def base_open():
         a("# base y = 0 for |x| >= D/2: two thin blocks whose top faces are the base and whose inner top")
-        a("# edges are the aperture edges; particles are outside them (side out -> exterior surface)")
+        a("# edges are the aperture edges (the base's, with its law); particles are outside them")
+        a("# (side out -> exterior surface)")
         a(f"region base_left  block {_f(bxlo - 1)} {_f(-0.5 * D)} {_f(-h)} 0.0 {_f(bzlo)} {_f(bzhi)} side out units box")
         a(f"region base_right block {_f(0.5 * D)} {_f(bxhi + 1)} {_f(-h)} 0.0 {_f(bzlo)} {_f(bzhi)} side out units box")
         for side in ("left", "right"):
-            a(f"fix base_{side} mobile wall/gran/region hooke/history {_f(kn)} {_f(kt)} {_f(gn)} {_f(gt)} "
-              f"{_f(walls['base'])} 1 region base_{side}")
+            a(f"fix base_{side} mobile wall/gran/region hooke/history {base.args()} 1 region base_{side}")
 
     if grains.outlet_open:
         base_open()
@@ -404,8 +462,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
         a("# outlet closed (state before `silo equilibrate`): the base is one block over the whole width")
         a("# (fix wall/gran yplane is refused in a periodic dimension)")
         a(f"region base_closed block {_f(bxlo - 1)} {_f(bxhi + 1)} {_f(-h)} 0.0 {_f(bzlo)} {_f(bzhi)} side out units box")
-        a(f"fix base_closed mobile wall/gran/region hooke/history {_f(kn)} {_f(kt)} {_f(gn)} {_f(gt)} "
-          f"{_f(walls['base'])} 1 region base_closed")
+        a(f"fix base_closed mobile wall/gran/region hooke/history {base.args()} 1 region base_closed")
     if opts.balance:
         a("fix balance all balance 1000 1.1 shift y 10 1.05   # no-op on one rank")
     a("")
@@ -465,11 +522,15 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
         fh.write("\n".join(L_) + "\n")
 
 
-def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None):
-    """Write DIR/in.silo, DIR/data.silo and DIR/meta.json. Returns the meta dict."""
+def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None, solver=None):
+    """Write DIR/in.silo, DIR/data.silo and DIR/meta.json. Returns the meta dict. The obstacle's bumps
+    come from `obstacle_from` or the state (obstacle_bumps); `solver` (build/bin/silo), if given,
+    gives the header's t_c and e_n (silo check --json)."""
     opts = opts or DeckOptions()
     scene, text = load_scene(scene_path)
+    surface_laws(scene)   # a format-1 scene: refused before anything is written
     os.makedirs(out_dir, exist_ok=True)
+    obs_pos, obs_dia, obstacle_source = obstacle_bumps(scene, state_path, obstacle_from)
     if state_path:
         grains = read_state(state_path)
         if opts.mode == "full":
@@ -477,19 +538,19 @@ def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None):
     else:
         if opts.mode != "full":
             raise ValueError(f"mode {opts.mode} needs a state file (or use mode full)")
-        grains = lattice_fill(scene)
-    if obstacle_from:
-        obs_pos, obs_dia = read_obstacle_from_set(obstacle_from)
-        obstacle_source = f"set file {obstacle_from}"
-    else:
-        obs_pos, obs_dia = obstacle_grains(scene)
-        obstacle_source = "rebuilt from the scene (lammps_deck.obstacle_grains)"
+        grains = lattice_fill(scene, obs_pos, obs_dia)
+    check = None
+    if solver:
+        sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+        from analysis.contacts import solver_check
+
+        check = solver_check(solver, scene_path)
     box = box_bounds(scene, grains if opts.mode == "full" else None)
     np.savetxt(os.path.join(out_dir, "obstacle.txt"), np.column_stack([obs_pos, obs_dia]).reshape(-1, 4),
                header="x y z diameter (frozen obstacle grains, LAMMPS type 2)")
     order = write_data(os.path.join(out_dir, opts.data_file), scene, grains, obs_pos, obs_dia, box)
-    write_deck(os.path.join(out_dir, "in.silo"), scene, grains, opts, len(obs_pos), box)
-    kn, kt, gn, gt, mu = contact_params(scene)
+    write_deck(os.path.join(out_dir, "in.silo"), scene, grains, opts, len(obs_pos), box, check)
+    law = contact_law(scene)
     meta = {
         "scene_name": scene.get("name"),
         "scene_path": os.path.abspath(scene_path),
@@ -509,7 +570,9 @@ def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None):
         "obstacle_source": obstacle_source,
         "silo_ids_in_lammps_order": [int(i) for i in grains.ids[order]],
         "notes": grains.notes,
-        "pair": {"k_n": kn, "k_t": kt, "gamma_n": gn, "gamma_t": gt, "mu": mu},
+        "pair": {"k_n": law.k_n, "k_t": law.k_t, "gamma_n": law.gamma_n, "gamma_t": law.gamma_t, "mu": law.mu},
+        "surfaces": {n: vars(w) for n, w in surface_laws(scene).items()},
+        "contacts": check["contacts"] if check else None,
     }
     with open(os.path.join(out_dir, "scene.yaml"), "w") as fh:
         fh.write(text)

@@ -45,12 +45,12 @@ def parse_loops(log_text):
 
 
 def run(scene, state, work_dir, mode, frames=None, interval=None, sets=1, steps=1000, ranks=1,
-        out=None, obstacle_from=None, lmp="lmp", extra_vars=None):
+        out=None, obstacle_from=None, lmp="lmp", extra_vars=None, solver=None):
     sc, _ = ld.load_scene(scene)
     opts = ld.DeckOptions(mode=mode, frames=frames or int(sc["sample"]["frames"]),
                           frame_interval=interval or int(sc["sample"]["frame_interval"]), sets=sets,
                           steps=steps, thermo_every=max(1000, steps if mode == "run" else 10000))
-    meta = ld.export(scene, work_dir, state, obstacle_from, opts)
+    meta = ld.export(scene, work_dir, state, obstacle_from, opts, solver)
     cmd = lmp_command(ranks, lmp) + ["-in", "in.silo", "-log", "log.lammps", "-screen", "none", "-nocite"]
     for k, v in (extra_vars or {}).items():
         cmd += ["-var", k, str(v)]
@@ -90,13 +90,14 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--ranks", type=int, default=1)
     p.add_argument("--out", help="mode sample: pattern of the set files, {} = set index")
-    p.add_argument("--obstacle-from")
+    p.add_argument("--obstacle-from", help="a state or sample set whose obstacle bumps to use (default: the state's)")
+    p.add_argument("--solver", help="build/bin/silo: the deck's header gets t_c, e_n from silo check --json")
     p.add_argument("--lmp", default="lmp")
     a = p.parse_args(argv)
     try:
         timing, written = run(a.scene, a.state, a.work_dir, a.mode, a.frames, a.frame_interval, a.sets,
-                              a.steps, a.ranks, a.out, a.obstacle_from, a.lmp)
-    except (FileNotFoundError, RuntimeError) as e:
+                              a.steps, a.ranks, a.out, a.obstacle_from, a.lmp, solver=a.solver)
+    except (FileNotFoundError, RuntimeError, ValueError, NotImplementedError) as e:
         print(f"lammps_run: {e}", file=sys.stderr)
         return 1
     for w in written:

@@ -71,6 +71,15 @@ equilibrate = (f"fixed time {eq['time']:g}" if eq["criterion"] == "fixed_time" e
                f"within {eq['tolerance']:g} (at most {eq['max_time']:g})")
 cg = cfg["coarse_graining"]
 versions = ", ".join(sorted(set(map(str, sets.get("solver_version", pd.Series(["?"])).dropna()))))
+def obstacle_text(ob):
+    """The config's obstacle in one line: shape, size, bumps, the h_o reference."""
+    shape = str(ob.get("shape", "circle")).replace("_", " ")
+    size = f"d_o = {ob['diameter']:g}" + (f" x {ob['height']:g}" if "height" in ob else "")
+    turned = f", rotated {ob['rotation']:g} deg" if float(ob.get("rotation", 0)) else ""
+    return (f"{shape}, {size}{turned}, bumps {ob['bump_diameter']:g}, "
+            f"h_o measured to the {ob['h_o_reference'].replace('_', ' ')}")
+
+
 def system_row(name):
     s = systems[name]
     played = [r for r, w in roles.items() if w == name]
@@ -84,8 +93,7 @@ systems_md = table(["system", "label", "grains", "front / rear friction", "scene
 setup = table(["quantity", "value"], [
     ["silo W × t, aperture D", f"{sc['silo']['width']:g} × {sc['silo']['thickness']:g}, D = {sc['silo']['aperture']:g}"],
     ["grains", f"d in [{sc['grains']['diameter_min']:g}, {sc['grains']['diameter_max']:g}]; count per system: below"],
-    ["obstacle", f"d_o = {sc['obstacle']['diameter']:g}, bumps {sc['obstacle']['bump_diameter']:g}, "
-                 f"h_o measured to the {sc['obstacle']['h_o_reference'].replace('_', ' ')}"],
+    ["obstacle", obstacle_text(sc["obstacle"])],
     ["h_o", ", ".join(f"{h:g}" for h in cfg["h_o"]) + " and no obstacle"],
     ["contact", f"k_n = {sc['contact']['k_n']:g}, gamma_n = {sc['contact']['gamma_n']:g}, "
                 f"k_t = {sc['contact']['k_t']:.6g}, mu = {sc['contact']['mu']:g}; dt = {dt:g}"],

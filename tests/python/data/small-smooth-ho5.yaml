@@ -1,4 +1,4 @@
-# A small hand-written scene following docs/scene.md, for the LAMMPS export tests.
+# A small hand-written scene following docs/scene.md (format 2), for the LAMMPS export tests.
 name: small-smooth-ho5
 grains:
   count: 600
@@ -13,12 +13,14 @@ silo:
 recirculation:
   exit_y: -7
   top_y: 60
-walls:
-  front: 0.0
-  rear: 0.0
-  side: 0.4
-  base: 0.4
+surfaces:
+  front: {mu: 0.0}
+  rear: {mu: 0.0}
+  left: {mu: 0.4}
+  right: {mu: 0.4}
+  base: {mu: 0.4}
 obstacle:
+  shape: circle
   diameter: 6
   h_o: 4
   h_o_reference: lowest_point
