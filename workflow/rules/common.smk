@@ -164,9 +164,10 @@ def acc_scene(wildcards, h_o=None):
     integ, c = sc["integration"], sc["contact"]
     if wildcards.knob == "dt":
         # a coarser step must not be refused by the solver's guard (the knob is what we measure): the
-        # reference passes it (silo check), and t_c / dt falls by dt_ref / dt, so the guard does too
-        integ["min_steps_per_collision"] = min(float(integ["min_steps_per_collision"]),
-                                               float(integ["min_steps_per_collision"]) * float(integ["dt"]) / v)
+        # reference passes it (silo check), and t_c / dt falls by dt_ref / dt, so the guard does too;
+        # never below one step per collision (no collision is resolved by less)
+        guard = float(integ["min_steps_per_collision"])
+        integ["min_steps_per_collision"] = min(guard, max(1.0, guard * float(integ["dt"]) / v))
         integ["dt"] = v
     elif wildcards.knob == "k_n":
         # every law (contact:, and a surface's or the obstacle's own): k x s, gamma x sqrt(s), so that
