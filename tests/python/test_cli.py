@@ -199,7 +199,7 @@ def test_each_command_help_shows_its_own_options_only():
         "sample": {"--scene", "--state", "--out", "--frames-out", "--frames", "--frame-interval",
                    "--snapshot-every", "--threads"},
         "run": {"--scene", "--state", "--out", "--steps", "--threads"},
-        "check": {"--scene"},
+        "check": {"--scene", "--format"},
         "info": {"--state", "--threads"},
     }
     for c, options in expected.items():

@@ -4,7 +4,7 @@ Deck-text tests always run: the surfaces of a format-2 scene each with its own l
 bumps taken from the state (or a sample set) as the solver laid them, never recomputed. The
 numerical tests run LAMMPS (`lmp`, GRANULAR package) when it is on PATH: a head-on grain-grain
 collision, a grain hitting a side wall and a grain hitting a frozen obstacle grain must give the
-restitution the solver's contact law gives for m_e = m/2, m, m (`silo check --json`: the last proves
+restitution the solver's contact law gives for m_e = m/2, m, m (`silo check --format json`: the last proves
 that `fix freeze` makes LAMMPS use the moving grain's mass), within 1 %; and the base's two blocks
 must hold grains up, let them through the aperture, and push grains off the aperture edges.
 
@@ -39,7 +39,7 @@ SILO = os.environ.get("SILO_BINARY", os.path.join(ROOT, "build", "bin", "silo"))
 
 @pytest.fixture(scope="module")
 def check():
-    """The solver's contact numbers for the test scene (silo check --json): t_c, e_n of each contact."""
+    """The solver's contact numbers for the test scene (silo check --format json): t_c, e_n of each contact."""
     if not os.access(SILO, os.X_OK):
         pytest.fail(f"no solver binary at {SILO}: build it (cmake --build build) or set SILO_BINARY")
     return solver_check(SILO, SCENE)
@@ -356,7 +356,7 @@ def test_closed_outlet_state_gets_closed_base(tmp_path):
 
 
 def test_solver_contact_numbers(check, tmp_path):
-    """t_c and e_n come from the solver's contact law (silo check --json), one place: for k_n = 1e6,
+    """t_c and e_n come from the solver's contact law (silo check --format json), one place: for k_n = 1e6,
     gamma_n = 200 and a grain of d = 1, rho = 1 (m = pi/6), m_e = m/2: t_c = pi / sqrt(k_n/m_e -
     gamma_n^2/4) = 1.60955e-3, e_n = exp(-gamma_n t_c / 2) = 0.85133; a wall (m_e = m): 2.27924e-3,
     0.79619; a wall of k_n = 4e6: 1.13737e-3, 0.89249."""
@@ -370,6 +370,7 @@ def test_solver_contact_numbers(check, tmp_path):
     # a surface's own k_n is its own t_c (4 x k_n: about half the collision time)
     sc = scene_dict()
     sc["surfaces"]["base"]["k_n"] = 4.0e6
+    sc["integration"]["dt"] = 5.0e-5  # the stiffer base needs it: t_c = 0.97e-3 for the smallest grain
     own = solver_check(SILO, write_scene(tmp_path / "s.yaml", sc))
     base = contact(own, "grain-base")
     assert abs(base["t_c"] - 1.13737e-3) < 1e-8 and abs(base["e_n"] - 0.89249) < 1e-5

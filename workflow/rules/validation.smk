@@ -91,7 +91,7 @@ use rule sample as validation_sample with:
 
 # LAMMPS: the same sets from the same state (tangential histories start at zero, docs/lammps.md).
 # The deck's obstacle: the bumps the solver laid (the state's obstacle/position); its header's t_c and
-# e_n: the solver's (silo check --json).
+# e_n: the solver's (silo check --format json).
 rule validation_lammps:
     input:
         **SOLVER_INPUT,

@@ -367,16 +367,16 @@ def _plane_pair(a, names, laws, axis, lo, hi):
 
 
 def derived_lines(check):
-    """The deck's comment lines with the solver's t_c and e_n of each contact (silo check --json)."""
+    """The deck's comment lines with the solver's t_c and e_n of each contact (silo check --format json)."""
     if check is None:
-        return ["# t_c and e_n of each contact: silo check --json --scene SCENE (the solver's contact law)"]
-    return ["# derived by the solver (silo check --json, grains of d = 1):"] + [
+        return ["# t_c and e_n of each contact: silo check --format json --scene SCENE (the solver's contact law)"]
+    return ["# derived by the solver (silo check --format json, grains of d = 1):"] + [
         f"#   {c['between']}: m_e = {c['m_e']:.6g}, t_c = {c['t_c']:.6g}, e_n = {c['e_n']:.6f}"
         for c in check["contacts"]]
 
 
 def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None, check=None):
-    """in.silo. check: the solver's `silo check --json` of the scene (analysis.contacts), for the
+    """in.silo. check: the solver's `silo check --format json` of the scene (analysis.contacts), for the
     header's t_c and e_n; None leaves them to the solver."""
     law = contact_law(scene)
     walls = surface_laws(scene)
@@ -525,7 +525,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
 def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None, solver=None):
     """Write DIR/in.silo, DIR/data.silo and DIR/meta.json. Returns the meta dict. The obstacle's bumps
     come from `obstacle_from` or the state (obstacle_bumps); `solver` (build/bin/silo), if given,
-    gives the header's t_c and e_n (silo check --json)."""
+    gives the header's t_c and e_n (silo check --format json)."""
     opts = opts or DeckOptions()
     scene, text = load_scene(scene_path)
     surface_laws(scene)   # a format-1 scene: refused before anything is written

@@ -35,7 +35,7 @@ def main(argv=None):
     p.add_argument("--equilibrate-time", type=float, help="mode full: time after opening the outlet")
     p.add_argument("--obstacle-from", help="state (obstacle/position) or sample set (particles/obstacle) "
                                            "whose bumps to use (default: the state's)")
-    p.add_argument("--solver", help="build/bin/silo: t_c and e_n in the deck's header (silo check --json)")
+    p.add_argument("--solver", help="build/bin/silo: t_c and e_n in the deck's header (silo check --format json)")
     p.add_argument("--thermo-every", type=int, default=10000)
     a = p.parse_args(argv)
     scene, _ = ld.load_scene(a.scene)

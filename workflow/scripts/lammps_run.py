@@ -91,7 +91,7 @@ def main(argv=None):
     p.add_argument("--ranks", type=int, default=1)
     p.add_argument("--out", help="mode sample: pattern of the set files, {} = set index")
     p.add_argument("--obstacle-from", help="a state or sample set whose obstacle bumps to use (default: the state's)")
-    p.add_argument("--solver", help="build/bin/silo: the deck's header gets t_c, e_n from silo check --json")
+    p.add_argument("--solver", help="build/bin/silo: the deck's header gets t_c, e_n from silo check --format json")
     p.add_argument("--lmp", default="lmp")
     a = p.parse_args(argv)
     try:
