@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -16,16 +17,21 @@ struct LawTag {
   using type = Law;
 };
 
-// Calls f(LawTag<Law>{}) for the law called `name`; returns false if no law has that name.
+// The registered laws: a second one is one more type in this list (e.g. HertzMindlin).
+using RegisteredLaws = std::tuple<SpringDashpot>;
+
+// Calls f(LawTag<Law>{}) for the registered law called `name`; returns false if none has that name.
 template <class F>
 bool with_law_type(const std::string& name, F&& f) {
-  if (name == SpringDashpot::name) return f(LawTag<SpringDashpot>{}), true;
-  // if (name == HertzMindlin::name) return f(LawTag<HertzMindlin>{}), true;   <- a second law
-  return false;
+  return std::apply([&](auto... law) { return ((name == decltype(law)::name ? (f(LawTag<decltype(law)>{}), true) : false) || ...); },
+                    RegisteredLaws{});
 }
 
-// The registered laws' names, for error messages.
-inline std::string law_names() { return SpringDashpot::name; }
+// The registered laws' names, for error messages: "a | b".
+inline std::string law_names() {
+  return std::apply([](auto... law) { std::string s; ((s += (s.empty() ? "" : " | ") + std::string(decltype(law)::name)), ...); return s; },
+                    RegisteredLaws{});
+}
 
 // A law by name with its parameters by key, in the law's parameter order: the scene's `contact:`,
 // or a surface's own (the grains' values with the surface's overrides).

@@ -256,12 +256,13 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
   if (top.has("walls")) {
     // Format 1: a friction coefficient per wall, the side walls sharing one; the grains' law otherwise.
     Section w = top.sub("walls");
-    const double mu[] = {w.non_negative("front"), w.non_negative("rear"), w.non_negative("side"),
-                         w.non_negative("side"), w.non_negative("base")};
+    const std::map<std::string, double> mu = {{"front", w.non_negative("front")}, {"rear", w.non_negative("rear")},
+                                              {"left", w.non_negative("side")},   {"right", w.non_negative("side")},
+                                              {"base", w.non_negative("base")}};
     w.finish();
-    for (int k = 0; k < surface_count; ++k) {
-      SurfaceSpec sp{surface_names[k], s.contact};
-      sp.law.set("mu", mu[k]);
+    for (const char* name : surface_names) {
+      SurfaceSpec sp{name, s.contact};
+      sp.law.set("mu", mu.at(name));
       s.surfaces.push_back(sp);
     }
   } else {

@@ -45,7 +45,7 @@ struct SurfaceSpec {
 // The silo's surfaces, in the order their forces are summed: the front wall z = 0, the rear wall
 // z = thickness, the left and right walls x = -+width/2, the base y = 0 with the aperture.
 inline constexpr const char* surface_names[] = {"front", "rear", "left", "right", "base"};
-inline constexpr int surface_count = 5;
+inline constexpr int surface_count = sizeof(surface_names) / sizeof(surface_names[0]);
 
 enum class HoReference { lowest_point, centre };
 

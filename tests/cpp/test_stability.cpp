@@ -82,7 +82,10 @@ Energy energy(const Simulation& sim) {
       spring(R + 0.5 * s.diameter[j] - r.norm());
     }
     const auto& b = sim.obstacle_grains();
-    for (size_t k = 0; k < b.size(); ++k) spring(R + b.radius - (x - b.pos.get(k)).norm());
+    for (size_t k = 0; k < b.size(); ++k) {
+      const double delta = R + b.radius - (x - b.pos.get(k)).norm();
+      if (delta > 0) e.elastic += make_law<SpringDashpot>(sc.obstacle->law).stored_energy(delta, Vec3::Zero());
+    }
     // The walls, the base and its aperture's rims: the solver's own surface objects.
     for (const Surface& w : sim.surfaces()) {
       SurfaceContact c;
