@@ -154,7 +154,7 @@ void Simulation::grain_pass(size_t) {
 template <class Law, class Kind, bool Friction>
 void Simulation::surface_pass(size_t index) {
   const Surface& surface = surfaces_[index];
-  const Kind shape = surface.shape;
+  const Kind shape(surface.shape);
   const Law law = make_law<Law>(surface.law);
   const long n = (long)g_.size();
   const double dt = scene_.integration.dt;
@@ -254,6 +254,33 @@ void Simulation::kick() {
   }
 }
 
+// The pass for one surface: specialised on its orientation where it is a coordinate plane (the
+// silo's walls and base), the generic Plane otherwise.
+template <class Law>
+Simulation::SurfacePass Simulation::surface_pass_for(const Plane& p, bool friction) {
+  auto pass = [&](auto kind) -> SurfacePass {
+    using Kind = typename decltype(kind)::type;
+    return friction ? &Simulation::surface_pass<Law, Kind, true> : &Simulation::surface_pass<Law, Kind, false>;
+  };
+  auto is = [&](auto kind) {
+    using Kind = typename decltype(kind)::type;
+    if (p.normal != Kind::normal() || (p.half_aperture > 0) != Kind::has_aperture) return false;
+    return !Kind::has_aperture ||
+           (p.across == Vec3::Unit(Kind::across) && p.rim_axis == Vec3::Unit(3 - Kind::axis - Kind::across));
+  };
+  using Front = AxisPlane<2, 1>;
+  using Rear = AxisPlane<2, -1>;
+  using Left = AxisPlane<0, 1>;
+  using Right = AxisPlane<0, -1>;
+  using Base = AxisPlane<1, 1, 0>;
+  if (is(LawTag<Front>{})) return pass(LawTag<Front>{});
+  if (is(LawTag<Rear>{})) return pass(LawTag<Rear>{});
+  if (is(LawTag<Left>{})) return pass(LawTag<Left>{});
+  if (is(LawTag<Right>{})) return pass(LawTag<Right>{});
+  if (is(LawTag<Base>{})) return pass(LawTag<Base>{});
+  return pass(LawTag<Plane>{});
+}
+
 template <class Law>
 void Simulation::assemble_for() {
   const Effects& e = effects_;
@@ -274,9 +301,7 @@ void Simulation::assemble_for() {
 #undef SILO_GRAIN_PASS
   for (size_t k = 0; k < surfaces_.size(); ++k) {
     pass_names_.push_back("surface " + e.surface_names[k] + (e.surface_friction[k] ? " (frictional)" : " (frictionless)"));
-    force_passes_.push_back({e.surface_friction[k] ? &Simulation::surface_pass<Law, Plane, true>
-                                                   : &Simulation::surface_pass<Law, Plane, false>,
-                             k});
+    force_passes_.push_back({surface_pass_for<Law>(surfaces_[k].shape, e.surface_friction[k]), k});
   }
   pass_seconds_.assign(force_passes_.size(), 0.0);
   if (e.rotation) {

@@ -118,6 +118,8 @@ class Simulation {
   // Per grain, once: the pair forces gathered, gravity, the obstacle's bumps.
   template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction> void grain_pass(size_t);
   template <class Law, class Kind, bool Friction> void surface_pass(size_t surface);
+  using SurfacePass = void (Simulation::*)(size_t);
+  template <class Law> static SurfacePass surface_pass_for(const Plane& p, bool friction);
   template <bool Rotation, bool Carry> bool kick_drift();
   template <bool Rotation> void kick();
   using Pass = void (Simulation::*)();

@@ -67,6 +67,49 @@ struct Plane {
   }
 };
 
+// A Plane whose normal is a coordinate axis (+-e_Axis), with the aperture's slot (if any) across axis
+// Across: the same geometry with the axes known to the compiler, so that the dot products and the
+// law's projections on the normal reduce to one component (the silo's walls and base are such
+// planes; a pass specialised on it is about twice as fast as the generic one, measured). The same
+// operations on the same values as Plane::contact, hence the same bits.
+template <int Axis, int Sign, int Across = -1>
+struct AxisPlane {
+  static_assert(Axis >= 0 && Axis < 3 && (Sign == 1 || Sign == -1) && Across < 3 && Across != Axis);
+  static constexpr int axis = Axis, across = Across < 0 ? 0 : Across;
+  static constexpr bool has_aperture = Across >= 0;
+  double at, half_aperture = 0, across_at = 0;
+  explicit AxisPlane(const Plane& p)
+      : at(p.point[Axis]), half_aperture(p.half_aperture), across_at(Across >= 0 ? p.point[Across < 0 ? 0 : Across] : 0) {}
+  // The normal as Plane holds it: +e_Axis, or -e_Axis with -0 components (-Vec3::UnitZ()).
+  static Vec3 normal() { return Sign > 0 ? Vec3(Vec3::Unit(Axis)) : Vec3(-Vec3::Unit(Axis)); }
+  [[gnu::always_inline]] bool matches(const Plane& p) const { return p.normal == normal(); }
+
+  [[gnu::always_inline]] bool contact(const Vec3& x, double R, bool aperture_open, SurfaceContact& c) const {
+    const double gap = Sign > 0 ? x[Axis] - at : at - x[Axis];
+    if constexpr (Across < 0) {
+      if (gap >= R) return false;
+      c = {R - gap, normal()};
+      return true;
+    } else {
+      if (!(std::abs(gap) < R)) return false;
+      const double along = x[Across] - across_at;
+      if (!aperture_open || std::abs(along) >= half_aperture) {
+        // The face the grain is on (Plane: n - 2 n for the lower face).
+        const Vec3 n = gap >= 0 ? normal() : Vec3(normal() - 2.0 * normal());
+        const double g = gap >= 0 ? gap : -gap;
+        if (g >= R) return false;
+        c = {R - g, n};
+        return true;
+      }
+      constexpr int rim = 3 - Axis - Across;
+      Vec3 point = Vec3::Zero();
+      point[Axis] = at;
+      point[Across] = across_at + (along > 0 ? half_aperture : -half_aperture);
+      return Line{point, Vec3::Unit(rim)}.contact(x, R, c);
+    }
+  }
+};
+
 // A surface of the scene: its name (the scene's key, the state file's), where it is, and its law.
 struct Surface {
   std::string name;
