@@ -181,9 +181,50 @@ SurfaceHistories Simulation::surface_histories() const {
   return out;
 }
 
+Simulation::HistoryIndex Simulation::history_index() const {
+  HistoryIndex idx;
+  const size_t n = g_.size();
+  idx.start.assign(n + 1, 0);
+  if (!pending_.empty()) {
+    // From a state file: sorted by (lo, hi) already.
+    for (const PairHistory& h : pending_) ++idx.start[h.lo + 1];
+    for (size_t i = 0; i < n; ++i) idx.start[i + 1] += idx.start[i];
+    for (const PairHistory& h : pending_) idx.hi.push_back(h.hi), idx.shear.push_back(h.shear);
+    return idx;
+  }
+  const bool pairs = !pair_shear_.empty(), fixed = !fixed_shear_.empty();
+  if (!pairs && !fixed) return idx;
+  auto nonzero = [](const VecArray& a, size_t p) { return a.x(p) != 0 || a.y(p) != 0 || a.z(p) != 0; };
+  // Grain k's own pairs (partners of higher id, in id order), then its bumps (ids n + bump, by index):
+  // a bucket already sorted by the higher id. A count, a prefix sum over ids, a fill.
+  auto scan = [&](size_t k, auto&& emit) {
+    if (pairs)
+      for (uint32_t e = nl_.higher[k]; e < nl_.start[k + 1]; ++e)
+        if (nonzero(pair_shear_, nl_.entry_pair[e])) emit(g_.id[nl_.partner[e]], pair_shear_.get(nl_.entry_pair[e]));
+    if (fixed)
+      for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e)
+        if (nonzero(fixed_shear_, e)) emit((int64_t)n + nl_.fixed_bump[e], fixed_shear_.get(e));
+  };
+#pragma omp parallel for schedule(static) if (parallel_)
+  for (long k = 0; k < (long)n; ++k) {
+    uint32_t c = 0;
+    scan(k, [&](int64_t, const Vec3&) { ++c; });
+    idx.start[g_.id[k] + 1] = c;
+  }
+  for (size_t i = 0; i < n; ++i) idx.start[i + 1] += idx.start[i];
+  idx.hi.resize(idx.start[n]);
+  idx.shear.resize(idx.start[n]);
+#pragma omp parallel for schedule(static) if (parallel_)
+  for (long k = 0; k < (long)n; ++k) {
+    uint32_t e = idx.start[g_.id[k]];
+    scan(k, [&](int64_t hi, const Vec3& s) { idx.hi[e] = hi, idx.shear[e] = s, ++e; });
+  }
+  return idx;
+}
+
 void Simulation::rebuild() {
   // Keep the histories of the old lists, keyed by id pair, to hand to the new ones.
-  std::vector<PairHistory> keep = pair_histories();
+  const HistoryIndex keep = history_index();
   pending_.clear();
 
   std::vector<uint32_t> order;
@@ -198,31 +239,29 @@ void Simulation::rebuild() {
 
   const double skin = scene_.integration.skin;
   nl_.build(grid_, g_, skin);
-  auto find = [&](int64_t lo, int64_t hi) -> const PairHistory* {
-    auto it = std::lower_bound(keep.begin(), keep.end(), std::make_pair(lo, hi),
-                               [](const PairHistory& a, const std::pair<int64_t, int64_t>& k) {
-                                 return a.lo != k.first ? a.lo < k.first : a.hi < k.second;
-                               });
-    return (it != keep.end() && it->lo == lo && it->hi == hi) ? &*it : nullptr;
-  };
-  const size_t np = nl_.pair_i.size();
+  // The carry: every new contact looks up its old history, each independently (threads).
+  const long np = (long)nl_.pair_i.size();
   pair_force_.resize(np);
   pair_nxft_.resize(np);
   if (effects_.grain_friction) {
     pair_shear_.resize(np);
-    if (!keep.empty())
-      for (size_t p = 0; p < np; ++p)
-        if (auto* h = find(g_.id[nl_.pair_i[p]], g_.id[nl_.pair_j[p]])) pair_shear_.set(p, h->shear);
+    if (!keep.empty()) {
+#pragma omp parallel for schedule(static) if (parallel_)
+      for (long p = 0; p < np; ++p)
+        if (const Vec3* h = keep.find(g_.id[nl_.pair_i[p]], g_.id[nl_.pair_j[p]])) pair_shear_.set(p, *h);
+    }
   }
   if (effects_.obstacle) {
     nl_.build_fixed(grid_, g_, bumps_, skin);
     if (effects_.obstacle_friction) {
       fixed_shear_.resize(nl_.fixed_bump.size());
-      const int64_t n = (int64_t)g_.size();
-      if (!keep.empty())
-        for (size_t k = 0; k < g_.size(); ++k)
+      const long n = (long)g_.size();
+      if (!keep.empty()) {
+#pragma omp parallel for schedule(static) if (parallel_)
+        for (long k = 0; k < n; ++k)
           for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e)
-            if (auto* h = find(g_.id[k], n + nl_.fixed_bump[e])) fixed_shear_.set(e, h->shear);
+            if (const Vec3* h = keep.find(g_.id[k], n + nl_.fixed_bump[e])) fixed_shear_.set(e, *h);
+      }
     }
   }
   reference_ = g_.pos;

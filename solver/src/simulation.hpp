@@ -109,6 +109,20 @@ class Simulation {
 
  private:
   void rebuild();
+  // The histories of the current lists (or of a state's, before the first rebuild) by the lower id
+  // of their pair: bucket lo holds (higher id, shear), by higher id. Bumps have ids N + index.
+  struct HistoryIndex {
+    std::vector<uint32_t> start;
+    std::vector<int64_t> hi;
+    std::vector<Vec3> shear;
+    bool empty() const { return hi.empty(); }
+    const Vec3* find(int64_t lo, int64_t h) const {
+      for (uint32_t e = start[lo]; e < start[lo + 1]; ++e)
+        if (hi[e] == h) return &shear[e];
+      return nullptr;
+    }
+  };
+  HistoryIndex history_index() const;
   void compute_forces();
   // Force passes (forces.cpp); assemble() picks, once, the instantiations this scene needs.
   void assemble();
