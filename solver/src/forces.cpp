@@ -49,6 +49,12 @@ template <class Law, bool Friction>
   return touching;
 }
 
+// f(0), f(1), ... f(N-1) as compile-time constants.
+template <class F, size_t... I>
+[[gnu::always_inline]] inline void unrolled(F&& f, std::index_sequence<I...>) {
+  (f(std::integral_constant<size_t, I>{}), ...);
+}
+
 }  // namespace
 
 template <class Law, bool Friction>
@@ -96,9 +102,23 @@ void Simulation::pair_pass(size_t) {
 
 // The rest of a force evaluation but the surfaces, one visit per grain: the pair forces gathered
 // (partners in id order), gravity, then the obstacle's bumps (by index).
-template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction>
+template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 void Simulation::grain_pass(size_t) {
   const Law bump_law = Obstacle ? make_law<Law>(scene_.obstacle->law) : Law{};
+  // With Walls, the silo's five surfaces in this visit too (kinds known: SiloWalls), in their order.
+  constexpr size_t S = std::tuple_size_v<SiloWalls>;
+  Law laws[S];
+  bool friction[S] = {};
+  double* history[S] = {};
+  SiloWalls walls;
+  if (Walls) walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
+  if (Walls)
+    for (size_t s = 0; s < S; ++s) {
+      laws[s] = make_law<Law>(surfaces_[s].law);
+      friction[s] = effects_.surface_friction[s];
+      history[s] = friction[s] ? surface_shear_[s].v.data() : nullptr;
+    }
+  const bool open = outlet_open_;
   const long n = (long)g_.size();
   const double gravity = scene_.gravity, dt = scene_.integration.dt, Rb = bumps_.radius;
   long contacts = 0;
@@ -140,6 +160,33 @@ void Simulation::grain_pass(size_t) {
         f = f + fb;
         if (ObstacleFriction) t = t + tb;
       }
+    }
+    if constexpr (Walls) {
+      const Vec3 x = g_.pos.get(k);
+      auto surface = [&](auto index) {
+        constexpr size_t s = decltype(index)::value;
+        SurfaceContact c;
+        if (!std::get<s>(walls).contact(x, R, open, c)) {
+          if (friction[s]) history[s][3 * k] = history[s][3 * k + 1] = history[s][3 * k + 2] = 0;
+          return;
+        }
+        ContactForce cf;
+        if (friction[s]) {
+          double* h = history[s] + 3 * k;
+          Vec3 shear(h[0], h[1], h[2]);
+          cf = surface_force<true>(laws[s], c, R, g_.vel.get(k), g_.omega.get(k), m, shear, dt);
+          h[0] = shear.x(), h[1] = shear.y(), h[2] = shear.z();
+          f = f + cf.force;
+          t = t - R * cf.n_cross_ft;
+        } else {
+          Vec3 none = Vec3::Zero();
+          cf = surface_force<false>(laws[s], c, R, g_.vel.get(k), Vec3::Zero(), m, none, dt);
+          f = f + cf.force;
+        }
+        ++contacts;
+        worst = std::max(worst, c.overlap);
+      };
+      unrolled(surface, std::make_index_sequence<S>{});
     }
     g_.force.set(k, f);
     if (Rotation) g_.torque.set(k, t);
@@ -290,17 +337,27 @@ void Simulation::assemble_for() {
                      (e.obstacle ? (e.obstacle_friction ? ", obstacle (frictional)" : ", obstacle (frictionless)") : "")};
   force_passes_.push_back({e.grain_friction ? &Simulation::pair_pass<Law, true> : &Simulation::pair_pass<Law, false>, 0});
   // PairTorque, Rotation, Obstacle, ObstacleFriction: the instantiation this scene needs.
-#define SILO_GRAIN_PASS(pt, rot)                                                                          \
-  (!e.obstacle ? &Simulation::grain_pass<Law, pt, rot, false, false>                                     \
-   : e.obstacle_friction ? &Simulation::grain_pass<Law, pt, rot, true, true>                             \
-                         : &Simulation::grain_pass<Law, pt, rot, true, false>)
+  // The silo's own walls and base are folded into the per-grain visit; any other surfaces get a pass each.
+  const bool silo_walls = are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
+#define SILO_GRAIN_PASS(pt, rot)                                                                                       \
+  (silo_walls ? (!e.obstacle            ? &Simulation::grain_pass<Law, pt, rot, false, false, true>                   \
+                 : e.obstacle_friction ? &Simulation::grain_pass<Law, pt, rot, true, true, true>                      \
+                                       : &Simulation::grain_pass<Law, pt, rot, true, false, true>)                    \
+              : (!e.obstacle            ? &Simulation::grain_pass<Law, pt, rot, false, false, false>                  \
+                 : e.obstacle_friction ? &Simulation::grain_pass<Law, pt, rot, true, true, false>                     \
+                                       : &Simulation::grain_pass<Law, pt, rot, true, false, false>))
   force_passes_.push_back({e.grain_friction ? SILO_GRAIN_PASS(true, true)
                            : e.rotation    ? SILO_GRAIN_PASS(false, true)
                                            : SILO_GRAIN_PASS(false, false),
                            0});
 #undef SILO_GRAIN_PASS
   for (size_t k = 0; k < surfaces_.size(); ++k) {
-    pass_names_.push_back("surface " + e.surface_names[k] + (e.surface_friction[k] ? " (frictional)" : " (frictionless)"));
+    const std::string name = e.surface_names[k] + (e.surface_friction[k] ? "" : " (frictionless)");
+    if (silo_walls) {
+      pass_names_.back() += (k ? ", " : ", surfaces ") + name;
+      continue;
+    }
+    pass_names_.push_back("surface " + name);
     force_passes_.push_back({surface_pass_for<Law>(surfaces_[k].shape, e.surface_friction[k]), k});
   }
   pass_seconds_.assign(force_passes_.size(), 0.0);

@@ -130,7 +130,8 @@ class Simulation {
   // A force pass and its argument (the surface's index for a surface pass).
   template <class Law, bool Friction> void pair_pass(size_t);
   // Per grain, once: the pair forces gathered, gravity, the obstacle's bumps.
-  template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction> void grain_pass(size_t);
+  template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
+  void grain_pass(size_t);
   template <class Law, class Kind, bool Friction> void surface_pass(size_t surface);
   using SurfacePass = void (Simulation::*)(size_t);
   template <class Law> static SurfacePass surface_pass_for(const Plane& p, bool friction);

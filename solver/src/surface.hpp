@@ -5,6 +5,8 @@
 #pragma once
 
 #include <string>
+#include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include "contact_law.hpp"
@@ -77,7 +79,8 @@ struct AxisPlane {
   static_assert(Axis >= 0 && Axis < 3 && (Sign == 1 || Sign == -1) && Across < 3 && Across != Axis);
   static constexpr int axis = Axis, across = Across < 0 ? 0 : Across;
   static constexpr bool has_aperture = Across >= 0;
-  double at, half_aperture = 0, across_at = 0;
+  double at = 0, half_aperture = 0, across_at = 0;
+  AxisPlane() = default;
   explicit AxisPlane(const Plane& p)
       : at(p.point[Axis]), half_aperture(p.half_aperture), across_at(Across >= 0 ? p.point[Across < 0 ? 0 : Across] : 0) {}
   // The normal as Plane holds it: +e_Axis, or -e_Axis with -0 components (-Vec3::UnitZ()).
@@ -110,12 +113,37 @@ struct AxisPlane {
   }
 };
 
+// Whether plane p is the geometry of kind Kind (a Plane is any plane).
+template <class Kind>
+bool is_kind(const Plane& p) {
+  if constexpr (std::is_same_v<Kind, Plane>) {
+    return true;
+  } else {
+    if (p.normal != Kind::normal() || (p.half_aperture > 0) != Kind::has_aperture) return false;
+    return !Kind::has_aperture ||
+           (p.across == Vec3::Unit(Kind::across) && p.rim_axis == Vec3::Unit(3 - Kind::axis - Kind::across));
+  }
+}
+
+// The silo's walls and base as the compiler knows them: front, rear, left, right, base.
+using SiloWalls = std::tuple<AxisPlane<2, 1>, AxisPlane<2, -1>, AxisPlane<0, 1>, AxisPlane<0, -1>, AxisPlane<1, 1, 0>>;
+
 // A surface of the scene: its name (the scene's key, the state file's), where it is, and its law.
 struct Surface {
   std::string name;
   Plane shape;
   LawSpec law;
 };
+
+// The kinds of a tuple built from the surfaces' planes, and whether the planes are of those kinds.
+template <class Kinds, size_t... I>
+Kinds kinds_of(const std::vector<Surface>& s, std::index_sequence<I...>) {
+  return Kinds{std::tuple_element_t<I, Kinds>(s[I].shape)...};
+}
+template <class Kinds, size_t... I>
+bool are_kinds(const std::vector<Surface>& s, std::index_sequence<I...>) {
+  return s.size() == sizeof...(I) && (is_kind<std::tuple_element_t<I, Kinds>>(s[I].shape) && ...);
+}
 
 // The silo's surfaces (scene.hpp: surface_names), built from its width, thickness and aperture:
 // the one description of the walls that the passes, the watchdog and the tests use.
