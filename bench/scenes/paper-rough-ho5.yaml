@@ -13,12 +13,19 @@ silo:
 recirculation:
   exit_y: -7
   top_y: 400
-walls:
-  front: 0.4
-  rear: 0.4
-  side: 0.4
-  base: 0.4
+surfaces:
+  front:
+    mu: 0.4
+  rear:
+    mu: 0.4
+  left:
+    mu: 0.4
+  right:
+    mu: 0.4
+  base:
+    mu: 0.4
 obstacle:
+  shape: circle
   diameter: 10
   h_o: 5
   h_o_reference: lowest_point
