@@ -18,6 +18,8 @@
 #include "obstacle.hpp"
 #include "output.hpp"
 #include "progress.hpp"
+#include <sched.h>
+
 #include <nlohmann/json.hpp>
 
 #include "silo_revision.hpp"  // generated at build time (solver/cmake/git_revision.cmake)
@@ -268,6 +270,19 @@ class CommandLine {
 void bound_openmp_spinning(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
   setenv("GOMP_SPINCOUNT", "10000", 1);
+  // With OMP_PROC_BIND, libgomp has already pinned this thread to its first place, and a restarted
+  // process inherits that one core: all its threads then shared it (2 threads no faster than 1).
+  // Give the restart every place's processors back; it binds its threads afresh.
+  if (omp_get_proc_bind() != omp_proc_bind_false && omp_get_num_places() > 0) {
+    cpu_set_t cpus;
+    CPU_ZERO(&cpus);
+    for (int p = 0; p < omp_get_num_places(); ++p) {
+      std::vector<int> ids(omp_get_place_num_procs(p));
+      omp_get_place_proc_ids(p, ids.data());
+      for (int id : ids) CPU_SET(id, &cpus);
+    }
+    sched_setaffinity(0, sizeof cpus, &cpus);
+  }
   execv("/proc/self/exe", argv);  // returns only on failure: then run on with the default waits
 }
 
@@ -301,6 +316,19 @@ std::string check_json(const Scene& s) {
     c["e_n"] = restitution(*i.law, i.m_e);
     for (const auto& [key, value] : i.law->values) c["parameters"][key] = value;
     j["contacts"].push_back(c);
+  }
+  // Where each surface is (surface.hpp: Plane), for scripts that must place the same walls (the
+  // LAMMPS deck): the solver's geometry, not a copy of it.
+  j["surfaces"] = nlohmann::ordered_json::array();
+  for (const Surface& sf : silo_surfaces(s)) {
+    auto v = [](const Vec3& a) { return std::vector<double>{a.x(), a.y(), a.z()}; };
+    nlohmann::ordered_json o;
+    o["name"] = sf.name;
+    o["point"] = v(sf.shape.point);
+    o["normal"] = v(sf.shape.normal);
+    o["half_aperture"] = sf.shape.half_aperture;
+    if (sf.shape.half_aperture > 0) o["across"] = v(sf.shape.across), o["rim_axis"] = v(sf.shape.rim_axis);
+    j["surfaces"].push_back(o);
   }
   const Scene::Collision stiff = s.stiffest_collision();
   j["stiffest"] = {{"between", stiff.between}, {"diameter", s.grains.diameter_min}, {"t_c", stiff.t_c},
