@@ -49,6 +49,35 @@ template <class Law, bool Friction>
   return touching;
 }
 
+// One grain (index k, centre x, radius R, mass m) against one surface: where they touch (the
+// surface's geometry), what force (the law), the history (zero while apart), the force and torque
+// added to f and t, the contact counted. Returns whether they touch. Grains not touching are the
+// most: the geometry first, the grain's motion only where there is a contact.
+template <class Law, class Kind>
+[[gnu::always_inline]] inline bool surface_term(const Law& law, const Kind& shape, bool friction, double* history,
+                                                const Grains& g, long k, const Vec3& x, double R, double m, bool open,
+                                                double dt, Vec3& f, Vec3& t, long& contacts, double& worst) {
+  SurfaceContact c;
+  if (!shape.contact(x, R, open, c)) {
+    if (friction) history[3 * k] = history[3 * k + 1] = history[3 * k + 2] = 0;
+    return false;
+  }
+  if (friction) {
+    double* h = history + 3 * k;
+    Vec3 shear(h[0], h[1], h[2]);
+    const ContactForce cf = surface_force<true>(law, c, R, g.vel.get(k), g.omega.get(k), m, shear, dt);
+    h[0] = shear.x(), h[1] = shear.y(), h[2] = shear.z();
+    f = f + cf.force;
+    t = t - R * cf.n_cross_ft;
+  } else {
+    Vec3 none = Vec3::Zero();
+    f = f + surface_force<false>(law, c, R, g.vel.get(k), Vec3::Zero(), m, none, dt).force;
+  }
+  ++contacts;
+  worst = std::max(worst, c.overlap);
+  return true;
+}
+
 // f(0), f(1), ... f(N-1) as compile-time constants.
 template <class F, size_t... I>
 [[gnu::always_inline]] inline void unrolled(F&& f, std::index_sequence<I...>) {
@@ -100,8 +129,9 @@ void Simulation::pair_pass(size_t) {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-// The rest of a force evaluation but the surfaces, one visit per grain: the pair forces gathered
-// (partners in id order), gravity, then the obstacle's bumps (by index).
+// The rest of a force evaluation, one visit per grain: the pair forces gathered (partners in id
+// order), gravity, the obstacle's bumps (by index), then, with Walls, the silo's five surfaces in
+// their order (front, rear, left, right, base), their kinds known to the compiler (SiloWalls).
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 void Simulation::grain_pass(size_t) {
   const Law bump_law = Obstacle ? make_law<Law>(scene_.obstacle->law) : Law{};
@@ -163,30 +193,11 @@ void Simulation::grain_pass(size_t) {
     }
     if constexpr (Walls) {
       const Vec3 x = g_.pos.get(k);
-      auto surface = [&](auto index) {
-        constexpr size_t s = decltype(index)::value;
-        SurfaceContact c;
-        if (!std::get<s>(walls).contact(x, R, open, c)) {
-          if (friction[s]) history[s][3 * k] = history[s][3 * k + 1] = history[s][3 * k + 2] = 0;
-          return;
-        }
-        ContactForce cf;
-        if (friction[s]) {
-          double* h = history[s] + 3 * k;
-          Vec3 shear(h[0], h[1], h[2]);
-          cf = surface_force<true>(laws[s], c, R, g_.vel.get(k), g_.omega.get(k), m, shear, dt);
-          h[0] = shear.x(), h[1] = shear.y(), h[2] = shear.z();
-          f = f + cf.force;
-          t = t - R * cf.n_cross_ft;
-        } else {
-          Vec3 none = Vec3::Zero();
-          cf = surface_force<false>(laws[s], c, R, g_.vel.get(k), Vec3::Zero(), m, none, dt);
-          f = f + cf.force;
-        }
-        ++contacts;
-        worst = std::max(worst, c.overlap);
-      };
-      unrolled(surface, std::make_index_sequence<S>{});
+      unrolled(
+          [&](auto s) {
+            surface_term(laws[s], std::get<s>(walls), friction[s], history[s], g_, k, x, R, m, open, dt, f, t, contacts, worst);
+          },
+          std::make_index_sequence<S>{});
     }
     g_.force.set(k, f);
     if (Rotation) g_.torque.set(k, t);
@@ -195,9 +206,9 @@ void Simulation::grain_pass(size_t) {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-// One surface against every grain: the generic pass, for any surface kind and law. A frictional
-// surface keeps one history per grain (zero while they do not touch); a frictionless one none.
-// (Measured: folding the surfaces into grain_pass's visit, as a runtime loop over them, was slower.)
+// One surface against every grain: the generic pass, for any surface kind and law, where the
+// surfaces are not the silo's five (grain_pass takes those). A frictional surface keeps one history
+// per grain (zero while they do not touch); a frictionless one none.
 template <class Law, class Kind, bool Friction>
 void Simulation::surface_pass(size_t index) {
   const Surface& surface = surfaces_[index];
@@ -211,24 +222,12 @@ void Simulation::surface_pass(size_t index) {
   double worst = 0;
 #pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
   for (long k = 0; k < n; ++k) {
-    const double R = g_.radius[k];
-    SurfaceContact c;
-    // Most grains touch no side wall and not the base: the geometry first, the grain's motion only
-    // where there is a contact.
-    if (!shape.contact(g_.pos.get(k), R, open, c)) {
-      if (Friction) history[3 * k] = history[3 * k + 1] = history[3 * k + 2] = 0;
-      continue;
+    Vec3 f = g_.force.get(k), t = Friction ? g_.torque.get(k) : Vec3::Zero();
+    if (surface_term(law, shape, Friction, history, g_, k, g_.pos.get(k), g_.radius[k], g_.mass[k], open, dt, f, t, contacts,
+                     worst)) {
+      g_.force.set(k, f);
+      if (Friction) g_.torque.set(k, t);
     }
-    Vec3 shear = Friction ? Vec3(history[3 * k], history[3 * k + 1], history[3 * k + 2]) : Vec3::Zero();
-    const ContactForce cf = surface_force<Friction>(law, c, R, g_.vel.get(k), Friction ? g_.omega.get(k) : Vec3::Zero(),
-                                                     g_.mass[k], shear, dt);
-    g_.force.set(k, g_.force.get(k) + cf.force);
-    if (Friction) {
-      g_.torque.set(k, g_.torque.get(k) - R * cf.n_cross_ft);
-      history[3 * k] = shear.x(), history[3 * k + 1] = shear.y(), history[3 * k + 2] = shear.z();
-    }
-    ++contacts;
-    worst = std::max(worst, c.overlap);
   }
   contacts_ += contacts;
   max_overlap_ = std::max(max_overlap_, worst);
@@ -309,23 +308,11 @@ Simulation::SurfacePass Simulation::surface_pass_for(const Plane& p, bool fricti
     using Kind = typename decltype(kind)::type;
     return friction ? &Simulation::surface_pass<Law, Kind, true> : &Simulation::surface_pass<Law, Kind, false>;
   };
-  auto is = [&](auto kind) {
-    using Kind = typename decltype(kind)::type;
-    if (p.normal != Kind::normal() || (p.half_aperture > 0) != Kind::has_aperture) return false;
-    return !Kind::has_aperture ||
-           (p.across == Vec3::Unit(Kind::across) && p.rim_axis == Vec3::Unit(3 - Kind::axis - Kind::across));
-  };
-  using Front = AxisPlane<2, 1>;
-  using Rear = AxisPlane<2, -1>;
-  using Left = AxisPlane<0, 1>;
-  using Right = AxisPlane<0, -1>;
-  using Base = AxisPlane<1, 1, 0>;
-  if (is(LawTag<Front>{})) return pass(LawTag<Front>{});
-  if (is(LawTag<Rear>{})) return pass(LawTag<Rear>{});
-  if (is(LawTag<Left>{})) return pass(LawTag<Left>{});
-  if (is(LawTag<Right>{})) return pass(LawTag<Right>{});
-  if (is(LawTag<Base>{})) return pass(LawTag<Base>{});
-  return pass(LawTag<Plane>{});
+  // The first of the silo's kinds that is this plane, else the generic Plane.
+  SurfacePass found = nullptr;
+  std::apply([&](auto... kind) { ((found = found ? found : is_kind<decltype(kind)>(p) ? pass(LawTag<decltype(kind)>{}) : nullptr), ...); },
+             SiloWalls{});
+  return found ? found : pass(LawTag<Plane>{});
 }
 
 template <class Law>
@@ -338,7 +325,8 @@ void Simulation::assemble_for() {
   force_passes_.push_back({e.grain_friction ? &Simulation::pair_pass<Law, true> : &Simulation::pair_pass<Law, false>, 0});
   // PairTorque, Rotation, Obstacle, ObstacleFriction: the instantiation this scene needs.
   // The silo's own walls and base are folded into the per-grain visit; any other surfaces get a pass each.
-  const bool silo_walls = are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
+  const bool silo_walls =
+      fold_silo_walls() && are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
 #define SILO_GRAIN_PASS(pt, rot)                                                                                       \
   (silo_walls ? (!e.obstacle            ? &Simulation::grain_pass<Law, pt, rot, false, false, true>                   \
                  : e.obstacle_friction ? &Simulation::grain_pass<Law, pt, rot, true, true, true>                      \

@@ -25,7 +25,10 @@ std::string Effects::describe() const {
 
 namespace {
 bool adaptive_ = true;
-}
+bool fold_walls_ = true;
+}  // namespace
+bool fold_silo_walls() { return fold_walls_; }
+void set_fold_silo_walls(bool on) { fold_walls_ = on; }
 bool adaptive_threads() { return adaptive_; }
 void set_adaptive_threads(bool on) { adaptive_ = on; }
 

@@ -41,6 +41,10 @@ int threads_for(long grains);
 // off for benchmarks that time a fixed thread count (silo: SILO_FIXED_THREADS in the environment).
 bool adaptive_threads();
 void set_adaptive_threads(bool on);
+// Whether the silo's five surfaces are folded into the per-grain pass (on) or get one pass each (the
+// generic path any other surface takes); the same bits either way. A knob for the tests, which run both.
+bool fold_silo_walls();
+void set_fold_silo_walls(bool on);
 
 class Simulation {
  public:

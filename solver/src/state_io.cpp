@@ -120,8 +120,6 @@ void validate(const State& st, const std::vector<int64_t>& ids, double time, con
     if (!h.shear.allFinite()) bad("contacts/shear", "row " + std::to_string(p) + " has a non-finite value");
   }
   for (const auto& [name, shear] : st.surface_shear) {
-    if (!std::count(std::begin(surface_names), std::end(surface_names), name))
-      bad("surfaces/" + name, "not a surface of the silo");
     for (size_t i = 0; i < shear.size(); ++i)
       if (!shear[i].allFinite()) bad("surfaces/" + name + "/shear", "grain " + std::to_string(i) + " has a non-finite value");
   }
@@ -177,8 +175,13 @@ State read_state(const std::string& path) {
     // Derived data, checked: a state whose bumps are not where this solver puts them (another
     // layout, another version) is refused rather than continued against another obstacle.
     if (!h5::exists(f, "obstacle/position")) throw InputError(path + ": obstacle/position: missing (the scene has an obstacle)");
+    // Compared to 1e-9 d, not bit for bit: another libm's sin and cos may differ in the last bit,
+    // another layout by a bump's width.
     const FixedGrains made = make_obstacle(*st.scene.obstacle, st.scene.silo.thickness);
-    if (h5::read_doubles(f, "obstacle/position") != made.pos.v)
+    const std::vector<double> stored = h5::read_doubles(f, "obstacle/position");
+    bool same = stored.size() == made.pos.v.size();
+    for (size_t i = 0; same && i < stored.size(); ++i) same = std::abs(stored[i] - made.pos.v[i]) <= 1e-9;
+    if (!same)
       throw InputError(path + ": obstacle/position: the bumps are not where this solver lays out the scene's obstacle "
                        "(a state from another solver version?)");
   }

@@ -38,10 +38,11 @@ struct Line {
   }
 };
 
-// A plane through `point` with unit `normal` towards the grains. With an aperture (half_aperture
-// > 0) it is the base: a slot |(x - point) . across| < half_aperture cut through it, the slot's rims
-// lines perpendicular to `across` in the plane, and both faces solid (a grain that fell through the
-// aperture is pushed away from below). A closed aperture (the fill's) is all plane.
+// A plane through `point` with unit `normal` towards the grains: one-sided (a wall). With an
+// aperture (half_aperture > 0) it is the base: a slot |(x - point) . across| < half_aperture cut
+// through it, the slot's rims lines perpendicular to `across` in the plane, and both faces solid (a
+// grain that fell through the aperture is pushed away from below); closed (the fill's), it is the
+// same two-sided plane without the slot.
 struct Plane {
   Vec3 point, normal;
   double half_aperture = 0;

@@ -93,7 +93,9 @@ Energy energy(const Simulation& sim) {
         e.elastic += make_law<SpringDashpot>(w.law).stored_energy(c.overlap, Vec3::Zero());
     }
   }
-  for (const auto& p : sim.pair_histories()) e.tangential += grain_law.stored_energy(0, p.shear);
+  // A history with a bump (ids N + index) stores the obstacle's law's energy.
+  for (const auto& p : sim.pair_histories())
+    e.tangential += (p.hi >= (int64_t)n ? make_law<SpringDashpot>(sc.obstacle->law) : grain_law).stored_energy(0, p.shear);
   for (const auto& [name, shear] : sim.surface_histories())
     for (const auto& sh : shear) e.tangential += make_law<SpringDashpot>(sc.surface(name).law).stored_energy(0, sh);
   return e;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <random>
 #include <string>
 
 #include "fixture.hpp"
@@ -205,11 +206,11 @@ TEST(Surfaces, AStateWhoseObstacleIsNotThisSolversIsRefused) {
   TempFile f;
   write_state(f.path, sim, "sample", Rng(3));
   {
-    // Move one bump by 1e-9 d, as another layout would.
+    // Move one bump by 1e-6 d, as another layout would (1e-9 d is what another libm may differ by).
     hid_t file = H5Fopen(f.path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     hid_t ds = H5Dopen2(file, "obstacle/position", H5P_DEFAULT);
     std::vector<double> p = sim.obstacle_grains().pos.v;
-    p[0] += 1e-9;
+    p[0] += 1e-6;
     H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data());
     H5Dclose(ds);
     H5Fclose(file);
@@ -248,4 +249,73 @@ TEST(Surfaces, Version1StatesAreRead) {
   const State st = read_state(f.path);
   EXPECT_EQ(st.surface_shear, sim.surface_histories());
   EXPECT_GT(st.surface_shear.at("base")[0].norm(), 0);
+}
+
+// The silo's walls as the compiler knows them (AxisPlane) and as any plane (Plane) give the same
+// contact, bit for bit, at random points near each: beside and inside the aperture, above and
+// below the base, open and closed.
+TEST(Surfaces, CoordinatePlanesAreTheGenericPlaneBitForBit) {
+  const Scene sc = scene_from(format2_text());
+  const std::vector<Surface> s = silo_surfaces(sc);
+  ASSERT_TRUE((are_kinds<SiloWalls>(s, std::make_index_sequence<5>{})));
+  const SiloWalls kinds = kinds_of<SiloWalls>(s, std::make_index_sequence<5>{});
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  long touching = 0, rims = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    // Near a wall: x across the width (and past the aperture's rims), y around the base, z across the thickness.
+    const Vec3 x(6 * u(rng), 0.6 * u(rng), 0.6 + 0.7 * u(rng));
+    const double R = 0.45 + 0.1 * (u(rng) + 1) / 2;
+    const bool open = trial % 2;
+    auto same = [&](const auto& kind, const Plane& p, const char* name) {
+      SurfaceContact a{}, b{};
+      const bool ta = kind.contact(x, R, open, a), tb = p.contact(x, R, open, b);
+      ASSERT_EQ(ta, tb) << name << " at " << x.transpose();
+      if (!ta) return;
+      ++touching;
+      EXPECT_EQ(a.overlap, b.overlap) << name;
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(std::signbit(a.normal[c]), std::signbit(b.normal[c])) << name;
+      EXPECT_EQ(a.normal, b.normal) << name;
+      if (std::string(name) == "base" && open && std::abs(x.x()) < 2) ++rims;
+    };
+    same(std::get<0>(kinds), s[0].shape, "front");
+    same(std::get<1>(kinds), s[1].shape, "rear");
+    same(std::get<2>(kinds), s[2].shape, "left");
+    same(std::get<3>(kinds), s[3].shape, "right");
+    same(std::get<4>(kinds), s[4].shape, "base");
+  }
+  EXPECT_GT(touching, 10000);
+  EXPECT_GT(rims, 100);  // the aperture's rims were reached
+}
+
+// The per-grain pass with the walls folded in, and one generic pass per surface: the same run, bit
+// for bit (the generic path is what any surface beyond the silo's five takes).
+TEST(Surfaces, FoldedAndSeparateSurfacePassesAgreeBitForBit) {
+  auto run = [](bool fold) {
+    set_fold_silo_walls(fold);
+    // A frictional front wall too, so that every kind of surface term runs.
+    std::string text = with(format2_text(), "count", "3");
+    const std::string smooth_front = "  front:\n    mu: 0.0\n";
+    text.replace(text.find(smooth_front), smooth_front.size(), "  front:\n    mu: 0.3\n");
+    Simulation sim(scene_from(text + obstacle_block(3, 2)));
+    sim.set_outlet_open(true);
+    sim.set_grains(grains({{{3.0, 0.5 - 5e-7, 0.55}, {0.5, 0, -0.2}, Vec3::Zero(), 1.0},
+                           {{-4.4, 0.7, 0.6}, {-0.3, 0, -0.4}, {0, 1, 0}, 1.0},
+                           {{0.1, 4.85 + std::sqrt(0.65 * 0.65 - 0.1 * 0.1 - 0.15 * 0.15) - 1e-6, 0.6}, Vec3::Zero(), Vec3::Zero(), 1.0}}));
+    sim.step(600);  // while the first grain still slides on the base (a stored history)
+    set_fold_silo_walls(true);
+    return std::make_pair(sim.grains_by_id(), sim.surface_histories());
+  };
+  const auto folded = run(true), separate = run(false);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(folded.first.position[i], separate.first.position[i]) << i;
+    EXPECT_EQ(folded.first.velocity[i], separate.first.velocity[i]) << i;
+    EXPECT_EQ(folded.first.omega[i], separate.first.omega[i]) << i;
+  }
+  EXPECT_EQ(folded.second, separate.second);
+  // The run touched frictional surfaces: histories that are not all zero.
+  double stored = 0;
+  for (const auto& [name, shear] : folded.second)
+    for (const Vec3& h : shear) stored += h.norm();
+  EXPECT_GT(stored, 0);
 }
