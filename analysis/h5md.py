@@ -188,6 +188,16 @@ def obstacle_outline(position, diameter, points_per_bump: int = 32) -> np.ndarra
     return rim[ConvexHull(rim).vertices]
 
 
+def outside_distance(outline, point) -> float:
+    """How far the point (x, y) lies outside a convex outline (obstacle_outline: counter-clockwise): the
+    largest distance beyond the lines of its edges; negative inside. Never more than the distance to the
+    outline, so `outside_distance(...) > c` keeps a point at least c from it."""
+    p = np.asarray(outline, dtype=float)
+    edge = np.roll(p, -1, axis=0) - p
+    normal = np.column_stack([edge[:, 1], -edge[:, 0]]) / np.linalg.norm(edge, axis=1)[:, None]   # outward
+    return float(np.max(((np.asarray(point, dtype=float) - p) * normal).sum(axis=1)))
+
+
 def absent_id(ids) -> int | None:
     """The id that marks an empty slot of an `id/value` dataset: its HDF5 fill value when the writer
     set one (H5MD 1.1), else None (older sets: empty slots are the negative ids, -1)."""

@@ -6,8 +6,9 @@ The silo is mirror-symmetric about x = 0 by design, so claim 5's "exit velocity 
 symmetric" must hold up to noise unless something named breaks the symmetry. Two things did, in the
 set-up (fixed in the solver): the obstacle's bumps were laid from angle 0, which with an odd count (the
 paper's obstacle: 101 per ring) puts the mirror image of every bump onto a gap, and the fill lattice's
-rows started at the left wall. The functions below restate the old and the new layouts in a few lines,
-so that the size of each asymmetry is computed, not typed in (the solver's own layouts are tested in
+rows started at the left wall. The sizes are computed, not typed in: the bumps' from the bumps the solver
+laid (a sample set's particles/obstacle; the old layout is the same ring turned a quarter turn back), the
+lattice's from its two row rules restated below (the solver's own layouts are tested in
 tests/cpp/test_physics.cpp).
 
 The old symmetry test compared v_y(x) with v_y(-x) of the same run as if they were independent
@@ -28,19 +29,25 @@ from .stats import paired_difference, sign_flip_test, two_sided_p
 
 
 # -- the set-up's asymmetries --------------------------------------------------------------------
-def bump_count(diameter: float, bump_diameter: float) -> int:
-    """Bumps per ring as make_obstacle lays them (solver/src/obstacle.cpp): neighbours about one bump
-    diameter apart on the circle through the bump centres, radius (d_o - d_b) / 2."""
-    ring = 0.5 * (diameter - bump_diameter)
-    return max(3, math.floor(2 * math.pi * ring / bump_diameter))
+def bump_ring(position) -> np.ndarray:
+    """The bumps of one layer (the lowest z; every layer is the same outline), x and y, count x 2, from
+    the bumps the solver laid (position [M, 3]: a sample set's particles/obstacle)."""
+    p = np.asarray(position, dtype=float).reshape(-1, 3)
+    if len(p) == 0:
+        raise ValueError("no obstacle bumps")
+    return p[np.isclose(p[:, 2], p[:, 2].min(), rtol=0, atol=1e-9), :2]
 
 
-def bump_layout(diameter: float, bump_diameter: float, from_lowest: bool = True) -> np.ndarray:
-    """Bump centres (x, y relative to the obstacle's centre), count x 2: from the lowest point round
-    (the solver now) or from angle 0 (before commit c136505)."""
-    n, ring = bump_count(diameter, bump_diameter), 0.5 * (diameter - bump_diameter)
-    a = (-0.5 * math.pi if from_lowest else 0.0) + 2 * math.pi * np.arange(n) / n
-    return np.column_stack([ring * np.cos(a), ring * np.sin(a)])
+def circle_bumps(position) -> dict:
+    """A circle's bumps in the set-up's terms: per ring (one layer), the ring's radius and centre, the
+    mirror offset (about x = 0) of the ring as laid now (from the lowest point round) and as laid before
+    commit c136505 (from angle 0: the same ring turned a quarter turn back about its centre)."""
+    xy = bump_ring(position)
+    centre = xy.mean(axis=0)   # equally spaced on a circle: the mean is the centre
+    rel = xy - centre
+    before = centre + np.column_stack([-rel[:, 1], rel[:, 0]])   # angle a -> a + pi/2: the lowest bump to angle 0
+    return {"bumps": len(xy), "ring": float(np.hypot(rel[:, 0], rel[:, 1]).mean()), "centre": centre,
+            "bump_offset_new": mirror_offset(xy), "bump_offset_old": mirror_offset(before)}
 
 
 def mirror_offsets(points) -> np.ndarray:
@@ -71,20 +78,19 @@ def lattice_row(width: float, spacing: float, odd: bool, centred: bool = True) -
     return x[x <= hw - 0.5 * s]
 
 
-def setup_asymmetries(width=50.0, diameter=10.0, bump_diameter=0.3, diameter_max=1.1) -> dict:
-    """The old set-up's asymmetries for a silo of this width, obstacle and largest grain, in d: the
-    bumps' mirror offset (old and new layout), and the fill lattice's spacing (1.02 d_max, as
-    stages.cpp), the mirror offset of its sites (the largest, at the walls, and the median, inside), the
-    mean x of its even and odd rows (old and new) and the empty width the old rows left at each wall
-    beyond the s/2 every row keeps (rows [even, odd])."""
+def setup_asymmetries(width=50.0, diameter_max=1.1, bumps=None, shape="circle") -> dict:
+    """The old set-up's asymmetries for a silo of this width and largest grain, in d: the fill lattice's
+    spacing (1.02 d_max, as stages.cpp), the mirror offset of its sites (the largest, at the walls, and
+    the median, inside), the mean x of its even and odd rows (old and new) and the empty width the old
+    rows left at each wall beyond the s/2 every row keeps (rows [even, odd]); and, for a circle's bumps
+    as the solver laid them (position [M, 3]), circle_bumps' numbers (the old layout was a circle's
+    only: other shapes, or no bumps, give none)."""
     s = 1.02 * diameter_max
     rows = {c: [lattice_row(width, s, odd, c) for odd in (False, True)] for c in (False, True)}
     hw = 0.5 * width
+    ring = circle_bumps(bumps) if bumps is not None and len(bumps) and shape == "circle" else {}
     return {
-        "bumps": bump_count(diameter, bump_diameter),
-        "ring": 0.5 * (diameter - bump_diameter),
-        "bump_offset_old": mirror_offset(bump_layout(diameter, bump_diameter, from_lowest=False)),
-        "bump_offset_new": mirror_offset(bump_layout(diameter, bump_diameter, from_lowest=True)),
+        **ring,
         "spacing": s,
         "lattice_offset_old": max(mirror_offset(r) for r in rows[False]),
         "lattice_offset_old_median": float(np.median(np.concatenate([mirror_offsets(r) for r in rows[False]]))),
@@ -97,11 +103,21 @@ def setup_asymmetries(width=50.0, diameter=10.0, bump_diameter=0.3, diameter_max
 
 
 def fixes_line(**scene) -> str:
-    """One line on the set-up fixes, with their sizes for this silo (setup_asymmetries' arguments)."""
+    """One line on the set-up fixes, with their sizes for this silo (setup_asymmetries' arguments: the
+    bumps' from the bumps given, said to be skipped for a shape other than the circle or no bumps)."""
     a = setup_asymmetries(**scene)
-    return (f"Set-up made mirror-symmetric (commit c136505): the obstacle's {a['bumps']} bumps per ring are "
-            f"laid from its lowest point (laid from angle 0, every bump's mirror image fell "
-            f"{a['bump_offset_old']:.3f} d from the nearest bump, half way between two), and the fill "
+    shape = scene.get("shape", "circle")
+    if "bumps" in a:
+        bumps = (f"the obstacle's {a['bumps']} bumps per ring are laid from its lowest point (laid from angle 0, "
+                 f"every bump's mirror image fell {a['bump_offset_old']:.3f} d from the nearest bump"
+                 + (", half way between two" if a['bumps'] % 2 else "") + f"; now {a['bump_offset_new']:.3f} d, "
+                 "from the bumps of this run's sample set)")
+    elif scene.get("bumps") is not None and len(scene["bumps"]) and shape != "circle":
+        bumps = (f"the obstacle's bumps: no number here, the old layout (from angle 0) was the circle's and this "
+                 f"obstacle is a {shape}")
+    else:
+        bumps = "the obstacle's bumps: no number here, no sample set with an obstacle was given"
+    return (f"Set-up made mirror-symmetric (commit c136505): {bumps}; and the fill "
             f"lattice's rows are centred on x = 0 (started at the left wall, a site's mirror image fell "
             f"{a['lattice_offset_old_median']:.3f} d from the nearest site, {a['lattice_offset_old']:.3f} d "
             f"at the walls, and the rows' mean x was {a['row_mean_old'][0]:+.3f} d and "
@@ -237,8 +253,8 @@ def symmetry_section(claims_tests: pd.DataFrame, sets: int, rho: float | None = 
     """Markdown for REPORT.md's "The symmetry finding": the table of claim 5's symmetry tests (with the
     old unpaired test's p of the same run where the mean profiles are given), the old test's false-alarm
     rate from the Monte Carlo at this run's design (sets, bins; independent bins and the measured mirror
-    correlation rho), and the set-up fixes (fixes_line of scene: width, diameter, bump_diameter,
-    diameter_max)."""
+    correlation rho), and the set-up fixes (fixes_line of scene: width, diameter_max, and the bumps of a
+    sample set with their shape)."""
     tests = symmetry_tests(claims_tests)
     if tests.empty:
         return "## The symmetry finding\n\nNo symmetry test in the claims' table.\n"

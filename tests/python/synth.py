@@ -67,7 +67,7 @@ def write_set(path, frames, steps, times, outflow_mass, start=(0, 0.0, 0.0), par
                           "obstacle_h_o": np.nan if obstacle is None else 3.0,
                           "obstacle_diameter": np.nan if obstacle is None else 6.0,
                           "obstacle_centre_y": np.nan if obstacle is None else 6.0,
-                          "obstacle_shape": "" if obstacle is None else "circle",
+                          "obstacle_shape": "none" if obstacle is None else "circle",
                           "obstacle_rotation": np.nan if obstacle is None else 0.0, "obstacle_height": np.nan,
                           "mu_front": 0.0, "mu_rear": 0.0, "mu_left": 0.4, "mu_right": 0.4, "mu_base": 0.4, **p})
         prm["scene"] = "synthetic"

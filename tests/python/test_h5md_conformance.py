@@ -94,7 +94,7 @@ def make_lammps_sets(d, scene, state, ours):
     """Two LAMMPS-converted sets of 5 frames of 200 steps from the equilibrated state."""
     run = d / "lmp"
     ld.export(str(scene), str(run), str(state), obstacle_from=str(ours),
-              opts=ld.DeckOptions(mode="sample", frames=5, frame_interval=200, sets=2, balance=False))
+              opts=ld.DeckOptions(mode="sample", frames=5, frame_interval=200, sets=2, balance=False), solver=SILO)
     if LMP:
         r = subprocess.run([LMP, "-in", "in.silo", "-log", "log.lammps", "-screen", "none", "-nocite"], cwd=run,
                            capture_output=True, text=True, timeout=120)
@@ -372,7 +372,8 @@ def test_grain_zero_is_kept(tmp_path):
     sc = ld.load_yaml(open(SCENE).read())
     sc.pop("obstacle")
     meta = {"start_step": 0, "start_time": 0.0, "dt": 1e-4, "silo_ids_in_lammps_order": [0, 1],
-            "start_outflow_mass": 0.0, "start_outflow_count": 0}
+            "start_outflow_mass": 0.0, "start_outflow_count": 0,
+            "surfaces": {n: {"mu": sc["surfaces"][n]["mu"]} for n in ld.SURFACES}}
     frames = {10: np.array([[1, 1.0, 0.0, 0.5, 0.6, 0, 0, 0], [2, 1.0, 1.0, 0.5, 0.6, 0, 0, 0]]),
               20: np.array([[2, 1.0, 1.0, 0.4, 0.6, 0, 0, 0]])}
     obs = {10: np.array([0, 0, 1, 1]), 20: np.array([0, 0, 1, 0])}

@@ -127,7 +127,7 @@ def exported(tmp_path):
     st = write_state(tmp_path / "state.h5", sc, pos, vel, om, dia, step=1234, time=0.1234, pairs=7,
                      outflow_mass=12.5, outflow_count=24)
     out = tmp_path / "deck"
-    meta = ld.export(SCENE, str(out), st, opts=ld.DeckOptions(mode="sample", frames=10, frame_interval=50, sets=2))
+    meta = ld.export(SCENE, str(out), st, opts=ld.DeckOptions(mode="sample", frames=10, frame_interval=50, sets=2), solver=SILO)
     return sc, out, meta, (pos, vel, om, dia)
 
 
@@ -191,7 +191,7 @@ def test_each_surface_its_own_law(tmp_path):
                       "base": {"mu": 0.5, "k_n": 2.0e6, "gamma_t": 50}}
     p = write_scene(tmp_path / "s.yaml", sc)
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
-    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
     walls = wall_fixes(tmp_path / "d" / "in.silo")
     c, W, t = sc["contact"], sc["silo"]["width"], sc["silo"]["thickness"]
     assert walls["wall_front"].endswith(f"{law_text(c, mu=0.0)} 1 zplane 0.0 NULL")
@@ -206,28 +206,65 @@ def test_each_surface_its_own_law(tmp_path):
     assert pair.endswith(f"{law_text(c)} 1")
     # the closed base (a state before equilibrate) has the base's law too
     st = write_state(tmp_path / "c.h5", sc, [[0.0, 30.0, 0.6]], outlet_open=0)
-    ld.export(p, str(tmp_path / "c"), st, opts=ld.DeckOptions(mode="run"))
+    ld.export(p, str(tmp_path / "c"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
     assert wall_fixes(tmp_path / "c" / "in.silo")["base_closed"].endswith(
         f"{law_text(c, mu=0.5, k_n=2.0e6, gamma_t=50)} 1 region base_closed")
 
 
-def test_format_1_scene_refused_with_what_to_write(tmp_path):
+def test_walls_are_the_solvers_for_either_scene_format(tmp_path):
+    """The deck's walls come from the solver (silo check --format json), which reads a format-1 scene
+    (walls:) as the format-2 surfaces it stands for: both give the same wall fixes. A scene the solver
+    refuses is refused with its message, naming the file and the key, before anything is written."""
     sc = scene_dict()
     sc.pop("surfaces")
     sc["walls"] = {"front": 0.0, "rear": 0.1, "side": 0.4, "base": 0.5}
-    p = write_scene(tmp_path / "s.yaml", sc)
+    p1 = write_scene(tmp_path / "f1.yaml", sc)
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
-    with pytest.raises(ValueError) as e:
-        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
-    assert str(e.value).startswith("scene walls: a format-1 scene")
-    assert ("surfaces: {front: {mu: 0.0}, rear: {mu: 0.1}, left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.5}}"
-            in str(e.value))
-    assert not (tmp_path / "d").exists()
+    ld.export(p1, str(tmp_path / "d1"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
     sc = scene_dict()
+    sc["surfaces"] = {"front": {"mu": 0.0}, "rear": {"mu": 0.1}, "left": {"mu": 0.4}, "right": {"mu": 0.4},
+                      "base": {"mu": 0.5}}
+    p2 = write_scene(tmp_path / "f2.yaml", sc)
+    ld.export(p2, str(tmp_path / "d2"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
+    w1, w2 = wall_fixes(tmp_path / "d1" / "in.silo"), wall_fixes(tmp_path / "d2" / "in.silo")
+    assert w1 == w2 and w1["wall_rear"].endswith(" 0.1 1 zplane NULL 1.2")
     sc["surfaces"].pop("left")
-    with pytest.raises(ValueError, match=re.escape("scene surfaces: expected exactly front, rear, left, right, base; "
-                                                   "missing ['left']")):
-        ld.export(write_scene(tmp_path / "m.yaml", sc), str(tmp_path / "m"), st, opts=ld.DeckOptions(mode="run"))
+    p3 = write_scene(tmp_path / "m.yaml", sc)
+    with pytest.raises(ValueError, match=re.escape(f"{p3}: surfaces.left: missing key")):
+        ld.export(p3, str(tmp_path / "m"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
+    assert not (tmp_path / "m").exists()
+    with pytest.raises(ValueError, match=re.escape(f"{p2}: no solver")):
+        ld.export(p2, str(tmp_path / "n"), st, opts=ld.DeckOptions(mode="run"), solver=None)
+
+
+def test_walls_where_the_solver_puts_them(tmp_path):
+    """Planes and aperture as silo check --format json gives them (here a hand-made answer with the base
+    at y = 2 and the aperture centred at x = 1): the deck copies them, it does not re-derive them from
+    silo:; a plane the deck cannot write (not normal to x, y or z) is refused naming the scene file."""
+    law = {"k_n": 1e6, "k_t": 2e5, "gamma_n": 100.0, "gamma_t": 100.0, "mu": 0.3}
+    check = {"contacts": [{"between": b, "m_e": 1.0, "t_c": 1e-3, "e_n": 0.9, "parameters": law}
+                          for b in ["grain-grain"] + [f"grain-{n}" for n in ld.SURFACES]],
+             "surfaces": [{"name": "front", "point": [0, 0, -0.5], "normal": [0, 0, 1], "half_aperture": 0.0},
+                          {"name": "rear", "point": [0, 0, 1.5], "normal": [0, 0, -1], "half_aperture": 0.0},
+                          {"name": "left", "point": [-7.0, 0, 0], "normal": [1, 0, 0], "half_aperture": 0.0},
+                          {"name": "right", "point": [9.0, 0, 0], "normal": [-1, 0, 0], "half_aperture": 0.0},
+                          {"name": "base", "point": [1.0, 2.0, 0], "normal": [0, 1, 0], "half_aperture": 2.5,
+                           "across": [1, 0, 0], "rim_axis": [0, 0, 1]}]}
+    sc = scene_dict()
+    sc.pop("obstacle")
+    grains = ld.read_state(write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]]))
+    deck = tmp_path / "in.silo"
+    ld.write_deck(str(deck), sc, grains, ld.DeckOptions(mode="run"), 0, check, scene_path="my.yaml")
+    walls = wall_fixes(deck)
+    assert walls["wall_front_rear"].endswith(" 1 zplane -0.5 1.5")
+    assert walls["wall_left_right"].endswith(" 1 xplane -7.0 9.0")
+    regions = {ln.split()[1]: ln.split() for ln in deck_lines(deck) if ln.startswith("region")}
+    assert regions["base_left"][4] == "-1.5" and regions["base_right"][3] == "3.5"     # 1 -+ 2.5
+    assert regions["base_left"][5:7] == ["1.9", "2.0"]                                  # y0 - 0.1 .. y0
+    check["surfaces"][2]["normal"] = [0.6, 0.8, 0]
+    with pytest.raises(ValueError, match=re.escape("my.yaml: surfaces left: normal = [0.6, 0.8, 0] is not a "
+                                                   "coordinate axis")):
+        ld.write_deck(str(deck), sc, grains, ld.DeckOptions(mode="run"), 0, check, scene_path="my.yaml")
 
 
 def test_obstacle_frozen_and_excluded(exported):
@@ -249,7 +286,7 @@ def test_bumps_are_the_state_files(tmp_path):
     p = write_scene(tmp_path / "s.yaml", sc)
     bumps = triangle_bumps()
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6], [1.0, 31.0, 0.6]], bumps=bumps)
-    meta = ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    meta = ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
     ob = np.loadtxt(tmp_path / "d" / "obstacle.txt")
     assert meta["obstacle_grains"] == len(bumps) == len(ob) and meta["obstacle_source"] == f"file {st}"
     np.testing.assert_array_equal(ob[:, :3], bumps)
@@ -265,7 +302,7 @@ def test_bumps_are_the_state_files(tmp_path):
         f["particles/obstacle/position"] = other
         f["particles/obstacle/diameter"] = np.full(len(other), 0.3)
     meta = ld.export(p, str(tmp_path / "e"), st, obstacle_from=str(tmp_path / "set.h5"),
-                     opts=ld.DeckOptions(mode="run"))
+                     opts=ld.DeckOptions(mode="run"), solver=SILO)
     np.testing.assert_array_equal(np.loadtxt(tmp_path / "e" / "obstacle.txt")[:, :3], other)
 
 
@@ -274,18 +311,20 @@ def test_bumps_missing_or_not_the_scenes_refused(tmp_path):
     p = write_scene(tmp_path / "s.yaml", sc)
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]], bumps=None)   # e.g. the fill's state
     with pytest.raises(ValueError, match="no obstacle/position .* give --obstacle-from"):
-        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
-    with pytest.raises(ValueError, match="give --obstacle-from"):   # mode full: no state to take them from
-        ld.export(p, str(tmp_path / "f"), opts=ld.DeckOptions(mode="full"))
+        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
+    with pytest.raises(ValueError, match=re.escape(f"{p}: the scene has an obstacle") + ".* give --obstacle-from"):
+        # mode full: no state to take them from
+        ld.export(p, str(tmp_path / "f"), opts=ld.DeckOptions(mode="full"), solver=SILO)
     other = dict(sc, obstacle={**sc["obstacle"], "bump_diameter": 0.4})
-    with pytest.raises(ValueError, match=re.escape("are not this scene's (obstacle.bump_diameter = 0.4)")):
-        ld.export(write_scene(tmp_path / "o.yaml", other), str(tmp_path / "o"),
-                  write_state(tmp_path / "t.h5", sc, [[0.0, 30.0, 0.6]]), opts=ld.DeckOptions(mode="run"))
+    po = write_scene(tmp_path / "o.yaml", other)
+    with pytest.raises(ValueError, match=re.escape(f"are not this scene's ({po}: obstacle.bump_diameter = 0.4)")):
+        ld.export(po, str(tmp_path / "o"),
+                  write_state(tmp_path / "t.h5", sc, [[0.0, 30.0, 0.6]]), opts=ld.DeckOptions(mode="run"), solver=SILO)
     # no obstacle in the scene: none in the deck, whatever the file holds
     sc.pop("obstacle")
     meta = ld.export(write_scene(tmp_path / "n.yaml", sc), str(tmp_path / "n"),
                      write_state(tmp_path / "n.h5", sc, [[0.0, 30.0, 0.6]], bumps=triangle_bumps()),
-                     opts=ld.DeckOptions(mode="run"))
+                     opts=ld.DeckOptions(mode="run"), solver=SILO)
     assert meta["obstacle_grains"] == 0
 
 
@@ -299,7 +338,7 @@ def test_full_mode_lattice_clears_the_bumps_outline(tmp_path):
         f["particles/obstacle/position"] = bumps
         f["particles/obstacle/diameter"] = np.full(len(bumps), 0.3)
     meta = ld.export(write_scene(tmp_path / "s.yaml", sc), str(tmp_path / "d"), obstacle_from=str(tmp_path / "set.h5"),
-                     opts=ld.DeckOptions(mode="full"))
+                     opts=ld.DeckOptions(mode="full"), solver=SILO)
     assert meta["grains"] == 150 and meta["obstacle_grains"] == len(bumps)
     atoms = (tmp_path / "d" / "data.silo").read_text().split("Atoms # sphere")[1].split("Velocities")[0]
     atoms = np.array([list(map(float, ln.split())) for ln in atoms.split("\n") if ln.strip()])
@@ -339,7 +378,7 @@ def test_front_rear_with_different_friction(tmp_path):
     sc["surfaces"]["rear"]["mu"] = 0.4
     p = write_scene(tmp_path / "s.yaml", sc)
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
-    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
     walls = wall_fixes(tmp_path / "d" / "in.silo")
     assert walls["wall_front"].endswith(" 0.0 1 zplane 0.0 NULL")
     assert walls["wall_rear"].endswith(" 0.4 1 zplane NULL 1.2")
@@ -348,7 +387,7 @@ def test_front_rear_with_different_friction(tmp_path):
 def test_closed_outlet_state_gets_closed_base(tmp_path):
     sc = scene_dict()
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 5.0, 0.6]], outlet_open=0)
-    ld.export(SCENE, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run", steps=10))
+    ld.export(SCENE, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run", steps=10), solver=SILO)
     lines = deck_lines(tmp_path / "d" / "in.silo")
     assert any(ln.startswith("fix base_closed") for ln in lines)
     assert not any(ln.startswith("fix base_left") for ln in lines)
@@ -388,8 +427,8 @@ def test_unequal_obstacle_friction_refused(tmp_path):
     sc["obstacle"]["mu"] = 0.2
     p = write_scene(tmp_path / "s.yaml", sc)
     st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
-    with pytest.raises(NotImplementedError):
-        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"))
+    with pytest.raises(NotImplementedError, match=re.escape(f"{p}: obstacle.mu")):
+        ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
 
 
 # ----------------------------------------------------------------------------------- LAMMPS runs
@@ -405,7 +444,10 @@ def run_two_body(tmp_path, sc, pos, vel, steps, obstacle=None, name="run"):
     os.makedirs(d)
     obs_pos, obs_dia = obstacle if obstacle is not None else (np.zeros((0, 3)), np.zeros(0))
     ld.write_data(str(d / "data.silo"), scene, grains, obs_pos, obs_dia)
-    ld.write_deck(str(d / "in.silo"), scene, grains, opts, len(obs_pos))
+    # the walls and laws of the deck: the solver's; it refuses gravity = 0 (a fill that never settles),
+    # on which neither depends, so it is asked about the same scene under gravity
+    check = solver_check(SILO, write_scene(tmp_path / f"{name}.g.yaml", {**sc, "gravity": 1.0}))
+    ld.write_deck(str(d / "in.silo"), scene, grains, opts, len(obs_pos), check, scene_path=sp)
     r = subprocess.run([LMP, "-in", "in.silo", "-log", "log.lammps", "-screen", "none"], cwd=d,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, (d / "log.lammps").read_text()[-2000:]
@@ -424,9 +466,7 @@ def impact_scene(dt, obstacle=False):
     sc["gravity"] = 0.0
     sc["integration"]["dt"] = dt
     if not obstacle:
-        sc.pop("obstacle")
-    else:
-        sc["obstacle"]["h_o"] = 40  # far away; a custom obstacle grain is given below
+        sc.pop("obstacle")   # else the deck's bump grains are the ones its test gives, not the scene's
     return sc
 
 
@@ -510,7 +550,7 @@ def test_sample_run_and_convert(tmp_path):
     st = write_state(tmp_path / "st.h5", sc, pos, vel, step=500, time=0.05, outflow_mass=3.0, outflow_count=6)
     d = tmp_path / "lmp"
     ld.export(sp, str(d), st, opts=ld.DeckOptions(mode="sample", frames=20, frame_interval=50, sets=2,
-                                                   balance=False))
+                                                   balance=False), solver=SILO)
     r = subprocess.run([LMP, "-in", "in.silo", "-log", "log.lammps", "-screen", "none"], cwd=d,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, (d / "log.lammps").read_text()[-2000:]

@@ -3,21 +3,55 @@ answers, the known-answer Monte Carlo that measures the old unpaired chi^2's fal
 (analysis/symmetry.py), the test in the claims, and the set-up's former asymmetries in numbers."""
 import itertools
 import math
+import os
+import subprocess
 
+import h5py
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 from test_stats_claims import paper_like_sets
 
 from analysis.claims import NO, UNRESOLVED, YES, Settings, evaluate, long_frame, profile_comparison, \
     symmetry_comparison
 from analysis.stats import paired_difference, sign_flip_test
-from analysis.symmetry import (bin_positions, bump_count, bump_layout, default_threshold, false_alarm_rates,
-                               fixes_line, lattice_row, mirror_correlation, mirror_offset, setup_asymmetries,
-                               symmetry_section, symmetry_tests, synthetic_sets, unpaired_p)
+from analysis.symmetry import (bin_positions, circle_bumps, default_threshold, false_alarm_rates, fixes_line,
+                               lattice_row, mirror_correlation, mirror_offset, setup_asymmetries, symmetry_section,
+                               symmetry_tests, synthetic_sets, unpaired_p)
 from analysis.tables import combine_profiles, combine_runs
 
 THRESHOLD = default_threshold()   # alpha / m = 0.0455 / 12
+HERE = os.path.dirname(os.path.abspath(__file__))
+SILO = os.environ.get("SILO_BINARY", os.path.join(HERE, "..", "..", "build", "bin", "silo"))
+
+
+@pytest.fixture(scope="module")
+def solver_bumps(tmp_path_factory):
+    """lay(d_o): the bumps the solver lays for a circle of diameter d_o (bumps of 0.3), position [M, 3]:
+    the obstacle/position of `silo fill` on a tiny silo (60 grains, about 1 s), as its sample sets carry
+    them in particles/obstacle; the asymmetries are measured on these, never on a layout of our own."""
+    if not os.access(SILO, os.X_OK):
+        pytest.fail(f"no solver binary at {SILO}: build it (cmake --build build) or set SILO_BINARY")
+    d, laid = tmp_path_factory.mktemp("bumps"), {}
+
+    def lay(d_o):
+        if d_o not in laid:
+            with open(os.path.join(HERE, "data", "small-smooth-ho5.yaml")) as fh:
+                sc = yaml.safe_load(fh)
+            sc["grains"]["count"] = 60
+            sc["silo"]["width"] = 30
+            sc["obstacle"].update(diameter=d_o, h_o=1, bump_diameter=0.3)
+            sc["fill"].update(kinetic_energy_per_grain=1e-3, max_time=20)
+            scene, state = d / f"{d_o}.yaml", d / f"{d_o}.h5"
+            scene.write_text(yaml.safe_dump(sc, sort_keys=False))
+            r = subprocess.run([SILO, "fill", "--scene", str(scene), "--out", str(state), "--threads", "1"],
+                               capture_output=True, text=True, timeout=120)
+            assert r.returncode == 0, r.stderr[-2000:]
+            with h5py.File(state, "r") as f:
+                laid[d_o] = np.asarray(f["obstacle/position"][...])
+        return laid[d_o]
+    return lay
 
 
 # -- the exact enumeration, by hand --------------------------------------------------------------
@@ -260,14 +294,14 @@ def test_per_set_profiles_must_cover_the_runs():
         evaluate(combine_runs(sets), combine_profiles(prof), Settings(), profiles_sets=pd.concat([prof, prof]))
 
 
-def test_report_section_from_the_long_table():
+def test_report_section_from_the_long_table(solver_bumps):
     sets, prof = paper_like_sets()
     _, sym = claim5(tilted(prof, "rough", "10", 0.3), sets)
     tests = long_frame(evaluate(combine_runs(sets), combine_profiles(prof), Settings(),
                                 profiles_sets=tilted(prof, "rough", "10", 0.3)), Settings())
     assert symmetry_tests(tests).equals(sym[symmetry_tests(tests).columns])
     md = symmetry_section(tests, sets=10, rho=0.3, trials=2000,
-                          scene={"width": 50.0, "diameter": 10.0, "bump_diameter": 0.3, "diameter_max": 1.1})
+                          scene={"width": 50.0, "diameter_max": 1.1, "bumps": solver_bumps(10.0), "shape": "circle"})
     lines = md.splitlines()
     assert lines[0] == "## The symmetry finding"
     assert sum(line.startswith("| rough | 10 |") for line in lines) == 1
@@ -283,22 +317,36 @@ def test_report_section_from_the_long_table():
 
 
 # -- the set-up's former asymmetries ----------------------------------------------------------------
-def test_paper_obstacle_bump_layout():
-    assert bump_count(10.0, 0.3) == 101                      # floor(2 pi 4.85 / 0.3) = floor(101.58)
-    old = bump_layout(10.0, 0.3, from_lowest=False)
-    # angle 0 with an odd count: a bump's mirror angle pi - a falls half way between two bumps, at
-    # the chord of half the spacing angle
-    assert mirror_offset(old) == pytest.approx(2 * 4.85 * math.sin(math.pi / 202), rel=1e-9)
-    assert mirror_offset(bump_layout(10.0, 0.3)) < 1e-12
-    new = bump_layout(10.0, 0.3)
-    assert new[:, 1].min() == pytest.approx(-4.85) and new[0, 0] == pytest.approx(0.0, abs=1e-15)
+def test_paper_obstacle_bump_layout(solver_bumps):
+    """The paper's obstacle (d_o = 10, bumps of 0.3) as the solver lays it: 101 bumps per ring
+    (floor(2 pi 4.85 / 0.3) = floor(101.58)), from the lowest point round: mirror-symmetric now; laid
+    from angle 0 (the same ring a quarter turn back), with an odd count, a bump's mirror angle pi - a
+    falls half way between two bumps, at the chord of half the spacing angle."""
+    b = circle_bumps(solver_bumps(10.0))
+    assert b["bumps"] == 101 and b["ring"] == pytest.approx(4.85, rel=1e-12)
+    assert b["bump_offset_old"] == pytest.approx(2 * 4.85 * math.sin(math.pi / 202), rel=1e-9)
+    assert b["bump_offset_new"] < 1e-12
+    assert b["centre"][0] == pytest.approx(0.0, abs=1e-12)
 
 
-def test_an_even_bump_count_was_symmetric_from_angle_0_too():
-    d_o = 6.0   # CI obstacle: ring 2.85, floor(59.69) = 59 bumps, odd; 6.1 gives an even count
-    assert bump_count(d_o, 0.3) % 2 == 1 and mirror_offset(bump_layout(d_o, 0.3, from_lowest=False)) > 0.1
-    even = next(d for d in np.arange(6.0, 7.0, 0.01) if bump_count(d, 0.3) % 2 == 0)
-    assert mirror_offset(bump_layout(even, 0.3, from_lowest=False)) < 1e-12
+def test_an_even_bump_count_was_symmetric_from_angle_0_too(solver_bumps):
+    odd = circle_bumps(solver_bumps(6.0))   # CI obstacle: ring 2.85, floor(59.69) = 59 bumps, odd
+    assert odd["bumps"] == 59 and odd["bump_offset_old"] > 0.1 and odd["bump_offset_new"] < 1e-12
+    even = circle_bumps(solver_bumps(6.1))  # ring 2.9: floor(60.74) = 60, even
+    assert even["bumps"] == 60 and even["bump_offset_old"] < 1e-12 and even["bump_offset_new"] < 1e-12
+
+
+def test_fixes_line_takes_the_bumps_given(solver_bumps):
+    """The report's line: the bumps' numbers from the bumps given, for a circle; none, said why, for
+    another shape (its old layout was the circle's) or without bumps."""
+    line = fixes_line(bumps=solver_bumps(10.0), shape="circle")
+    assert "101 bumps per ring" in line and f"{2 * 4.85 * math.sin(math.pi / 202):.3f} d" in line
+    assert "half way between two" in line and "now 0.000 d" in line
+    line = fixes_line(bumps=solver_bumps(10.0), shape="triangle_up")
+    assert "bumps per ring" not in line and "this obstacle is a triangle_up" in line
+    assert "no sample set with an obstacle" in fixes_line()
+    assert "lattice's rows are centred" in fixes_line()
+    assert "bumps" not in setup_asymmetries(bumps=solver_bumps(10.0), shape="bar")
 
 
 def test_fill_lattice_rows():
@@ -314,5 +362,4 @@ def test_fill_lattice_rows():
     assert a["right_gap_old"][0] == pytest.approx(48.878 - 43 * s)
     assert a["row_mean_old"][0] == pytest.approx(-(48.878 - 43 * s) / 2)
     assert a["lattice_offset_old_median"] == pytest.approx(min((48.878 - 43 * s) % s, s - (48.878 - 43 * s) % s))
-    assert a["lattice_offset_new"] < 1e-12 and a["bump_offset_new"] < 1e-12
-    assert "101 bumps" in fixes_line()
+    assert a["lattice_offset_new"] < 1e-12

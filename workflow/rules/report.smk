@@ -57,9 +57,11 @@ rule report_md:
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
         claims_tests=f"{TABLES}/claims_tests.csv",   # the symmetry finding (analysis/symmetry.py)
+        # its bumps' numbers: those the solver laid, in a sample set of the first run with an obstacle
+        obstacle_set=[SET_FRAMES.format(walls=WALLS[0], h_o=H_O[0], k=SETS[0])] if H_O else [],
         profiles_sets=f"{TABLES}/profiles_sets.csv",
         profiles=f"{TABLES}/profiles.csv",
-        symmetry_code=code("analysis/symmetry.py"),
+        symmetry_code=code("analysis/symmetry.py", "analysis/h5md.py"),
         power=f"{TABLES}/power.csv",            # statistics sized for the claims (statistics.smk)
         power_claims=f"{TABLES}/power_claims.csv",
         power_cost=f"{TABLES}/power_cost.csv",

@@ -217,7 +217,7 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
         ex_r = scene["sample"]["exit_region"]
         has_ob = ld.has_obstacle(scene)
         ob = scene["obstacle"] if has_ob else {}
-        mu = {f"mu_{n}": law.mu for n, law in ld.surface_laws(scene).items()}
+        mu = {f"mu_{n}": float(meta["surfaces"][n]["mu"]) for n in ld.SURFACES}   # the solver's (lammps_deck.export)
         pa = dict(
             solver_version="lammps", scene_name=str(scene.get("name", "")), width=W, thickness=t,
             aperture=float(scene["silo"]["aperture"]), density=float(scene["grains"].get("density", 1.0)),
@@ -228,7 +228,7 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
             # the centre of each shape is the solver's definition (its sets carry it); the outline
             # itself is particles/obstacle, the bumps the solver laid
             obstacle_centre_y=np.nan,
-            obstacle_shape=str(ob.get("shape", "circle")) if has_ob else "",
+            obstacle_shape=str(ob.get("shape", "circle")) if has_ob else "none",   # as the solver writes it
             obstacle_rotation=float(ob.get("rotation", 0.0)) if has_ob else np.nan,
             obstacle_height=float(ob["height"]) if "height" in ob else np.nan,
             **mu,

@@ -19,6 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+# the analysis package (analysis.contacts, analysis.h5md), imported where used: this file lies in workflow/scripts
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+if REPO not in sys.path:
+    sys.path.insert(0, REPO)
+
 # atom types in the deck
 TYPE_GRAIN = 1
 TYPE_OBSTACLE = 2
@@ -65,9 +70,10 @@ def has_obstacle(scene):
     return isinstance(ob, dict)
 
 
-# The surfaces of a format-2 scene (docs/scene.md) and the contact parameters each may give itself.
+# The silo's surfaces as `silo check --format json` gives them (its `surfaces` and `contacts`); the deck places
+# and parameterises its walls from there, never from silo: or surfaces: of the scene.
 SURFACES = ("front", "rear", "left", "right", "base")
-LAW_KEYS = ("k_n", "k_t", "gamma_n", "gamma_t")
+AXES = "xyz"
 
 
 @dataclass(frozen=True)
@@ -83,37 +89,89 @@ class Law:
         return f"{_f(self.k_n)} {_f(self.k_t)} {_f(self.gamma_n)} {_f(self.gamma_t)} {_f(self.mu)}"
 
 
-def contact_law(scene):
-    c = scene["contact"]
-    return Law(float(c["k_n"]), float(c["k_t"]), float(c["gamma_n"]), float(c["gamma_t"]), float(c["mu"]))
+def solver_law(check, between, where):
+    """The Law of one contact ('grain-grain', 'grain-base', 'grain-obstacle') as the solver sets it:
+    `contacts[...]["parameters"]` of silo check --format json (each surface's own, or contact:'s)."""
+    for c in check["contacts"]:
+        if c["between"] == between:
+            p = c.get("parameters")
+            if not isinstance(p, dict) or not all(k in p for k in ("k_n", "k_t", "gamma_n", "gamma_t", "mu")):
+                raise ValueError(f"{where}: silo check --format json gives contact {between!r} without parameters "
+                                 "k_n, k_t, gamma_n, gamma_t, mu (a solver older than the surfaces' JSON?)")
+            return Law(*(float(p[k]) for k in ("k_n", "k_t", "gamma_n", "gamma_t", "mu")))
+    raise ValueError(f"{where}: silo check --format json gives no contact {between!r} "
+                     f"(it gives {', '.join(c['between'] for c in check['contacts'])})")
 
 
-def own_law(scene, section, key):
-    """The law of a surface or the obstacle: its mu, and contact:'s for each parameter it does not give."""
-    base = contact_law(scene)
-    given = {k: float(section[k]) for k in LAW_KEYS if k in section}
-    if "mu" not in section:
-        raise ValueError(f"scene {key}.mu: missing (every surface gives its friction)")
-    return Law(**{k: given.get(k, getattr(base, k)) for k in LAW_KEYS}, mu=float(section["mu"]))
+@dataclass(frozen=True)
+class Plane:
+    """One of the silo's planes, as fix wall/gran takes it: normal along a coordinate axis, grains on the
+    side it points to (sign +1: the lower wall of its axis), at coordinate `at` on that axis; the base's
+    aperture, a slot of half width `half_aperture` centred at `centre` on the axis `across`."""
+    name: str
+    axis: str
+    sign: int
+    at: float
+    law: Law
+    half_aperture: float = 0.0
+    across: str = ""
+    centre: float = 0.0
 
 
-def surface_laws(scene):
-    """{surface name: Law} of the scene's `surfaces:` (format 2). A format-1 scene (`walls:`) is refused
-    with what to write instead: the deck translates one surface list, not two."""
-    if "walls" in scene:
-        w = scene["walls"] if isinstance(scene["walls"], dict) else {}
-        hint = ", ".join(f"{n}: {{mu: {w.get(o, 'MU')}}}" for n, o in
-                         (("front", "front"), ("rear", "rear"), ("left", "side"), ("right", "side"), ("base", "base")))
-        raise ValueError(f"scene walls: a format-1 scene; the LAMMPS export reads format 2 (docs/scene.md): "
-                         f"write surfaces: {{{hint}}}")
-    surfaces = scene.get("surfaces")
-    if not isinstance(surfaces, dict):
-        raise ValueError("scene surfaces: missing (a mapping of front, rear, left, right, base)")
-    names = set(surfaces)
-    if names != set(SURFACES):
-        raise ValueError(f"scene surfaces: expected exactly {', '.join(SURFACES)}; "
-                         f"missing {sorted(set(SURFACES) - names)}, unknown {sorted(names - set(SURFACES))}")
-    return {n: own_law(scene, surfaces[n], f"surfaces.{n}") for n in SURFACES}
+def _axis_of(vector, what, where):
+    """(axis letter, sign) of a unit coordinate vector; anything else refused (LAMMPS' wall/gran planes
+    and region blocks are xplane / yplane / zplane)."""
+    v = np.asarray(vector, dtype=float)
+    k = int(np.argmax(np.abs(v)))
+    if v.shape != (3,) or abs(abs(v[k]) - 1.0) > 1e-12 or np.count_nonzero(v) != 1:
+        raise ValueError(f"{where}: {what} = {list(vector)} is not a coordinate axis: the deck's fix wall/gran "
+                         "takes planes normal to x, y or z only")
+    return AXES[k], 1 if v[k] > 0 else -1
+
+
+def silo_planes(check, where):
+    """{name: Plane} of the solver's front, rear, left, right and base (silo check --format json:
+    `surfaces` for the geometry, contacts `grain-<name>` for the law). where: the scene file, for errors."""
+    got = {s.get("name"): s for s in check.get("surfaces", [])}
+    missing = [n for n in SURFACES if n not in got]
+    if missing:
+        raise ValueError(f"{where}: silo check --format json gives no surface {', '.join(missing)} "
+                         f"(it gives {', '.join(map(str, got)) or 'no surfaces list: a solver before it'})")
+    planes = {}
+    for n in SURFACES:
+        s = got[n]
+        axis, sign = _axis_of(s["normal"], f"surfaces {n}: normal", where)
+        at = float(s["point"][AXES.index(axis)])
+        extra = {}
+        if float(s.get("half_aperture", 0.0)) > 0.0:
+            across, _ = _axis_of(s["across"], f"surfaces {n}: across", where)
+            extra = dict(half_aperture=float(s["half_aperture"]), across=across,
+                         centre=float(s["point"][AXES.index(across)]))
+        planes[n] = Plane(n, axis, sign, at, solver_law(check, f"grain-{n}", where), **extra)
+    base = planes["base"]
+    if (base.axis, base.sign) != ("y", 1) or base.across != "x":
+        raise ValueError(f"{where}: the solver's base is normal to {base.axis} ({base.sign:+d}) with its aperture "
+                         f"across {base.across or 'nothing'}: the deck's base blocks lie under y = const with the "
+                         "aperture across x (y is the periodic recirculation)")
+    rim = got["base"].get("rim_axis")
+    if rim is not None and _axis_of(rim, "surfaces base: rim_axis", where)[0] != "z":
+        raise ValueError(f"{where}: the aperture's edges run along {list(rim)}: the deck's block edges run along z")
+    return planes
+
+
+def wall_pairs(planes, where):
+    """The side planes in pairs along one axis, (lower, upper) by their normals (+, -), in the order of
+    SURFACES: [(front, rear), (left, right)] for the silo."""
+    sides = [planes[n] for n in SURFACES if n != "base"]
+    pairs = []
+    for axis in dict.fromkeys(p.axis for p in sides):
+        on = [p for p in sides if p.axis == axis]
+        lo, hi = [p for p in on if p.sign > 0], [p for p in on if p.sign < 0]
+        if len(lo) != 1 or len(hi) != 1:
+            raise ValueError(f"{where}: the solver's planes normal to {axis} are {', '.join(p.name for p in on)}: "
+                             f"the deck expects one facing +{axis} and one facing -{axis}")
+        pairs.append((lo[0], hi[0]))
+    return pairs
 
 
 def read_obstacle(path):
@@ -144,25 +202,25 @@ def _value(node):
     return node["value"][()] if isinstance(node, h5py.Group) else node[()]
 
 
-def obstacle_bumps(scene, state_path=None, obstacle_from=None):
+def obstacle_bumps(scene, state_path=None, obstacle_from=None, scene_path="scene"):
     """(positions, diameters, where from) of the deck's frozen bump grains: from `obstacle_from` (a
     state or sample set) if given, else from the state file; none where the scene has no obstacle."""
     if not has_obstacle(scene):
         return np.zeros((0, 3)), np.zeros(0), "none (the scene has no obstacle)"
     source = obstacle_from or state_path
     if source is None:
-        raise ValueError("the scene has an obstacle, whose bumps the solver lays: give --obstacle-from "
+        raise ValueError(f"{scene_path}: the scene has an obstacle, whose bumps the solver lays: give --obstacle-from "
                          "(a state file or sample set of this scene)")
     got = read_obstacle(source)
     if got is None:
         raise ValueError(f"{source}: no obstacle/position (nor particles/obstacle): a state of a scene "
                          "without obstacle (the fill?) or written before state format 2; give --obstacle-from "
-                         "a state or sample set of this scene")
+                         f"a state or sample set of {scene_path}")
     pos, dia = got
     b = float(scene["obstacle"]["bump_diameter"])
     if len(dia) == 0 or not np.allclose(dia, b, rtol=1e-12, atol=0):
         raise ValueError(f"{source}: its obstacle bumps (diameter {np.unique(dia)}) are not this scene's "
-                         f"(obstacle.bump_diameter = {b:g})")
+                         f"({scene_path}: obstacle.bump_diameter = {b:g})")
     return pos, dia, f"file {source}"
 
 
@@ -225,17 +283,15 @@ def read_state(path):
 
 
 def outside_outline(obs_pos, obs_dia, clearance):
-    """A test of (x, y) points: farther than `clearance` outside the bumps' convex outline (the shapes
-    are convex: circle, triangle, bar), so that a lattice grain lands neither on nor inside the obstacle."""
+    """A test of (x, y) points: farther than `clearance` outside the obstacle's outline (analysis.h5md's
+    obstacle_outline, the bumps' envelope: the shapes are convex), so that a lattice grain lands neither
+    on nor inside the obstacle."""
     if len(obs_pos) == 0:
         return lambda x, y: True
-    from scipy.spatial import ConvexHull
+    from analysis.h5md import obstacle_outline, outside_distance
 
-    xy = np.unique(np.round(obs_pos[:, :2], 12), axis=0)
-    hull = ConvexHull(xy)
-    normals, offsets = hull.equations[:, :2], hull.equations[:, 2]   # n . p + c <= 0 inside, |n| = 1
-    reach = 0.5 * float(np.max(obs_dia)) + clearance
-    return lambda x, y: bool(np.max(normals @ np.array([x, y]) + offsets) > reach)
+    outline = obstacle_outline(obs_pos, obs_dia)
+    return lambda x, y: outside_distance(outline, (x, y)) > clearance
 
 
 def lattice_fill(scene, obs_pos=np.zeros((0, 3)), obs_dia=np.zeros(0)):
@@ -356,32 +412,28 @@ def _wall(fix_id, law: Law, wallstyle):
     return f"fix {fix_id} mobile wall/gran hooke/history {law.args()} 1 {wallstyle}"
 
 
-def _plane_pair(a, names, laws, axis, lo, hi):
-    """Two parallel planes: one fix where their laws agree (one loop over the grains, not two)."""
-    first, second = names
-    if laws[first] == laws[second]:
-        a(_wall(f"wall_{first}_{second}", laws[first], f"{axis} {_f(lo)} {_f(hi)}"))
+def _plane_pair(a, lo: Plane, hi: Plane):
+    """Two parallel planes (lower, upper): one fix where their laws agree (one loop over the grains, not two)."""
+    style = f"{lo.axis}plane"
+    if lo.law == hi.law:
+        a(_wall(f"wall_{lo.name}_{hi.name}", lo.law, f"{style} {_f(lo.at)} {_f(hi.at)}"))
     else:
-        a(_wall(f"wall_{first}", laws[first], f"{axis} {_f(lo)} NULL"))
-        a(_wall(f"wall_{second}", laws[second], f"{axis} NULL {_f(hi)}"))
+        a(_wall(f"wall_{lo.name}", lo.law, f"{style} {_f(lo.at)} NULL"))
+        a(_wall(f"wall_{hi.name}", hi.law, f"{style} NULL {_f(hi.at)}"))
 
 
 def derived_lines(check):
     """The deck's comment lines with the solver's t_c and e_n of each contact (silo check --format json)."""
-    if check is None:
-        return ["# t_c and e_n of each contact: silo check --format json --scene SCENE (the solver's contact law)"]
     return ["# derived by the solver (silo check --format json, grains of d = 1):"] + [
         f"#   {c['between']}: m_e = {c['m_e']:.6g}, t_c = {c['t_c']:.6g}, e_n = {c['e_n']:.6f}"
         for c in check["contacts"]]
 
 
-def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None, check=None):
-    """in.silo. check: the solver's `silo check --format json` of the scene (analysis.contacts), for the
-    header's t_c and e_n; None leaves them to the solver."""
-    law = contact_law(scene)
-    walls = surface_laws(scene)
-    W = float(scene["silo"]["width"])
-    t = float(scene["silo"]["thickness"])
+def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: dict, box=None, scene_path="scene"):
+    """in.silo. check: the solver's `silo check --format json` of the scene (analysis.contacts): the walls'
+    planes, every law, the header's t_c and e_n. scene_path names the scene in errors."""
+    law = solver_law(check, "grain-grain", scene_path)
+    planes = silo_planes(check, scene_path)
     D = float(scene["silo"]["aperture"])
     rc = scene["recirculation"]
     exit_y, top_y = float(rc["exit_y"]), float(rc["top_y"])
@@ -392,11 +444,10 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
     ex = scene["sample"]["exit_region"]
     xr, yr = 0.5 * D + float(ex["margin"]), float(ex["half_height"])
     if has_obstacle(scene):
-        ob_law = own_law(scene, {"mu": law.mu, **scene["obstacle"]}, "obstacle")
-        if ob_law != law:
+        if solver_law(check, "grain-obstacle", scene_path) != law:
             raise NotImplementedError(
-                "obstacle.mu (or its own k_n, gamma_n, k_t, gamma_t) differs from contact:'s: pair_style "
-                "gran/hooke/history has a single law; use pair_style granular with per-type pair_coeff "
+                f"{scene_path}: obstacle.mu (or its own k_n, gamma_n, k_t, gamma_t) differs from contact:'s: "
+                "pair_style gran/hooke/history has a single law; use pair_style granular with per-type pair_coeff "
                 "(not generated)")
     (bxlo, bxhi), (bylo, byhi), (bzlo, bzhi) = box if box is not None else box_bounds(scene, grains)
     L_ = []
@@ -442,17 +493,21 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
         a("fix freeze obstacle freeze")
     a("# surfaces, each with its own law (scene surfaces:): front z = 0, rear z = t, left x = -W/2,")
     a("# right x = +W/2 (m_e = grain mass)")
-    _plane_pair(a, ("front", "rear"), walls, "zplane", 0.0, t)
-    _plane_pair(a, ("left", "right"), walls, "xplane", -0.5 * W, 0.5 * W)
+    for lo, hi in wall_pairs(planes, scene_path):
+        _plane_pair(a, lo, hi)
     h = BASE_BLOCK_THICKNESS
-    base = walls["base"]
+    base_plane = planes["base"]
+    base, y0 = base_plane.law, base_plane.at
+    edge_lo, edge_hi = base_plane.centre - base_plane.half_aperture, base_plane.centre + base_plane.half_aperture
 
     def base_open():
         a("# base y = 0 for |x| >= D/2: two thin blocks whose top faces are the base and whose inner top")
         a("# edges are the aperture edges (the base's, with its law); particles are outside them")
         a("# (side out -> exterior surface)")
-        a(f"region base_left  block {_f(bxlo - 1)} {_f(-0.5 * D)} {_f(-h)} 0.0 {_f(bzlo)} {_f(bzhi)} side out units box")
-        a(f"region base_right block {_f(0.5 * D)} {_f(bxhi + 1)} {_f(-h)} 0.0 {_f(bzlo)} {_f(bzhi)} side out units box")
+        a(f"region base_left  block {_f(bxlo - 1)} {_f(edge_lo)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
+          "side out units box")
+        a(f"region base_right block {_f(edge_hi)} {_f(bxhi + 1)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
+          "side out units box")
         for side in ("left", "right"):
             a(f"fix base_{side} mobile wall/gran/region hooke/history {base.args()} 1 region base_{side}")
 
@@ -461,7 +516,8 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
     else:
         a("# outlet closed (state before `silo equilibrate`): the base is one block over the whole width")
         a("# (fix wall/gran yplane is refused in a periodic dimension)")
-        a(f"region base_closed block {_f(bxlo - 1)} {_f(bxhi + 1)} {_f(-h)} 0.0 {_f(bzlo)} {_f(bzhi)} side out units box")
+        a(f"region base_closed block {_f(bxlo - 1)} {_f(bxhi + 1)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
+          "side out units box")
         a(f"fix base_closed mobile wall/gran/region hooke/history {base.args()} 1 region base_closed")
     if opts.balance:
         a("fix balance all balance 1000 1.1 shift y 10 1.05   # no-op on one rank")
@@ -522,35 +578,32 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, box=None
         fh.write("\n".join(L_) + "\n")
 
 
-def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None, solver=None):
+def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None, *, solver):
     """Write DIR/in.silo, DIR/data.silo and DIR/meta.json. Returns the meta dict. The obstacle's bumps
-    come from `obstacle_from` or the state (obstacle_bumps); `solver` (build/bin/silo), if given,
-    gives the header's t_c and e_n (silo check --format json)."""
+    come from `obstacle_from` or the state (obstacle_bumps); the walls' planes, every law and the header's
+    t_c and e_n from `solver` (build/bin/silo: silo check --format json), which refuses a bad scene
+    before anything is written."""
+    from analysis.contacts import solver_check
+
+    if not solver:
+        raise ValueError(f"{scene_path}: no solver: the deck's walls and laws are the solver's "
+                         "(silo check --format json); give --solver build/bin/silo")
     opts = opts or DeckOptions()
     scene, text = load_scene(scene_path)
-    surface_laws(scene)   # a format-1 scene: refused before anything is written
+    check = solver_check(solver, scene_path)
+    if opts.mode == "full" and state_path:
+        raise ValueError(f"{scene_path}: mode full fills the silo itself: give no state (got {state_path})")
+    if opts.mode != "full" and not state_path:
+        raise ValueError(f"{scene_path}: mode {opts.mode} needs a state file (or use mode full)")
+    obs_pos, obs_dia, obstacle_source = obstacle_bumps(scene, state_path, obstacle_from, scene_path)
+    grains = read_state(state_path) if state_path else lattice_fill(scene, obs_pos, obs_dia)
     os.makedirs(out_dir, exist_ok=True)
-    obs_pos, obs_dia, obstacle_source = obstacle_bumps(scene, state_path, obstacle_from)
-    if state_path:
-        grains = read_state(state_path)
-        if opts.mode == "full":
-            raise ValueError("mode full fills the silo itself: give no state")
-    else:
-        if opts.mode != "full":
-            raise ValueError(f"mode {opts.mode} needs a state file (or use mode full)")
-        grains = lattice_fill(scene, obs_pos, obs_dia)
-    check = None
-    if solver:
-        sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-        from analysis.contacts import solver_check
-
-        check = solver_check(solver, scene_path)
     box = box_bounds(scene, grains if opts.mode == "full" else None)
     np.savetxt(os.path.join(out_dir, "obstacle.txt"), np.column_stack([obs_pos, obs_dia]).reshape(-1, 4),
                header="x y z diameter (frozen obstacle grains, LAMMPS type 2)")
     order = write_data(os.path.join(out_dir, opts.data_file), scene, grains, obs_pos, obs_dia, box)
-    write_deck(os.path.join(out_dir, "in.silo"), scene, grains, opts, len(obs_pos), box, check)
-    law = contact_law(scene)
+    write_deck(os.path.join(out_dir, "in.silo"), scene, grains, opts, len(obs_pos), check, box, scene_path)
+    law = solver_law(check, "grain-grain", scene_path)
     meta = {
         "scene_name": scene.get("name"),
         "scene_path": os.path.abspath(scene_path),
@@ -571,8 +624,8 @@ def export(scene_path, out_dir, state_path=None, obstacle_from=None, opts=None, 
         "silo_ids_in_lammps_order": [int(i) for i in grains.ids[order]],
         "notes": grains.notes,
         "pair": {"k_n": law.k_n, "k_t": law.k_t, "gamma_n": law.gamma_n, "gamma_t": law.gamma_t, "mu": law.mu},
-        "surfaces": {n: vars(w) for n, w in surface_laws(scene).items()},
-        "contacts": check["contacts"] if check else None,
+        "surfaces": {n: vars(p.law) for n, p in silo_planes(check, scene_path).items()},
+        "contacts": check["contacts"],
     }
     with open(os.path.join(out_dir, "scene.yaml"), "w") as fh:
         fh.write(text)

@@ -1,15 +1,15 @@
 #!/usr/bin/python3
 """Scene YAML [+ state HDF5] -> LAMMPS input deck (in.silo), data file (data.silo), meta.json.
 
-  lammps_export.py --scene S.yaml --state STATE.h5 --out-dir DIR [--mode sample|run]
+  lammps_export.py --scene S.yaml --state STATE.h5 --out-dir DIR --solver build/bin/silo [--mode sample|run]
                    [--frames F --frame-interval K --sets S] [--steps N] [--obstacle-from FILE.h5]
-                   [--solver build/bin/silo]
-  lammps_export.py --scene S.yaml --mode full --out-dir DIR [--obstacle-from FILE.h5]
+  lammps_export.py --scene S.yaml --mode full --out-dir DIR --solver build/bin/silo [--obstacle-from FILE.h5]
                                                                   # LAMMPS fills and equilibrates itself
 
-The scene is format 2 (surfaces:, docs/scene.md). The obstacle's bumps are those the solver laid: the
-state's obstacle/position, or --obstacle-from (a state or a sample set's particles/obstacle; needed in
-mode full where the scene has an obstacle). --solver puts the solver's t_c and e_n in the deck's header.
+The walls (their planes, the base and its aperture) and every contact law are the solver's:
+`silo check --format json` of the scene (--solver), which also puts t_c and e_n in the deck's header.
+The obstacle's bumps are those the solver laid: the state's obstacle/position, or --obstacle-from (a
+state or a sample set's particles/obstacle; needed in mode full where the scene has an obstacle).
 
 Then:  cd DIR && lmp -in in.silo            (or: mpirun -np P lmp -in in.silo)
 Convert the sample output with lammps_convert.py. See docs/lammps.md.
@@ -35,7 +35,8 @@ def main(argv=None):
     p.add_argument("--equilibrate-time", type=float, help="mode full: time after opening the outlet")
     p.add_argument("--obstacle-from", help="state (obstacle/position) or sample set (particles/obstacle) "
                                            "whose bumps to use (default: the state's)")
-    p.add_argument("--solver", help="build/bin/silo: t_c and e_n in the deck's header (silo check --format json)")
+    p.add_argument("--solver", required=True,
+                   help="build/bin/silo: the walls, the laws and the header's t_c, e_n (silo check --format json)")
     p.add_argument("--thermo-every", type=int, default=10000)
     a = p.parse_args(argv)
     scene, _ = ld.load_scene(a.scene)
@@ -49,7 +50,7 @@ def main(argv=None):
         thermo_every=a.thermo_every,
     )
     try:
-        meta = ld.export(a.scene, a.out_dir, a.state, a.obstacle_from, opts, a.solver)
+        meta = ld.export(a.scene, a.out_dir, a.state, a.obstacle_from, opts, solver=a.solver)
     except (ValueError, KeyError, NotImplementedError) as e:
         print(f"lammps_export: {e}", file=sys.stderr)
         return 2

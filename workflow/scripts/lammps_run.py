@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """Export a scene + state to LAMMPS, run it, and (mode sample) convert its output to sample sets.
 
-  lammps_run.py --scene S.yaml --state ST.h5 --work-dir DIR --mode sample \
+  lammps_run.py --scene S.yaml --state ST.h5 --work-dir DIR --solver build/bin/silo --mode sample \
                 --frames F --frame-interval K --sets N --out 'OUT/set={}.h5' [--ranks P]
-  lammps_run.py --scene S.yaml --state ST.h5 --work-dir DIR --mode run --steps N [--ranks P]
+  lammps_run.py --scene S.yaml --state ST.h5 --work-dir DIR --solver build/bin/silo --mode run --steps N [--ranks P]
 
 Writes DIR/timing.json: LAMMPS' loop time (setup and file reading excluded), steps, moving grains,
 ranks and ns per particle-step = loop_time / (steps * moving grains). One rank runs plain `lmp`;
@@ -45,12 +45,12 @@ def parse_loops(log_text):
 
 
 def run(scene, state, work_dir, mode, frames=None, interval=None, sets=1, steps=1000, ranks=1,
-        out=None, obstacle_from=None, lmp="lmp", extra_vars=None, solver=None):
+        out=None, obstacle_from=None, lmp="lmp", extra_vars=None, *, solver):
     sc, _ = ld.load_scene(scene)
     opts = ld.DeckOptions(mode=mode, frames=frames or int(sc["sample"]["frames"]),
                           frame_interval=interval or int(sc["sample"]["frame_interval"]), sets=sets,
                           steps=steps, thermo_every=max(1000, steps if mode == "run" else 10000))
-    meta = ld.export(scene, work_dir, state, obstacle_from, opts, solver)
+    meta = ld.export(scene, work_dir, state, obstacle_from, opts, solver=solver)
     cmd = lmp_command(ranks, lmp) + ["-in", "in.silo", "-log", "log.lammps", "-screen", "none", "-nocite"]
     for k, v in (extra_vars or {}).items():
         cmd += ["-var", k, str(v)]
@@ -91,7 +91,8 @@ def main(argv=None):
     p.add_argument("--ranks", type=int, default=1)
     p.add_argument("--out", help="mode sample: pattern of the set files, {} = set index")
     p.add_argument("--obstacle-from", help="a state or sample set whose obstacle bumps to use (default: the state's)")
-    p.add_argument("--solver", help="build/bin/silo: the deck's header gets t_c, e_n from silo check --format json")
+    p.add_argument("--solver", required=True,
+                   help="build/bin/silo: the deck's walls, laws and header's t_c, e_n (silo check --format json)")
     p.add_argument("--lmp", default="lmp")
     a = p.parse_args(argv)
     try:

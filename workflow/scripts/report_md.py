@@ -254,13 +254,17 @@ if "independence" in snakemake.input.keys():
 # -- the symmetry finding (analysis/symmetry.py; docs/statistics.md) ----------------------------
 symmetry_md = ""
 if "claims_tests" in snakemake.input.keys():
+    from analysis.h5md import SampleSet
     from analysis.symmetry import mirror_correlation, symmetry_section
     rho, _ = mirror_correlation(read(snakemake.input.profiles_sets))
+    # the bumps' asymmetry from the bumps the solver laid (a sample set's particles/obstacle), not a layout
+    obstacle_set = list(getattr(snakemake.input, "obstacle_set", []))
+    obstacle = SampleSet(obstacle_set[0]).obstacle() if obstacle_set else None
     symmetry_md = symmetry_section(
         read(snakemake.input.claims_tests), sets=int(cfg["sampling"]["sets"]), rho=rho,
-        scene={"width": float(sc["silo"]["width"]), "diameter": float(sc["obstacle"]["diameter"]),
-               "bump_diameter": float(sc["obstacle"]["bump_diameter"]),
-               "diameter_max": float(sc["grains"]["diameter_max"])},
+        scene={"width": float(sc["silo"]["width"]), "diameter_max": float(sc["grains"]["diameter_max"]),
+               "bumps": None if obstacle is None else obstacle["position"],
+               "shape": "none" if obstacle is None else obstacle["shape"]},
         tolerance=float(cfg["claims"]["tolerance"]), n_sigma=float(cfg["claims"]["n_sigma"]),
         profiles=read(snakemake.input.profiles)) + "\n"
 
