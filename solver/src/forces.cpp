@@ -1,6 +1,9 @@
-// The force passes of one step. Each grain's force is summed in a fixed order (pairs by partner id,
-// gravity, obstacle bumps by index, then the walls in a fixed order), and every pass is a loop whose
-// iterations are independent, so the result is bitwise the same for any thread count.
+// The force passes of one step: the pair pass (the law on vector lanes), then one visit per grain
+// (the pair forces gathered, gravity, the obstacle's bumps, the surfaces). Each grain's force is
+// summed in a fixed order (pairs by partner id, gravity, bumps by index, then the surfaces in the
+// scene's order), and every pass is a loop whose iterations are independent, so the result is
+// bitwise the same for any thread count. Where a surface is (surface.hpp) and what force a contact
+// gives (contact_law.hpp) are apart; surface_term joins them.
 #include <algorithm>
 #include <cmath>
 

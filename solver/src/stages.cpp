@@ -63,12 +63,15 @@ std::vector<std::pair<double, double>> lattice_sites(const Scene& sc, double y_f
 namespace {
 
 // Place a grain of radius r near a lattice site of spacing s, jittered without touching neighbours or walls.
-Vec3 place(const Scene& sc, std::pair<double, double> site, double r, Rng& rng) {
-  const double s = 1.02 * sc.grains.diameter_max, hw = 0.5 * sc.silo.width, t = sc.silo.thickness;
+// Between the walls as the surfaces say where they are (wall_span): the side walls bound x, the
+// front and rear walls z.
+Vec3 place(const Scene& sc, const WallSpan& walls, std::pair<double, double> site, double r, Rng& rng) {
+  const double s = 1.02 * sc.grains.diameter_max;
   const double slack = 0.9 * (0.5 * s - r);
   double x = site.first + rng.uniform(-slack, slack);
-  x = std::min(std::max(x, -hw + r), hw - r);
-  const double z = t - 2 * r > 0 ? rng.uniform(r, t - r) : 0.5 * t;
+  x = std::min(std::max(x, walls.lo[0] + r), walls.hi[0] - r);
+  const double front = walls.lo[2], rear = walls.hi[2];
+  const double z = (rear - front) - 2 * r > 0 ? rng.uniform(front + r, rear - r) : 0.5 * (front + rear);
   return {x, site.second, z};
 }
 
@@ -144,8 +147,9 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
   for (size_t i = 0; i < n; ++i) g.diameter.push_back(rng.uniform(sc.grains.diameter_min, sc.grains.diameter_max));
   double lattice_top = 0;
   const auto sites = lattice_sites(sc, 0.0, n, lattice_top);
+  const WallSpan span = wall_span(silo_surfaces(sc));
   for (size_t i = 0; i < n; ++i) {
-    g.position.push_back(place(sc, sites[i], 0.5 * g.diameter[i], rng));
+    g.position.push_back(place(sc, span, sites[i], 0.5 * g.diameter[i], rng));
     g.velocity.push_back(Vec3::Zero());
     g.omega.push_back(Vec3::Zero());
   }
@@ -232,9 +236,10 @@ void run_equilibrate(const Scene& sc, const std::string& state_in, const std::st
       if (!is_moved[i]) top = std::max(top, g.position[i].y() + 0.5 * g.diameter[i]);
     double lattice_top = 0;
     const auto sites = lattice_sites(sc, top, moved.size(), lattice_top);
+    const WallSpan span = wall_span(silo_surfaces(sc));
     for (size_t k = 0; k < moved.size(); ++k) {
       const size_t i = moved[k];
-      g.position[i] = place(sc, sites[k], 0.5 * g.diameter[i], st.rng);
+      g.position[i] = place(sc, span, sites[k], 0.5 * g.diameter[i], st.rng);
       g.velocity[i].setZero();
       g.omega[i].setZero();
       for (auto& [name, w] : walls)

@@ -88,14 +88,14 @@ void validate(const State& st, const std::vector<int64_t>& ids, double time, con
   if (ids.size() != n) bad("grains/id", "holds " + std::to_string(ids.size()) + " ids for " + std::to_string(n) + " grains");
   for (size_t i = 0; i < n; ++i)
     if (ids[i] != (int64_t)i) bad("grains/id", "row " + std::to_string(i) + " holds id " + std::to_string(ids[i]) + " (expected ids 0..N-1 in order)");
-  const double hw = 0.5 * sc.silo.width;
+  const WallSpan walls = wall_span(silo_surfaces(sc));
   for (size_t i = 0; i < n; ++i) {
     const double d = st.grains.diameter[i];
     if (!(d >= sc.grains.diameter_min && d <= sc.grains.diameter_max))
       bad("grains/diameter", "grain " + std::to_string(i) + " has diameter " + std::to_string(d) + ", outside the scene's [" +
                                  std::to_string(sc.grains.diameter_min) + ", " + std::to_string(sc.grains.diameter_max) + "]");
     const Vec3& x = st.grains.position[i];
-    if (!x.allFinite() || std::abs(x.x()) > hw || x.z() < 0 || x.z() > sc.silo.thickness ||
+    if (!x.allFinite() || x.x() < walls.lo[0] || x.x() > walls.hi[0] || x.z() < walls.lo[2] || x.z() > walls.hi[2] ||
         x.y() < sc.recirculation.exit_y || x.y() > sc.recirculation.top_y)
       bad("grains/position", "grain " + std::to_string(i) + " at (" + std::to_string(x.x()) + ", " + std::to_string(x.y()) +
                                  ", " + std::to_string(x.z()) + ") is not inside the silo's periodic box");

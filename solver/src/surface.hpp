@@ -146,6 +146,15 @@ bool are_kinds(const std::vector<Surface>& s, std::index_sequence<I...>) {
   return s.size() == sizeof...(I) && (is_kind<std::tuple_element_t<I, Kinds>>(s[I].shape) && ...);
 }
 
+// Where the walls are along each axis: the planes of the one-sided coordinate-plane surfaces (a
+// grain's centre lies in lo[a] + R .. hi[a] - R); +-infinity where no wall bounds the axis. The
+// base, open below through its aperture, bounds nothing. What the fill places grains between and
+// what a state's positions are checked against.
+struct WallSpan {
+  double lo[3], hi[3];
+};
+WallSpan wall_span(const std::vector<Surface>& surfaces);
+
 // The silo's surfaces (scene.hpp: surface_names), built from its width, thickness and aperture:
 // the one description of the walls that the passes, the watchdog and the tests use.
 std::vector<Surface> silo_surfaces(const Scene& scene);

@@ -88,6 +88,16 @@ inline std::string obstacle_block(double diameter, double h_o, double mu = 0.4) 
 
 inline Scene scene_from(const std::string& text) { return Scene::from_yaml(text, "test-scene"); }
 
+// The message of the InputError that parsing `text` (as the file bad.yaml) throws (empty if none).
+inline std::string parse_error(const std::string& text) {
+  try {
+    Scene::from_yaml(text, "bad.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 // One grain per entry.
 struct GrainInit {
   Vec3 x, v, w;

@@ -22,16 +22,6 @@ std::string replace_all(std::string s, const std::string& from, const std::strin
 std::string small_fill_scene() {
   return with(with(base_scene_text(), "count", "20"), "kinetic_energy_per_grain", "1.0e-3");
 }
-
-// The message of the InputError that parsing `text` throws (empty if none).
-std::string parse_error(const std::string& text) {
-  try {
-    Scene::from_yaml(text, "bad.yaml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST(SceneInput, TheBaseSceneParses) { EXPECT_EQ(parse_error(base_scene_text()), ""); }

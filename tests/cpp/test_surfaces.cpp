@@ -32,15 +32,6 @@ std::string format2_text(const std::string& surface = "", const std::string& ext
   return t.substr(0, a) + s + t.substr(b);
 }
 
-std::string parse_error(const std::string& text) {
-  try {
-    scene_from(text);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 double mass_of(double d) { return M_PI / 6 * d * d * d; }
 
 }  // namespace
@@ -318,4 +309,18 @@ TEST(Surfaces, FoldedAndSeparateSurfacePassesAgreeBitForBit) {
   for (const auto& [name, shear] : folded.second)
     for (const Vec3& h : shear) stored += h.norm();
   EXPECT_GT(stored, 0);
+}
+
+// Where the fill places grains and what a state's positions are checked against: between the side
+// walls across x and between the front and rear walls across z, as the surfaces put them; the base,
+// open through its aperture, bounds nothing.
+TEST(Surfaces, TheWallSpanIsWhereTheSurfacesAre) {
+  const Scene sc = scene_from(format2_text());
+  const WallSpan w = wall_span(silo_surfaces(sc));
+  EXPECT_EQ(w.lo[0], -0.5 * sc.silo.width);
+  EXPECT_EQ(w.hi[0], 0.5 * sc.silo.width);
+  EXPECT_EQ(w.lo[2], 0.0);
+  EXPECT_EQ(w.hi[2], sc.silo.thickness);
+  EXPECT_EQ(w.lo[1], -INFINITY);
+  EXPECT_EQ(w.hi[1], INFINITY);
 }
