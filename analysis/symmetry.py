@@ -78,17 +78,17 @@ def lattice_row(width: float, spacing: float, odd: bool, centred: bool = True) -
     return x[x <= hw - 0.5 * s]
 
 
-def setup_asymmetries(width=50.0, diameter_max=1.1, bumps=None, shape="circle") -> dict:
+def setup_asymmetries(width=50.0, diameter_max=1.1, bumps=None, shape="circle", rotation=0.0) -> dict:
     """The old set-up's asymmetries for a silo of this width and largest grain, in d: the fill lattice's
     spacing (1.02 d_max, as stages.cpp), the mirror offset of its sites (the largest, at the walls, and
     the median, inside), the mean x of its even and odd rows (old and new) and the empty width the old
     rows left at each wall beyond the s/2 every row keeps (rows [even, odd]); and, for a circle's bumps
-    as the solver laid them (position [M, 3]), circle_bumps' numbers (the old layout was a circle's
-    only: other shapes, or no bumps, give none)."""
+    as the solver laid them (position [M, 3]), circle_bumps' numbers (the old layout was an unrotated
+    circle's only: other shapes, a rotated circle, or no bumps, give none)."""
     s = 1.02 * diameter_max
     rows = {c: [lattice_row(width, s, odd, c) for odd in (False, True)] for c in (False, True)}
     hw = 0.5 * width
-    ring = circle_bumps(bumps) if bumps is not None and len(bumps) and shape == "circle" else {}
+    ring = circle_bumps(bumps) if bumps is not None and len(bumps) and shape == "circle" and rotation == 0 else {}
     return {
         **ring,
         "spacing": s,
@@ -115,6 +115,9 @@ def fixes_line(**scene) -> str:
     elif scene.get("bumps") is not None and len(scene["bumps"]) and shape != "circle":
         bumps = (f"the obstacle's bumps: no number here, the old layout (from angle 0) was the circle's and this "
                  f"obstacle is a {shape}")
+    elif scene.get("bumps") is not None and len(scene["bumps"]):
+        bumps = (f"the obstacle's bumps: no number here, the old layout (from angle 0) was the unrotated circle's "
+                 f"and this one is turned by {scene.get('rotation', 0.0):g} degrees")
     else:
         bumps = "the obstacle's bumps: no number here, no sample set with an obstacle was given"
     return (f"Set-up made mirror-symmetric (commit c136505): {bumps}; and the fill "

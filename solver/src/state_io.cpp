@@ -158,11 +158,16 @@ State read_state(const std::string& path) {
   const auto shear = unflatten(h5::read_doubles(f, "contacts/shear"));
   if (keys.size() != 2 * shear.size()) throw InputError(path + ": contacts/pairs and contacts/shear disagree");
   for (size_t p = 0; p < shear.size(); ++p) st.pairs.push_back({keys[2 * p], keys[2 * p + 1], shear[p]});
-  // Version 1 kept the histories under walls/ with the side walls' old names.
-  const std::pair<const char*, const char*> v1_names[] = {
-      {"front", "front"}, {"rear", "rear"}, {"side_left", "left"}, {"side_right", "right"}, {"base", "base"}};
-  for (const auto& [old_name, name] : v1_names) {
-    const std::string where = v == 1 ? std::string("walls/") + old_name + "/shear" : std::string("surfaces/") + name + "/shear";
+  // Version 2: surfaces/<name>/shear for each of the scene's surfaces (surface_names); version 1 kept
+  // the five walls' under walls/, the side walls by their old names.
+  std::vector<std::pair<std::string, std::string>> names;
+  if (v == 1)
+    names = {{"walls/front", "front"}, {"walls/rear", "rear"}, {"walls/side_left", "left"}, {"walls/side_right", "right"},
+             {"walls/base", "base"}};
+  else
+    for (const char* name : surface_names) names.emplace_back(std::string("surfaces/") + name, name);
+  for (const auto& [group, name] : names) {
+    const std::string where = group + "/shear";
     if (h5::exists(f, where)) {
       st.surface_shear[name] = unflatten(h5::read_doubles(f, where));
       if (st.surface_shear[name].size() != n) throw InputError(path + ": " + where + " has the wrong length");

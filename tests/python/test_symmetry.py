@@ -347,6 +347,10 @@ def test_fixes_line_takes_the_bumps_given(solver_bumps):
     assert "no sample set with an obstacle" in fixes_line()
     assert "lattice's rows are centred" in fixes_line()
     assert "bumps" not in setup_asymmetries(bumps=solver_bumps(10.0), shape="bar")
+    # a rotated circle: the old layout was the unrotated one's, so no number either
+    assert "bumps" not in setup_asymmetries(bumps=solver_bumps(10.0), shape="circle", rotation=10.0)
+    line = fixes_line(bumps=solver_bumps(10.0), shape="circle", rotation=10.0)
+    assert "bumps per ring" not in line and "turned by 10 degrees" in line
 
 
 def test_fill_lattice_rows():

@@ -57,7 +57,8 @@ rule report_md:
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
         claims_tests=f"{TABLES}/claims_tests.csv",   # the symmetry finding (analysis/symmetry.py)
-        # its bumps' numbers: those the solver laid, in a sample set of the first run with an obstacle
+        # its bumps' numbers: those the solver laid, in the first sample set of the first system at the
+        # config's first h_o (H_O holds only the obstacle placements; none: no set, the line says so)
         obstacle_set=[SET_FRAMES.format(walls=WALLS[0], h_o=H_O[0], k=SETS[0])] if H_O else [],
         profiles_sets=f"{TABLES}/profiles_sets.csv",
         profiles=f"{TABLES}/profiles.csv",

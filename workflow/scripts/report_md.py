@@ -264,7 +264,8 @@ if "claims_tests" in snakemake.input.keys():
         read(snakemake.input.claims_tests), sets=int(cfg["sampling"]["sets"]), rho=rho,
         scene={"width": float(sc["silo"]["width"]), "diameter_max": float(sc["grains"]["diameter_max"]),
                "bumps": None if obstacle is None else obstacle["position"],
-               "shape": "none" if obstacle is None else obstacle["shape"]},
+               "shape": "none" if obstacle is None else obstacle["shape"],
+               "rotation": 0.0 if obstacle is None else obstacle["rotation"]},
         tolerance=float(cfg["claims"]["tolerance"]), n_sigma=float(cfg["claims"]["n_sigma"]),
         profiles=read(snakemake.input.profiles)) + "\n"
 
