@@ -144,13 +144,14 @@ void Simulation::grain_pass(size_t) {
   bool friction[S] = {};
   double* history[S] = {};
   SiloWalls walls;
-  if (Walls) walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
-  if (Walls)
+  if (Walls) {
+    walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
     for (size_t s = 0; s < S; ++s) {
       laws[s] = make_law<Law>(surfaces_[s].law);
       friction[s] = effects_.surface_friction[s];
       history[s] = friction[s] ? surface_shear_[s].v.data() : nullptr;
     }
+  }
   const bool open = outlet_open_;
   const long n = (long)g_.size();
   const double gravity = scene_.gravity, dt = scene_.integration.dt, Rb = bumps_.radius;
@@ -326,10 +327,10 @@ void Simulation::assemble_for() {
                  std::string("gather, gravity") +
                      (e.obstacle ? (e.obstacle_friction ? ", obstacle (frictional)" : ", obstacle (frictionless)") : "")};
   force_passes_.push_back({e.grain_friction ? &Simulation::pair_pass<Law, true> : &Simulation::pair_pass<Law, false>, 0});
-  // PairTorque, Rotation, Obstacle, ObstacleFriction: the instantiation this scene needs.
   // The silo's own walls and base are folded into the per-grain visit; any other surfaces get a pass each.
   const bool silo_walls =
       fold_silo_walls() && are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
+  // The grain pass this scene needs: PairTorque, Rotation, Obstacle, ObstacleFriction, Walls.
 #define SILO_GRAIN_PASS(pt, rot)                                                                                       \
   (silo_walls ? (!e.obstacle            ? &Simulation::grain_pass<Law, pt, rot, false, false, true>                   \
                  : e.obstacle_friction ? &Simulation::grain_pass<Law, pt, rot, true, true, true>                      \

@@ -70,9 +70,10 @@ def has_obstacle(scene):
     return isinstance(ob, dict)
 
 
-# The silo's surfaces as `silo check --format json` gives them (its `surfaces` and `contacts`); the deck places
-# and parameterises its walls from there, never from silo: or surfaces: of the scene.
-SURFACES = ("front", "rear", "left", "right", "base")
+# The silo's surfaces (their names: the one Python list, analysis.scene); the deck places and
+# parameterises its walls from `silo check --format json` (its `surfaces` and `contacts`), never from
+# silo: or surfaces: of the scene.
+from analysis.scene import SURFACES  # noqa: E402  (after the sys.path line above)
 AXES = "xyz"
 
 
