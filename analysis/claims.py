@@ -1,36 +1,36 @@
-"""The seven claims of the paper (reproduction-notes.md), each tested on the tidy tables.
+"""The seven claims of the paper (reproduction-notes.md), each decided on the per-set tables.
 
-Every elementary test has three outcomes:
-  yes         the data say so beyond the error bars
-  no          the data say the opposite beyond the error bars
-  unresolved  the error bars are too large to tell
-and a claim's verdict combines its tests: "fails" if any test is no, "holds" if all are yes, else
-"not resolved at these error bars".
+Every elementary test estimates one quantity theta from the set means of the runs it reads
+(analysis/inference.py: a jackknife over the sets of each run, bias-corrected, Welch-Satterthwaite
+degrees of freedom) and compares it with a criterion, a region of theta fixed from the paper's sentence
+before the run (CRITERIA below; docs/statistics.md, "Criteria from the paper's sentences"). One rule both
+ways: a test says
+  yes         its whole interval lies inside the criterion's region,
+  no          its whole interval lies outside it,
+  unresolved  otherwise,
+with Student-t intervals at the level Holm's step-down gives it in the family of all the claims' tests
+(claims.alpha: the chance of any wrong verdict in the whole report). A claim holds if all its tests say
+yes, fails if any says no, and is not resolved otherwise.
 
-Criteria (n = claims.n_sigma, s = combined standard error sqrt(s_a^2 + s_b^2) of independent runs):
-  a > b         yes if a - b > n s; no if b - a > n s.
-  a = b (tol)   an equivalence test: yes if |a - b| + n s <= tol (the whole n-sigma interval lies within
-                the tolerance, so weak data cannot "confirm" an equality); no if |a - b| > n s and
-                |a - b| > tol; else unresolved. tol is relative to |b| (claims.tolerance).
-  profiles equal: the same on the relative RMS difference D = rms(a - b) / rms(b) with noise
-                E = rms(s) / rms(b): yes if D + n E <= tol; no if the chi^2 of the difference has
-                p < alpha / m (alpha = two-sided n-sigma level, m = number of profile pairs in the claim,
-                a Bonferroni correction) and D > tol; else unresolved.
-  symmetric profile (claim 5, v_y(x) = v_y(-x)): the same rule on the paired differences of each set,
-                d_k(x) = v_k(x) - v_k(-x) for the bins x > 0 (tables/profiles_sets.csv): D = rms(mean d) /
-                rms(v), E = rms(sem of d) / rms(v), and p from the exact sign-flip test of the sets
-                (stats.paired_difference, docs/statistics.md "The symmetry finding"). v(x) and v(-x) of
-                one run come from the same sets, so they are not independent profiles, and per-bin errors
-                from a few sets are not exact: the unpaired chi^2 misjudges both.
+What the tests estimate (runs of walls W at placement h; none = no obstacle):
+  difference   a - b of two runs' set means (Q, v_c, aperture-mean phi)
+  ratio        Q/Q_n, v_c/v_cn of a run and its no-obstacle run (sharing that run's sets wherever it
+               enters more than one ratio: the jackknife deletes the same sets)
+  distance     D^2 = mean over bins of (a(x) - b(x))^2 / mean over bins of b(x)^2, bias-corrected (noise
+               adds s_a^2/n_a + s_b^2/n_b to every bin's square; the jackknife removes it exactly), with
+               its interval; the verdict on D^2 against tolerance^2. The profile tests also give the
+               exact permutation test of "no difference at all" (p_difference), for information
+  asymmetry    D^2 of each run's v_y(x) against v_y(-x) (the same sets: paired), pooled over the runs,
+               with each run's exact sign-flip p (analysis/stats.py:sign_flip_test) for information
+  mean square  mean over placements of (1 - ratio)^2, bias-corrected: how far a ratio moves from 1
+               (the old mean |1 - ratio| grew with the noise and has no unbiased estimate)
 
-Roles: the claims compare the paper's smooth and rough front/rear walls. Which systems of the config play
-those roles is `claims.roles` (analysis.config_check.resolve_roles); evaluate() takes them as
-roles={"smooth": name, "rough": name}. A claim whose role no system plays (None, or a system without
-runs) is not resolved, with one test saying so; systems that play no role do not enter the claims.
+Roles: which systems play the paper's smooth and rough walls is `claims.roles`; evaluate() takes them as
+roles={"smooth": name, "rough": name}. A claim whose role no system plays is not resolved, with one test
+saying so.
 
-Two tables come out (docs/tables.md): one row per elementary test with its numbers as numbers
-(long_frame, tables/claims_tests.csv), and one row per claim with its verdict and a short reason
-(summary_frame, tables/claims.csv). to_frame keeps the numbers as text, for the report's Markdown table.
+Tables (docs/tables.md): one row per test (long_frame, tables/claims_tests.csv), one row per claim
+(summary_frame, tables/claims.csv), the Markdown table of REPORT.md (to_frame).
 """
 from __future__ import annotations
 
@@ -41,14 +41,13 @@ import numpy as np
 import pandas as pd
 
 from .config_check import ROLES
-from .stats import chi2_difference, paired_difference, two_sided_p
+from .inference import (NO, NO_ESTIMATE as NONE, UNRESOLVED, YES, Estimate, Region, decide, holm_levels,
+                        interval, jackknife, p_values, permutation_test)
+from .stats import sign_flip_test
 from .tables import h_o_column
 
-YES, NO, UNRESOLVED = "yes", "no", "unresolved"
 VERDICT = {YES: "holds", NO: "fails", UNRESOLVED: "not resolved at these error bars"}
-# The verdict of a claim whose role no system plays (roles: "rough role", "smooth and rough roles")
 UNPLAYED = "not resolved: no system plays the {roles}"
-# The roles each claim compares (claim 3 is about smooth walls alone)
 CLAIM_ROLES = {1: ROLES, 2: ROLES, 3: ("smooth",), 4: ROLES, 5: ROLES, 6: ROLES, 7: ROLES}
 
 
@@ -60,6 +59,7 @@ def unplayed_verdict(roles) -> str:
 def is_verdict(text) -> bool:
     """One of the verdicts a claim can have (VERDICT's, or an unplayed role's)."""
     return text in VERDICT.values() or str(text).startswith(UNPLAYED.split("{")[0])
+
 
 STATEMENTS = {
     1: "The flow rate is lower with rough front/rear walls than with smooth ones.",
@@ -76,65 +76,153 @@ STATEMENTS = {
        "for smooth walls than for rough ones; the velocity is the quantity most affected by the obstacle.",
 }
 
+# Each kind of test: the paper's sentence (verbatim, checked against the paper by
+# tests/python/test_stats_claims.py), the criterion, and why it is a fair reading. Fixed before the run;
+# docs/statistics.md and REPORT.md print this table.
+CRITERIA = {
+    "1": ("As expected, the flow rate is lower due to increased dissipation.",
+          "Q_smooth - Q_rough > 0 at every h_o and without obstacle",
+          "a plain ordering of the two systems, stated without a size"),
+    "2a": ("the flow rate grows as the obstacle moves vertically away from the exit",
+           "Q(highest h_o) - Q(lowest h_o) > 0, each system",
+           "growth over the range studied"),
+    "2b": ("the flow rate grows as the obstacle moves vertically away from the exit and attains a nearly "
+           "constant value",
+           "Q(next h_o) / Q(h_o) - 1 > -tolerance for each pair of successive placements, each system",
+           "grows or stays level: no drop beyond the tolerance; a plateau is allowed, so a significant rise "
+           "is not required at every step"),
+    "2c": ("attains a nearly constant value, which corresponds to the flow rate without obstacle",
+           "|Q/Q_n - 1| < tolerance at the highest placement, rough walls",
+           "the plateau it attains is Q_n: at least at the top of the range"),
+    "3a": ("the flow rate does not reach the reference value for the corresponding no-obstacle case for "
+           "the vertical placements considered here",
+           "1 - Q/Q_n > 0 at the highest placement, smooth walls",
+           "if Q stays below Q_n at the highest placement it stays below at the lower ones (claim 2)"),
+    "3b": ("The flow rate decreases by nearly 10% for the highest obstacle location for the smooth-wall "
+           "system.",
+           "smooth_deficit - smooth_deficit_tolerance < 1 - Q/Q_n < smooth_deficit + smooth_deficit_tolerance "
+           "at the highest placement",
+           "'nearly 10 %': the deficit within half of 10 % of it (0.05 to 0.15)"),
+    "4a": ("For the closest placement of the obstacle ($h_o = 5d$), it is interesting to note that the "
+           "reduction in the flow rate by placing an obstacle is less for rough walls.",
+           "Q/Q_n(rough) - Q/Q_n(smooth) > 0 at the lowest placement",
+           "an ordering of the two reductions, no size"),
+    "4b": ("the rate at which the flow rate attains its no-obstacle value is higher for the rough-wall "
+           "system as h_o varies",
+           "mean over placements of (1 - Q/Q_n), smooth minus rough, > 0",
+           "reaching 1 faster over the same placements leaves a smaller mean shortfall"),
+    "5a": ("It is expected that the profiles are symmetric about the outlet center",
+           "pooled over every run: mean of D^2(v_y(x), v_y(-x)) < tolerance^2",
+           "an expectation about all the profiles at once, tested as one statement about them collectively; "
+           "each run's exact sign-flip p is reported beside it"),
+    "5b": ("grains descend faster in the smooth-wall case",
+           "-v_c smooth - (-v_c rough) > 0 at every h_o and without obstacle",
+           "an ordering at every placement, no size"),
+    "5c": ("For the rough case, the profiles overlap with their no-obstacle counterpart as the obstacle "
+           "rises above a threshold height.",
+           "D(v_y profile at the highest h_o, no-obstacle profile) < tolerance, rough walls",
+           "above some threshold the profiles overlap: at least the highest placement does"),
+    "5d": ("However, such a behaviour is not displayed by the smooth-wall system.",
+           "D(v_y profile at the highest h_o, no-obstacle profile) > tolerance, smooth walls",
+           "the smooth profiles do not overlap even at the highest placement"),
+    "6a": ("the density of grains passing through the aperture does not change for higher obstacle "
+           "placements ($h_o > 10d$) for both the smooth and rough walls",
+           "D(phi profile at h_o, no-obstacle profile) < tolerance for every h_o > unchanged_above, each system",
+           "'does not change': equal to the no-obstacle profile within the tolerance, placement by placement"),
+    "6b": ("the solid fraction is higher for the smooth-wall case than the rough-wall scenario for all "
+           "obstacle locations",
+           "aperture-mean phi smooth - rough > 0 at every h_o and without obstacle",
+           "an ordering at every placement; the aperture mean is the profile's summary"),
+    "7a": ("The velocity exhibits a trend quite similar to the mass flow rate",
+           "v_c/v_cn(highest h_o) - v_c/v_cn(lowest h_o) > 0, each system",
+           "Q/Q_n rises with h_o (claim 2): a similar trend rises too"),
+    "7b": ("the reduction in velocity is higher for the smooth-wall system",
+           "mean over placements of (1 - v_c/v_cn), smooth minus rough, > 0",
+           "a larger reduction over the same placements"),
+    "7c": ("On the other side, the change in density is less than the rough-wall case.",
+           "mean over placements of (1 - phi_c/phi_cn)^2, rough minus smooth, > 0",
+           "'change' of either sign: its mean square, bias-corrected"),
+    "7d": ("Looking collectively, we note that the velocity is affected the most with the presence of an "
+           "obstacle.",
+           "pooled over both systems and every placement: mean (1 - v_c/v_cn)^2 - mean (1 - phi_c/phi_cn)^2 > 0",
+           "'collectively': one statement over both systems, not one per system"),
+}
+
 # Units of the tests' quantities (reduced units: length d, mass rho d^3, time sqrt(d/g); docs/tables.md)
-UNITS = {"Q": "rho d^3 sqrt(g/d)", "v_c": "sqrt(g d)"}
+UNITS = {"Q": "rho d^3 sqrt(g/d)", "v_c": "sqrt(g d)", "-v_c": "sqrt(g d)"}
 
 
 @dataclass
 class Settings:
-    n_sigma: float = 2.0
+    alpha: float = 0.05                 # family-wise error of all the claims' verdicts (Holm)
     tolerance: float = 0.05             # relative tolerance of equality tests
-    smooth_deficit: float = 0.10        # claim 3: "about 10 % below"
+    smooth_deficit: float = 0.10        # claim 3: "nearly 10 %"
     smooth_deficit_tolerance: float = 0.05
     unchanged_above: float = 10.0       # claim 6: profiles unchanged for h_o > this
 
-    @property
-    def alpha(self) -> float:
-        return two_sided_p(self.n_sigma)
+    def __post_init__(self):
+        if not 0 < self.alpha < 0.5:
+            raise ValueError(f"claims.alpha = {self.alpha!r}: expected a family-wise error level in (0, 0.5)")
 
 
 @dataclass
 class Test:
-    """One elementary test. outcome and text are what the Markdown table shows; the other fields are
-    the same numbers for the long table (long_frame). `value` is the tested quantity of (walls, h_o);
-    `reference` what it is compared with: the same or another quantity (reference_quantity) of
-    (reference_walls, reference_h_o), or a constant of the criterion when reference_quantity is ''."""
+    """One elementary test: what it estimates (quantity, of the runs `runs`), the criterion's region,
+    the estimate and, once the family is decided (decide_family), its level, interval and outcome."""
 
-    outcome: str
-    text: str
-    quantity: str = ""
-    relation: str = ""                  # '>', '<', '=', 'not >', 'profiles =', 'profiles !=', ''
+    criterion: str                      # the CRITERIA key
+    label: str
+    quantity: str
     walls: str = ""
-    h_o: str = ""                       # a label: '5', 'none'; 'all' = over every placement
-    value: float = math.nan
-    error: float = math.nan
-    reference_quantity: str = ""
+    h_o: str = ""                       # '5', 'none', 'all' (over the placements)
     reference_walls: str = ""
     reference_h_o: str = ""
-    reference: float = math.nan
-    reference_error: float = math.nan
-    tolerance: float = math.nan         # absolute for '=', relative (on D) for profile tests
-    profile: dict = field(default_factory=dict)  # D, E, chi2, dof, p, p_threshold
-    group: str = ""                     # tests shown as one summary entry in the Markdown numbers
-    note: str = ""                      # what the numbers do not say (e.g. the threshold h_o of claim 5)
+    region: Region = field(default_factory=Region)
+    estimate: Estimate = NONE
+    runs: tuple = ()                    # the runs read, (walls, h_o_label)
+    distance: bool = False              # a squared distance D^2: decided on the scale of D (below)
+    root: Estimate | None = None        # distances: sqrt of the plug-in D^2, its jackknife error (no correction)
+    p_difference: float = math.nan      # the exact test of no difference at all (profiles), information
+    difference_test: str = ""
+    note: str = ""
+    outcome: str = UNRESOLVED
+    level: float = math.nan
+    holm_rank: int = 0
+    p_holds: float = math.nan
+    p_fails: float = math.nan
+    low: float = math.nan
+    high: float = math.nan
 
     @property
-    def label(self) -> str:
-        """A short name without numbers: 'Q: smooth h_o=5 > rough h_o=5'."""
-        case = _case(self.walls, self.h_o)
-        if self.reference_quantity:
-            ref = _case(self.reference_walls, self.reference_h_o)
-            if self.reference_quantity != self.quantity:   # another quantity of the same run(s)
-                ref = self.reference_quantity if ref == case else f"{self.reference_quantity} {ref}"
-        elif math.isfinite(self.reference):
-            ref = f"{self.reference:g}"
-        else:
-            return self.text
-        return f"{self.quantity}: {case} {self.relation} {ref}"
+    def bias(self) -> float:
+        """Distances: what noise adds to the plug-in D^2 (the jackknife's bias estimate)."""
+        return self.estimate.plain - self.estimate.value
 
+    def decision(self) -> tuple[Estimate, Region]:
+        """What the verdict reads. A distance is decided on the scale of the plug-in D, sqrt(D^2 + noise),
+        whose scatter hardly depends on its size (on the D^2 scale the error shrinks with the estimate and
+        the t interval undercovers next to the criterion's edge: docs/statistics.md, "Calibration"); the
+        edge e of D^2 becomes sqrt(e + noise) there, the noise being the jackknife's bias estimate."""
+        if not self.distance:
+            return self.estimate, self.region
+        if self.root is None or not self.estimate.ok:
+            return NONE, self.region
+        edge = lambda v: math.sqrt(max(v + self.bias, 0.0)) if math.isfinite(v) else v  # noqa: E731
+        return self.root, Region(edge(self.region.lower), edge(self.region.upper))
 
-def _case(walls, h_o) -> str:
-    return " ".join(x for x in (walls, f"h_o={h_o}" if h_o else "") if x)
+    @property
+    def p_decisive(self) -> float:
+        return min(self.p_holds, self.p_fails) if math.isfinite(self.p_holds) else math.nan
+
+    def text(self) -> str:
+        e = self.estimate
+        if not e.ok:
+            return f"{self.label}: no estimate"
+        # the label states the criterion; the numbers: the estimate and its interval at the test's level
+        if self.distance:
+            d, lo, hi = (math.sqrt(max(v, 0.0)) if math.isfinite(v) else v for v in (e.value, self.low, self.high))
+            return f"{self.label}: D = {d:.3g} [{lo:.3g}, {hi:.3g}]"
+        return f"{self.label}: {e.value:.4g} [{self.low:.4g}, {self.high:.4g}]"
 
 
 @dataclass
@@ -142,8 +230,8 @@ class Claim:
     number: int
     tests: list = field(default_factory=list)
     note: str = ""
-    roles: dict = field(default_factory=dict)     # role -> the system that played it (None: none did)
-    unplayed: list = field(default_factory=list)  # the roles it needs that no system played
+    roles: dict = field(default_factory=dict)
+    unplayed: list = field(default_factory=list)
 
     @property
     def outcome(self) -> str:
@@ -155,32 +243,18 @@ class Claim:
 
     @property
     def roles_text(self) -> str:
-        """'smooth: smooth; rough: rough': the systems that played this claim's roles ('none')."""
         return "; ".join(f"{r}: {self.roles.get(r) or 'none'}" for r in CLAIM_ROLES[self.number])
 
     def numbers(self) -> str:
-        parts, groups = [], set()
-        for t in self.tests:
-            if not t.group:
-                parts.append(f"{t.text} [{t.outcome}]")
-                continue
-            if t.group in groups:
-                continue
-            groups.add(t.group)
-            g = [u for u in self.tests if u.group == t.group]
-            yes = sum(u.outcome == YES for u in g)
-            parts.append(f"{t.group} in {yes}/{len(g)} runs [{all_of(u.outcome for u in g)}]")
-            parts += [f"{u.text} [{u.outcome}]" for u in g if u.outcome != YES]
+        parts = [f"{t.text()} [{t.outcome}]" for t in self.tests]
         if self.note:
             parts.append(self.note)
         return "; ".join(parts)
 
     def reason(self, most: int = 3) -> str:
-        """Why the verdict: the tests that decide it, by number and name (their numbers are in the long
-        table)."""
         n = len(self.tests)
         if self.unplayed:
-            return "; ".join(f"{t.text} (config {t.note})" for t in self.tests)
+            return "; ".join(f"{t.label} (config {t.note})" for t in self.tests)
         if self.outcome == YES:
             text = f"all {n} tests yes"
         else:
@@ -192,7 +266,6 @@ class Claim:
         return f"{text} ({self.note})" if self.note else text
 
 
-# -- elementary tests ----------------------------------------------------------------------------
 def all_of(outcomes) -> str:
     outcomes = list(outcomes)
     if NO in outcomes:
@@ -200,404 +273,344 @@ def all_of(outcomes) -> str:
     return YES if outcomes and all(o == YES for o in outcomes) else UNRESOLVED
 
 
-def negate(outcome: str) -> str:
-    return {YES: NO, NO: YES}.get(outcome, UNRESOLVED)
+# -- the per-set data ----------------------------------------------------------------------------
+SCALARS = ("Q", "v_c", "phi_c", "phi_mean")
+PROFILES = ("v_y", "phi")
+# which independence factor (analysis/independence.py) widens a quantity's errors
+FACTOR_OF = {"Q": "Q", "v_c": "v_c", "v_y": "v_c", "phi_c": "phi_c", "phi_mean": "phi_c", "phi": "phi_c"}
 
 
-def greater(a, sa, b, sb, n) -> str:
-    d, s = a - b, math.hypot(_finite(sa), _finite(sb))
-    if not (math.isfinite(d) and s > 0):
-        return UNRESOLVED
-    return YES if d > n * s else NO if -d > n * s else UNRESOLVED
+class Data:
+    """The runs' per-set values: sets.csv (one row per run and set) and profiles_sets.csv (one row per run,
+    set and bin), with the independence table's inflation factors (None: 1 everywhere)."""
 
+    def __init__(self, sets: pd.DataFrame, profiles_sets: pd.DataFrame, independence: pd.DataFrame | None = None):
+        self.sets = sets.assign(h_o_label=sets["h_o_label"].astype(str))
+        self.profiles_sets = profiles_sets.assign(h_o_label=profiles_sets["h_o_label"].astype(str))
+        self.independence = independence
+        labels = set(self.sets["h_o_label"])
+        self.h = sorted(float(v) for v in labels if v != "none")
+        self._cache = {}
 
-def equal(a, sa, b, sb, n, tol) -> str:
-    d, s, t = abs(a - b), math.hypot(_finite(sa), _finite(sb)), tol * abs(b)
-    if not (math.isfinite(d) and s > 0):
-        return UNRESOLVED
-    if d + n * s <= t:
-        return YES
-    return NO if d > n * s and d > t else UNRESOLVED
+    def has(self, walls) -> bool:
+        return bool((self.sets.walls == walls).any())
 
-
-def profile_comparison(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, dict]:
-    """The profile-equality test and its numbers: D, E, chi2, dof, p and the p threshold alpha / m."""
-    a, sa, b, sb = (np.asarray(x, dtype=float) for x in (a, sa, b, sb))
-    ok = np.isfinite(a) & np.isfinite(b) & np.isfinite(sa) & np.isfinite(sb)
-    a, sa, b, sb = a[ok], sa[ok], b[ok], sb[ok]
-    scale = math.sqrt(np.mean(b**2)) if len(b) else 0.0
-    if scale == 0:
-        return UNRESOLVED, {}
-    D = math.sqrt(np.mean((a - b) ** 2)) / scale
-    E = math.sqrt(np.mean(sa**2 + sb**2)) / scale
-    chi2, dof, p = chi2_difference(a, sa, b, sb)
-    return profile_outcome(D, E, p, settings, m), {"D": D, "E": E, "chi2": chi2, "dof": dof, "p": p,
-                                                    "p_threshold": settings.alpha / m}
-
-
-def profile_outcome(D, E, p, settings: Settings, m: int = 1) -> str:
-    """The profile criterion: yes if D + n E <= tol; no if p < alpha / m and D > tol; else unresolved."""
-    if D + settings.n_sigma * E <= settings.tolerance:
-        return YES
-    if p < settings.alpha / m and D > settings.tolerance:
-        return NO
-    return UNRESOLVED
-
-
-def symmetry_comparison(x, v_sets, settings: Settings, m: int = 1) -> tuple[str, dict]:
-    """The paired symmetry test of one run: v_sets (sets x bins at positions x, NaN = no value) against
-    its mirror image, over the bins x > 0 that have a bin at -x. The numbers: D, E, chi2 (= S, the sign
-    flip statistic), dof (= the bins in S), p (sign-flip), p_threshold, sets, flips, exact, p_min."""
-    x, v_sets = np.asarray(x, dtype=float), np.asarray(v_sets, dtype=float)
-    width = np.max(np.abs(x)) if len(x) else 0.0
-    pos = list(np.flatnonzero(x > 1e-9 * width))
-    mirror = [int(np.argmin(np.abs(x + x[i]))) for i in pos]
-    pairs = [(i, j) for i, j in zip(pos, mirror) if abs(x[i] + x[j]) <= 1e-9 * width]
-    if not pairs:
-        return UNRESOLVED, {}
-    num = paired_difference(v_sets[:, [i for i, _ in pairs]], v_sets[:, [j for _, j in pairs]])
-    if not num:
-        return UNRESOLVED, {}
-    num = {"D": num["D"], "E": num["E"], "chi2": num["S"], "dof": num["bins"], "p": num["p"],
-           "p_threshold": settings.alpha / m, **{k: num[k] for k in ("sets", "flips", "exact", "p_min")}}
-    return profile_outcome(num["D"], num["E"], num["p"], settings, m), num
-
-
-def _symmetry_text(num: dict) -> str:
-    if not num:
-        return "no data"
-    return (f"D={num['D']:.3f} E={num['E']:.3f} S={num['chi2']:.1f} over {num['dof']} bins "
-            f"p={num['p']:.2g} (sign flips of {num['sets']} sets)")
-
-
-def _symmetry_note(num: dict) -> str:
-    """How p was found, and whether it could ever pass the threshold."""
-    if not num:
-        return ""
-    how = (f"exact over 2^{num['sets']} = {num['flips']} sign flips" if num["exact"]
-           else f"{num['flips']} random sign flips (fixed seed)")
-    note = (f"S = sum of paired t^2 over {num['dof']} bins (chi2 column), p from the sign-flip test of "
-            f"{num['sets']} sets, {how}; smallest attainable p = {num['p_min']:.2g}")
-    if num["p_min"] >= num["p_threshold"]:
-        note += f" >= p_threshold {num['p_threshold']:.2g}: with {num['sets']} sets this test can never say no"
-    return note
-
-
-def profiles_equal(a, sa, b, sb, settings: Settings, m: int = 1) -> tuple[str, str]:
-    outcome, num = profile_comparison(a, sa, b, sb, settings, m)
-    return outcome, _profile_text(num)
-
-
-def _profile_text(num: dict) -> str:
-    if not num:
-        return "no data"
-    return f"D={num['D']:.3f} E={num['E']:.3f} chi2/dof={num['chi2']:.1f}/{num['dof']} p={num['p']:.2g}"
-
-
-def _finite(x) -> float:
-    return float(x) if np.isfinite(x) else 0.0
-
-
-def pm(v, s, digits=3) -> str:
-    return f"{v:.{digits}g}±{s:.2g}"
-
-
-def compare(relation, quantity, case, a, sa, ref_case, b, sb, n, text, reference_quantity=None) -> Test:
-    """A test of a against b with combined error: relation '>' (a > b), '<' (a < b) or 'not >' (no
-    significant a > b: no if a > b beyond n s, else yes). case = (walls, h_o label)."""
-    if relation == ">":
-        outcome = greater(a, sa, b, sb, n)
-    elif relation == "<":
-        outcome = greater(b, sb, a, sa, n)
-    elif relation == "not >":
-        outcome = NO if greater(a, sa, b, sb, n) == YES else YES
-    else:
-        raise ValueError(f"unknown relation {relation!r}")
-    return Test(outcome, text, quantity=quantity, relation=relation, walls=case[0], h_o=case[1],
-                value=float(a), error=float(sa), reference_quantity=reference_quantity or quantity,
-                reference_walls=ref_case[0], reference_h_o=ref_case[1], reference=float(b),
-                reference_error=float(sb))
-
-
-def profile_test(quantity, case, ref_case, outcome, num, text, settings, differ=False, group="") -> Test:
-    return Test(negate(outcome) if differ else outcome, text, quantity=quantity,
-                relation="profiles !=" if differ else "profiles =", walls=case[0], h_o=case[1],
-                reference_quantity=quantity, reference_walls=ref_case[0], reference_h_o=ref_case[1],
-                tolerance=settings.tolerance, profile=num, group=group)
-
-
-# -- table access --------------------------------------------------------------------------------
-class Tables:
-    """runs.csv (one row per walls and h_o) and profiles.csv (one row per walls, h_o and bin)."""
-
-    def __init__(self, runs: pd.DataFrame, profiles: pd.DataFrame, profiles_sets: pd.DataFrame | None = None):
-        self.runs = runs
-        self.profiles = profiles
-        if profiles_sets is not None and "h_o" not in profiles_sets:
-            profiles_sets = profiles_sets.assign(h_o=h_o_column(profiles_sets["h_o_label"]))
-        self.profiles_sets = profiles_sets   # profiles_sets.csv: one row per walls, h_o, set and bin
-        self.h = sorted(float(v) for v in runs["h_o"].dropna().unique())
-
-    def run(self, walls, h):
-        return self.runs[(self.runs.walls == walls) & _h_mask(self.runs, h)].iloc[0]
-
-    def value(self, walls, h, col):
-        r = self.run(walls, h)
-        return float(r[col]), float(r[f"{col}_sem"])
-
-    def profile(self, walls, h, col):
-        p = self.profiles[(self.profiles.walls == walls) & _h_mask(self.profiles, h)].sort_values("x_over_R")
-        return p["x_over_R"].to_numpy(), p[col].to_numpy(), p[f"{col}_sem"].to_numpy()
-
-    def set_profiles(self, walls, h, col):
-        """Bin positions x_over_R (sorted) and the per-set profiles of col, sets x bins (NaN where a set
-        has no value), from profiles_sets.csv; None without that table."""
-        if self.profiles_sets is None:
-            return None
-        p = self.profiles_sets[(self.profiles_sets.walls == walls) & _h_mask(self.profiles_sets, h)]
+    def run(self, walls, h) -> dict:
+        """{quantity: array (sets,) or (sets x bins)} of one run, sets in order; the bin positions under
+        'x'. Profiles and scalars must cover the same sets."""
+        key = (walls, _hlab(h))
+        if key in self._cache:
+            return self._cache[key]
+        s = self.sets[(self.sets.walls == walls) & (self.sets.h_o_label == key[1])].sort_values("set")
+        if s.empty:
+            raise ValueError(f"sets: no sets of walls={walls} h_o={key[1]}")
+        if s["set"].duplicated().any():
+            raise ValueError(f"sets: walls={walls} h_o={key[1]} has a set twice")
+        out = {q: s[q].to_numpy(dtype=float) for q in SCALARS}
+        p = self.profiles_sets[(self.profiles_sets.walls == walls) & (self.profiles_sets.h_o_label == key[1])]
         if p.empty:
-            raise ValueError(f"profiles_sets: no per-set profiles of walls={walls} h_o={_hlab(h)}")
+            raise ValueError(f"profiles_sets: no per-set profiles of walls={walls} h_o={key[1]}")
         if p.duplicated(["set", "x_over_R"]).any():
-            raise ValueError(f"profiles_sets: walls={walls} h_o={_hlab(h)} has a (set, x_over_R) twice")
-        table = p.pivot(index="set", columns="x_over_R", values=col).sort_index(axis=1)
-        return table.columns.to_numpy(dtype=float), table.to_numpy(dtype=float)
+            raise ValueError(f"profiles_sets: walls={walls} h_o={key[1]} has a (set, x_over_R) twice")
+        for q in PROFILES:
+            table = p.pivot(index="set", columns="x_over_R", values=q).sort_index(axis=1)
+            if list(table.index) != list(s["set"]):
+                raise ValueError(f"profiles_sets: walls={walls} h_o={key[1]} covers sets {list(table.index)}, "
+                                 f"sets.csv {list(s['set'])}")
+            out[q] = table.to_numpy(dtype=float)
+            out["x"] = table.columns.to_numpy(dtype=float)
+        self._cache[key] = out
+        return out
 
-    def mean_deficit(self, walls, col, absolute=False):
-        """Mean over the placements of 1 - ratio (or |1 - ratio|), with its propagated error."""
-        vals = [self.value(walls, h, col) for h in self.h]
-        d = [abs(1 - v) if absolute else 1 - v for v, _ in vals]
-        return float(np.mean(d)), math.sqrt(sum(_finite(s) ** 2 for _, s in vals)) / len(vals)
+    def samples(self, runs, quantities) -> dict:
+        return {r: {q: self.run(*r)[q] for q in quantities} for r in runs}
 
+    def inflation(self, runs, quantities) -> dict:
+        """{run: factor}: the largest factor of the quantities over each run (1 without a table)."""
+        if self.independence is None:
+            return {}
+        from .independence import inflation
 
-def _h_mask(df, h):
-    return df["h_o"].isna() if h is None else np.isclose(df["h_o"], h)
+        return {r: max(inflation(self.independence, (r[0], r[1]), FACTOR_OF[q]) for q in quantities) for r in runs}
 
 
 def _hlab(h):
-    return "none" if h is None else f"{h:g}"
+    return "none" if h is None else (h if isinstance(h, str) else f"{h:g}")
+
+
+def estimate(data: Data, runs, quantities, f, bias_correct=True) -> Estimate:
+    runs = [(w, _hlab(h)) for w, h in runs]
+    return jackknife(f, data.samples(runs, quantities), data.inflation(runs, quantities), bias_correct)
+
+
+def distance_pair(f, samples, inflation=None) -> tuple[Estimate, Estimate]:
+    """A squared distance f over samples (analysis.inference.jackknife's): its bias-corrected estimate,
+    and the plug-in's square root with its error (what the verdict reads, Test.decision)."""
+    def root(m):
+        v = f(m)
+        return math.sqrt(v) if v >= 0 else math.nan
+    return jackknife(f, samples, inflation), jackknife(root, samples, inflation, bias_correct=False)
+
+
+def distance_estimates(data: Data, runs, quantities, f) -> tuple[Estimate, Estimate]:
+    runs = [(w, _hlab(h)) for w, h in runs]
+    return distance_pair(f, data.samples(runs, quantities), data.inflation(runs, quantities))
+
+
+# -- the statistics' building blocks -------------------------------------------------------------
+def common_bins(data: Data, runs, q) -> np.ndarray:
+    """Bins where every set of every run has a value (a bin empty in some set is left out of a distance,
+    so that every jackknife replicate reads the same bins)."""
+    ok = None
+    for w, h in runs:
+        v = data.run(w, h)[q]
+        good = np.all(np.isfinite(v), axis=0)
+        ok = good if ok is None else ok & good
+    return ok
+
+
+def distance2(a, b, q, bins):
+    """D^2 of run a's mean profile against run b's: mean over bins of (a - b)^2 / mean of b^2."""
+    def f(m):
+        x, y = m[a][q][bins], m[b][q][bins]
+        return float(np.mean((x - y) ** 2) / np.mean(y**2))
+    return f
+
+
+def mirror_pairs(x):
+    """Index pairs (i, j) with x_j = -x_i, x_i > 0."""
+    width = np.max(np.abs(x)) if len(x) else 0.0
+    pairs = []
+    for i in np.flatnonzero(x > 1e-9 * width):
+        j = int(np.argmin(np.abs(x + x[i])))
+        if abs(x[i] + x[j]) <= 1e-9 * width:
+            pairs.append((int(i), j))
+    return pairs
 
 
 # -- the claims ----------------------------------------------------------------------------------
-def evaluate(runs: pd.DataFrame, profiles: pd.DataFrame, settings: Settings, roles=None,
-             profiles_sets: pd.DataFrame | None = None) -> list[Claim]:
-    """The seven claims; roles: {role: system} (default: the systems named smooth and rough);
-    profiles_sets: the per-set profiles (tables/profiles_sets.csv) for claim 5's paired symmetry test
-    (without them, the unpaired chi^2 of the mean profiles, said so in each test's note)."""
-    t = Tables(runs, profiles, profiles_sets)
-    if not t.h:
+def evaluate(sets: pd.DataFrame, profiles_sets: pd.DataFrame, settings: Settings, roles=None,
+             independence: pd.DataFrame | None = None) -> list[Claim]:
+    """The seven claims from the per-set tables, every test decided in one Holm family; roles: {role:
+    system} (default: the systems named smooth and rough); independence: the independence table (error
+    bars widened where consecutive sets are correlated)."""
+    data = Data(sets, profiles_sets, independence)
+    if not data.h:
         raise ValueError("claims need at least one obstacle placement")
-    have = set(runs["walls"])
     given = roles or {}
-    roles = {r: (w if w in have else None) for r, w in ((r, given.get(r, r)) for r in ROLES)}
+    roles = {r: (w if data.has(w) else None) for r, w in ((r, given.get(r, r)) for r in ROLES)}
     claims = []
     for number, claim in enumerate(CLAIMS, 1):
         unplayed = [r for r in CLAIM_ROLES[number] if roles[r] is None]
         c = Claim(number, roles={r: roles[r] for r in CLAIM_ROLES[number]}, unplayed=unplayed)
         if unplayed:
-            c.tests = [Test(UNRESOLVED, f"no system plays the {r} role", note=f"claims.roles.{r}") for r in unplayed]
+            c.tests = [Test("", f"no system plays the {r} role", "", note=f"claims.roles.{r}") for r in unplayed]
         else:
-            claim(c, t, settings, roles["smooth"], roles["rough"])
+            claim(c, data, settings, roles["smooth"], roles["rough"])
         claims.append(c)
+    decide_family([t for c in claims for t in c.tests], settings.alpha)
     return claims
 
 
-def _claim1(c, t, settings, S, R):
-    n, labels, L = settings.n_sigma, [None] + t.h, _hlab
-    for h in labels:
-        (qs, ss), (qr, sr) = t.value(S, h, "Q"), t.value(R, h, "Q")
-        c.tests.append(compare(">", "Q", (S, L(h)), qs, ss, (R, L(h)), qr, sr, n,
-                               f"h_o={L(h)}: Q_{S}={pm(qs, ss)} > Q_{R}={pm(qr, sr)}"))
+def decide_family(tests: list[Test], alpha: float) -> None:
+    """Every test's p-values, Holm level, interval and outcome, the family being all of them."""
+    for t in tests:
+        t.p_holds, t.p_fails = p_values(*t.decision())
+    levels, passes = holm_levels([t.p_decisive for t in tests], alpha)
+    order = sorted(range(len(tests)), key=lambda i: (not math.isfinite(tests[i].p_decisive),
+                                                      tests[i].p_decisive if math.isfinite(tests[i].p_decisive) else 0))
+    for rank, i in enumerate(order, 1):
+        t = tests[i]
+        t.level, t.holm_rank = levels[i], rank
+        t.low, t.high = interval(t.decision()[0], t.level)
+        if t.distance:   # back to the D^2 scale: the plug-in's square less the noise
+            t.low, t.high = (v * abs(v) - t.bias if math.isfinite(v) else v for v in (t.low, t.high))
+        t.outcome = decide(t.p_holds, t.p_fails, t.level) if passes[i] else UNRESOLVED
 
 
-def _claim2(c, t, settings, S, R):
-    n, L = settings.n_sigma, _hlab
-    lo, hi = t.h[0], t.h[-1]
+def scalar(q):
+    return lambda r: (lambda m: float(m[r][q]))
+
+
+def difference_test(c, data, key, q, a, b, label, sign=1.0):
+    """sign (mean q of run a - mean q of run b) > 0."""
+    f = lambda m: sign * float(m[a][q] - m[b][q])  # noqa: E731
+    c.tests.append(Test(key, label, ("-" if sign < 0 else "") + q, walls=a[0], h_o=a[1], reference_walls=b[0],
+                        reference_h_o=b[1], region=Region(0.0), estimate=estimate(data, [a, b], [q], f),
+                        runs=(a, b)))
+
+
+def _claim1(c, data, s, S, R):
+    for h in [None] + data.h:
+        L = _hlab(h)
+        difference_test(c, data, "1", "Q", (S, L), (R, L), f"Q: {S} h_o={L} - {R} h_o={L} > 0")
+
+
+def _claim2(c, data, s, S, R):
+    lo, hi = _hlab(data.h[0]), _hlab(data.h[-1])
     for w in (S, R):
-        (a, sa), (b, sb) = t.value(w, hi, "Q"), t.value(w, lo, "Q")
-        c.tests.append(compare(">", "Q", (w, L(hi)), a, sa, (w, L(lo)), b, sb, n,
-                               f"{w}: Q(h_o={hi:g})={pm(a, sa)} > Q(h_o={lo:g})={pm(b, sb)}"))
-        pairs = list(zip(t.h, t.h[1:]))
-        drops = [(h1, h2) for h1, h2 in pairs if greater(*t.value(w, h1, "Q"), *t.value(w, h2, "Q"), n) == YES]
-        text = f"{w}: no significant drop of Q between successive h_o" + (f" (drops at {drops})" if drops else "")
-        if pairs:   # the numbers of the pair with the largest drop in units of its combined error
-            h1, h2 = max(pairs, key=lambda p: _z(*t.value(w, p[0], "Q"), *t.value(w, p[1], "Q")))
-            test = compare("not >", "Q", (w, L(h1)), *t.value(w, h1, "Q"), (w, L(h2)), *t.value(w, h2, "Q"), n, text)
-        else:
-            test = Test(YES, text, quantity="Q", relation="not >", walls=w)
-        test.note = "drops at h_o " + ", ".join(f"{x:g} -> {y:g}" for x, y in drops) if drops else ""
-        c.tests.append(test)
-    (a, sa), (b, sb) = t.value(R, hi, "Q"), t.value(R, None, "Q")
-    c.tests.append(Test(equal(a, sa, b, sb, n, settings.tolerance),
-                        f"{R}: Q(h_o={hi:g})={pm(a, sa)} = Q_n={pm(b, sb)} within {settings.tolerance:.0%}",
-                        quantity="Q", relation="=", walls=R, h_o=L(hi), value=a, error=sa,
-                        reference_quantity="Q", reference_walls=R, reference_h_o="none", reference=b,
-                        reference_error=sb, tolerance=settings.tolerance * abs(b)))
+        difference_test(c, data, "2a", "Q", (w, hi), (w, lo), f"Q: {w} h_o={hi} - {w} h_o={lo} > 0")
+        for h1, h2 in zip(data.h, data.h[1:]):
+            a, b = (w, _hlab(h2)), (w, _hlab(h1))
+            f = lambda m, a=a, b=b: float(m[a]["Q"] / m[b]["Q"] - 1)  # noqa: E731
+            c.tests.append(Test("2b", f"Q: {w} h_o={a[1]} / h_o={b[1]} - 1 > -{s.tolerance:g}", "Q ratio - 1",
+                                walls=w, h_o=a[1], reference_walls=w, reference_h_o=b[1],
+                                region=Region(-s.tolerance), estimate=estimate(data, [a, b], ["Q"], f), runs=(a, b)))
+    a, b = (R, hi), (R, "none")
+    c.tests.append(Test("2c", f"Q: {R} h_o={hi} / Q_n - 1 within ±{s.tolerance:g}", "Q/Q_n - 1", walls=R, h_o=hi,
+                        reference_walls=R, reference_h_o="none", region=Region(-s.tolerance, s.tolerance),
+                        estimate=estimate(data, [a, b], ["Q"], lambda m: float(m[a]["Q"] / m[b]["Q"] - 1)),
+                        runs=(a, b)))
 
 
-def _claim3(c, t, settings, S, R):
-    n, L, hi = settings.n_sigma, _hlab, t.h[-1]
-    r, s = t.value(S, hi, "Q_ratio")
-    c.tests.append(Test(greater(1.0, 0.0, r, s, n), f"{S}: Q/Q_n(h_o={hi:g})={pm(r, s)} < 1",
-                        quantity="Q_ratio", relation="<", walls=S, h_o=L(hi), value=r, error=s,
-                        reference=1.0, reference_error=0.0))
-    target = settings.smooth_deficit
-    dev = abs((1 - r) - target)
-    out = (YES if dev + n * _finite(s) <= settings.smooth_deficit_tolerance else
-           NO if dev > n * _finite(s) and dev > settings.smooth_deficit_tolerance else UNRESOLVED)
-    c.tests.append(Test(out, f"deficit 1-Q/Q_n={1 - r:.3f} is {target:.2f}±{settings.smooth_deficit_tolerance:.2f}",
-                        quantity="1 - Q_ratio", relation="=", walls=S, h_o=L(hi), value=1 - r, error=s,
-                        reference=target, reference_error=0.0, tolerance=settings.smooth_deficit_tolerance))
-    if hi < 25:
-        c.note = f"highest placement here is {hi:g} d (paper: 25 d)"
+def _claim3(c, data, s, S, R):
+    hi = _hlab(data.h[-1])
+    a, b = (S, hi), (S, "none")
+    deficit = lambda m: float(1 - m[a]["Q"] / m[b]["Q"])  # noqa: E731
+    e = estimate(data, [a, b], ["Q"], deficit)
+    c.tests.append(Test("3a", f"1 - Q/Q_n: {S} h_o={hi} > 0", "1 - Q/Q_n", walls=S, h_o=hi, reference_walls=S,
+                        reference_h_o="none", region=Region(0.0), estimate=e, runs=(a, b)))
+    lo_, hi_ = s.smooth_deficit - s.smooth_deficit_tolerance, s.smooth_deficit + s.smooth_deficit_tolerance
+    c.tests.append(Test("3b", f"1 - Q/Q_n: {S} h_o={hi} within {lo_:g}..{hi_:g}", "1 - Q/Q_n", walls=S, h_o=hi,
+                        reference_walls=S, reference_h_o="none", region=Region(lo_, hi_), estimate=e, runs=(a, b)))
+    if data.h[-1] < 25:
+        c.note = f"highest placement here is {data.h[-1]:g} d (paper: 25 d)"
 
 
-def _claim4(c, t, settings, S, R):
-    n, L, lo = settings.n_sigma, _hlab, t.h[0]
-    (rr, sr), (rs, ss) = t.value(R, lo, "Q_ratio"), t.value(S, lo, "Q_ratio")
-    c.tests.append(compare(">", "Q_ratio", (R, L(lo)), rr, sr, (S, L(lo)), rs, ss, n,
-                           f"h_o={lo:g}: Q/Q_n {R}={pm(rr, sr)} > {S}={pm(rs, ss)}"))
-    (ds, sds), (dr, sdr) = t.mean_deficit(S, "Q_ratio"), t.mean_deficit(R, "Q_ratio")
-    c.tests.append(compare(">", "mean 1 - Q_ratio", (S, "all"), ds, sds, (R, "all"), dr, sdr, n,
-                           f"mean deficit 1-Q/Q_n over h_o: {S}={pm(ds, sds)} > {R}={pm(dr, sdr)}"))
+def mean_deficit(w, q, placements, square=False):
+    """Mean over the placements of 1 - q/q_n (or its square) of walls w."""
+    def f(m):
+        r = np.array([m[(w, _hlab(h))][q] / m[(w, "none")][q] for h in placements])
+        return float(np.mean((1 - r) ** 2 if square else 1 - r))
+    return f
 
 
-def _claim5(c, t, settings, S, R):
-    n, labels, L, hi = settings.n_sigma, [None] + t.h, _hlab, t.h[-1]
+def _all_runs(w, placements):
+    return [(w, "none")] + [(w, _hlab(h)) for h in placements]
+
+
+def _claim4(c, data, s, S, R):
+    lo = _hlab(data.h[0])
+    runs = [(R, lo), (R, "none"), (S, lo), (S, "none")]
+    f = lambda m: float(m[(R, lo)]["Q"] / m[(R, "none")]["Q"] - m[(S, lo)]["Q"] / m[(S, "none")]["Q"])  # noqa: E731
+    c.tests.append(Test("4a", f"Q/Q_n: {R} - {S} at h_o={lo} > 0", "Q/Q_n", walls=R, h_o=lo, reference_walls=S,
+                        reference_h_o=lo, region=Region(0.0), estimate=estimate(data, runs, ["Q"], f),
+                        runs=tuple(runs)))
+    runs = _all_runs(S, data.h) + _all_runs(R, data.h)
+    fs, fr = mean_deficit(S, "Q", data.h), mean_deficit(R, "Q", data.h)
+    c.tests.append(Test("4b", f"mean 1 - Q/Q_n over h_o: {S} - {R} > 0", "mean 1 - Q/Q_n", walls=S, h_o="all",
+                        reference_walls=R, reference_h_o="all", region=Region(0.0),
+                        estimate=estimate(data, runs, ["Q"], lambda m: fs(m) - fr(m)), runs=tuple(runs)))
+
+
+def _claim5(c, data, s, S, R):
+    labels = [None] + data.h
+    hi = _hlab(data.h[-1])
+    # 5a: symmetry, pooled over every run (the bins x > 0 with a mirror bin, where every set has both)
+    runs, parts, flips = [], [], []
     for w in (S, R):
         for h in labels:
-            per_set = t.set_profiles(w, h, "v_y")
-            if per_set is not None:   # the paired test (docs/statistics.md, "The symmetry finding")
-                out, num = symmetry_comparison(*per_set, settings, m=2 * len(labels))
-                text, note = _symmetry_text(num), _symmetry_note(num)
-                num = {k: num[k] for k in ("D", "E", "chi2", "dof", "p", "p_threshold")} if num else num
-            else:                     # no per-set profiles: the unpaired chi^2 of the mean profiles
-                x, v, s = t.profile(w, h, "v_y")
-                pos = x > 1e-9
-                mirror = np.array([np.argmin(np.abs(x + xi)) for xi in x[pos]])
-                out, num = profile_comparison(v[pos], s[pos], v[mirror], s[mirror], settings, m=2 * len(labels))
-                text = _profile_text(num)
-                note = "unpaired chi^2 of the mean profiles (no per-set profiles given): v_y(x) and v_y(-x) are not independent"
-            test = profile_test("v_y(x>0)", (w, L(h)), (w, L(h)), out, num,
-                                f"{w} h_o={L(h)} v_y(x) vs v_y(-x): {text}", settings,
-                                group="symmetric v_y profiles")
-            test.reference_quantity = "v_y(-x)"
-            test.note = note
-            c.tests.append(test)
+            r = (w, _hlab(h))
+            v = data.run(*r)["v_y"]
+            pairs = [(i, j) for i, j in mirror_pairs(data.run(*r)["x"])
+                     if np.all(np.isfinite(v[:, i])) and np.all(np.isfinite(v[:, j]))]
+            if not pairs:
+                continue
+            i, j = np.array(pairs).T
+            runs.append(r)
+            parts.append((r, i, j))
+            flips.append((r, sign_flip_test(v[:, i] - v[:, j])))
+
+    def asym(m):
+        out = []
+        for r, i, j in parts:
+            v = m[r]["v_y"]
+            out.append(np.mean((v[i] - v[j]) ** 2) / np.mean(np.concatenate([v[i], v[j]]) ** 2))
+        return float(np.mean(out))
+
+    p_min = min((f["p"] for _, f in flips if math.isfinite(f["p"])), default=math.nan)
+    worst = min(flips, key=lambda rf: rf[1]["p"] if math.isfinite(rf[1]["p"]) else 2.0)[0] if flips else ("", "")
+    e, root = distance_estimates(data, runs, ["v_y"], asym) if runs else (NONE, None)
+    c.tests.append(Test("5a", f"v_y(x) vs v_y(-x), pooled over {len(runs)} runs: D < {s.tolerance:g}",
+                        "D^2 v_y(x), v_y(-x)", walls="all", h_o="all", region=Region(upper=s.tolerance**2),
+                        estimate=e, root=root, runs=tuple(runs), distance=True, p_difference=p_min,
+                        difference_test=f"smallest of {len(flips)} runs' exact sign-flip p ({worst[0]} h_o={worst[1]})",
+                        note="; ".join(f"{r[0]} h_o={r[1]}: sign-flip p={f['p']:.3g}" for r, f in flips)))
     for h in labels:
-        (vs, ss), (vr, sr) = t.value(S, h, "v_c"), t.value(R, h, "v_c")
-        # grains leave downward (v_c < 0): faster with smooth walls is v_c smooth < v_c rough
-        c.tests.append(compare("<", "v_c", (S, L(h)), vs, ss, (R, L(h)), vr, sr, n,
-                               f"h_o={L(h)}: -v_c {S}={pm(-vs, ss)} > {R}={pm(-vr, sr)}"))
-    for w, want in ((R, YES), (S, NO)):
-        _, vn, sn = t.profile(w, None, "v_y")
-        eq = {h: profile_comparison(*t.profile(w, h, "v_y")[1:], vn, sn, settings, m=2 * len(t.h)) for h in t.h}
-        out_hi, num_hi = eq[hi]
-        above = [h for h in t.h if all(eq[g][0] == YES for g in t.h if g >= h)]
-        thr = f", coincide for h_o >= {above[0]:g}" if above else ""
-        verb = "coincides with" if want == YES else "differs from"
-        test = profile_test("v_y profile", (w, L(hi)), (w, "none"), out_hi, num_hi,
-                            f"{w}: v_y profile at h_o={hi:g} {verb} no-obstacle ({_profile_text(num_hi)}){thr}",
-                            settings, differ=want == NO)
-        test.note = thr.lstrip(", ")
-        c.tests.append(test)
+        L = _hlab(h)
+        difference_test(c, data, "5b", "v_c", (S, L), (R, L), f"-v_c: {S} h_o={L} - {R} h_o={L} > 0", sign=-1.0)
+    for w, key, region in ((R, "5c", Region(upper=s.tolerance**2)), (S, "5d", Region(lower=s.tolerance**2))):
+        profile_test(c, data, key, "v_y", (w, hi), (w, "none"), region,
+                     f"v_y profile: {w} h_o={hi} vs no obstacle: D {'<' if key == '5c' else '>'} {s.tolerance:g}")
 
 
-def _claim6(c, t, settings, S, R):
-    n, labels, L = settings.n_sigma, [None] + t.h, _hlab
-    above = [h for h in t.h if h > settings.unchanged_above]
+def profile_test(c, data, key, q, a, b, region, label):
+    bins = common_bins(data, [a, b], q)
+    left = int(np.size(bins) - np.sum(bins))
+    e, root = distance_estimates(data, [a, b], [q], distance2(a, b, q, bins)) if bins.any() else (NONE, None)
+    perm = permutation_test(data.run(*a)[q][:, bins], data.run(*b)[q][:, bins]) if bins.any() else {"p": math.nan}
+    c.tests.append(Test(key, label, f"D^2 {q} profile", walls=a[0], h_o=a[1], reference_walls=b[0],
+                        reference_h_o=b[1], region=region, estimate=e, root=root, runs=(a, b), distance=True,
+                        p_difference=perm["p"], difference_test="permutation of sets between the two runs",
+                        note=f"{left} bin(s) left out (empty in some set)" if left else ""))
+
+
+def _claim6(c, data, s, S, R):
+    above = [h for h in data.h if h > s.unchanged_above]
     for w in (S, R):
-        _, pn, sn = t.profile(w, None, "phi")
         for h in above:
-            out, num = profile_comparison(*t.profile(w, h, "phi")[1:], pn, sn, settings, m=2 * len(above))
-            c.tests.append(profile_test("phi profile", (w, L(h)), (w, "none"), out, num,
-                                        f"{w} h_o={h:g}: phi profile = no-obstacle ({_profile_text(num)})", settings))
+            L = _hlab(h)
+            profile_test(c, data, "6a", "phi", (w, L), (w, "none"), Region(upper=s.tolerance**2),
+                         f"phi profile: {w} h_o={L} vs no obstacle: D < {s.tolerance:g}")
     if not above:
-        c.tests.append(Test(UNRESOLVED, f"no placement above {settings.unchanged_above:g} d in this config",
-                            quantity="phi profile"))
-    for h in labels:
-        (ps, ss), (pr, sr) = t.value(S, h, "phi_mean"), t.value(R, h, "phi_mean")
-        c.tests.append(compare(">", "phi_mean", (S, L(h)), ps, ss, (R, L(h)), pr, sr, n,
-                               f"h_o={L(h)}: aperture-mean phi {S}={pm(ps, ss)} > {R}={pm(pr, sr)}"))
+        c.tests.append(Test("6a", f"no placement above {s.unchanged_above:g} d in this config", "phi profile"))
+    for h in [None] + data.h:
+        L = _hlab(h)
+        difference_test(c, data, "6b", "phi_mean", (S, L), (R, L), f"phi_mean: {S} h_o={L} - {R} h_o={L} > 0")
 
 
-def _claim7(c, t, settings, S, R):
-    n, lo, hi = settings.n_sigma, t.h[0], t.h[-1]
-    L = _hlab
+def _claim7(c, data, s, S, R):
+    lo, hi = _hlab(data.h[0]), _hlab(data.h[-1])
     for w in (S, R):
-        (a, sa), (b, sb) = t.value(w, hi, "v_c_ratio"), t.value(w, lo, "v_c_ratio")
-        qa, qb = t.value(w, hi, "Q_ratio")[0], t.value(w, lo, "Q_ratio")[0]
-        c.tests.append(compare(">" if qa > qb else "<", "v_c_ratio", (w, L(hi)), a, sa, (w, L(lo)), b, sb, n,
-                               f"{w}: v_c/v_cn moves like Q/Q_n from h_o={lo:g} to {hi:g}: {pm(b, sb)} -> {pm(a, sa)}"))
-    (ds, sds), (dr, sdr) = t.mean_deficit(S, "v_c_ratio"), t.mean_deficit(R, "v_c_ratio")
-    c.tests.append(compare(">", "mean 1 - v_c_ratio", (S, "all"), ds, sds, (R, "all"), dr, sdr, n,
-                           f"mean deficit 1-v_c/v_cn: {S}={pm(ds, sds)} > {R}={pm(dr, sdr)}"))
-    (ps, sps), (pr, spr) = (t.mean_deficit(w, "phi_c_ratio", absolute=True) for w in (S, R))
-    c.tests.append(compare(">", "mean |1 - phi_c_ratio|", (R, "all"), pr, spr, (S, "all"), ps, sps, n,
-                           f"mean |1-phi_c/phi_cn|: {R}={pm(pr, spr)} > {S}={pm(ps, sps)}"))
-    for w in (S, R):
-        (dv, sv), (dp, sp) = t.mean_deficit(w, "v_c_ratio", absolute=True), t.mean_deficit(w, "phi_c_ratio", absolute=True)
-        c.tests.append(compare(">", "mean |1 - v_c_ratio|", (w, "all"), dv, sv, (w, "all"), dp, sp, n,
-                               f"{w}: mean |1-v_c/v_cn|={pm(dv, sv)} > |1-phi_c/phi_cn|={pm(dp, sp)}",
-                               reference_quantity="mean |1 - phi_c_ratio|"))
+        runs = [(w, hi), (w, lo), (w, "none")]
+        f = lambda m, w=w: float((m[(w, hi)]["v_c"] - m[(w, lo)]["v_c"]) / m[(w, "none")]["v_c"])  # noqa: E731
+        c.tests.append(Test("7a", f"v_c/v_cn: {w} h_o={hi} - h_o={lo} > 0", "v_c/v_cn", walls=w, h_o=hi,
+                            reference_walls=w, reference_h_o=lo, region=Region(0.0),
+                            estimate=estimate(data, runs, ["v_c"], f), runs=tuple(runs)))
+    both = _all_runs(S, data.h) + _all_runs(R, data.h)
+    fs, fr = mean_deficit(S, "v_c", data.h), mean_deficit(R, "v_c", data.h)
+    c.tests.append(Test("7b", f"mean 1 - v_c/v_cn over h_o: {S} - {R} > 0", "mean 1 - v_c/v_cn", walls=S,
+                        h_o="all", reference_walls=R, reference_h_o="all", region=Region(0.0),
+                        estimate=estimate(data, both, ["v_c"], lambda m: fs(m) - fr(m)), runs=tuple(both)))
+    ps, pr = mean_deficit(S, "phi_c", data.h, True), mean_deficit(R, "phi_c", data.h, True)
+    c.tests.append(Test("7c", f"mean (1 - phi_c/phi_cn)^2 over h_o: {R} - {S} > 0", "mean (1 - phi_c/phi_cn)^2",
+                        walls=R, h_o="all", reference_walls=S, reference_h_o="all", region=Region(0.0),
+                        estimate=estimate(data, both, ["phi_c"], lambda m: pr(m) - ps(m)), runs=tuple(both)))
+    vs, vr = mean_deficit(S, "v_c", data.h, True), mean_deficit(R, "v_c", data.h, True)
+    c.tests.append(Test("7d", "mean (1 - v_c/v_cn)^2 - mean (1 - phi_c/phi_cn)^2, both systems > 0",
+                        "mean (1 - v_c/v_cn)^2 - mean (1 - phi_c/phi_cn)^2", walls="all", h_o="all",
+                        region=Region(0.0), runs=tuple(both),
+                        estimate=estimate(data, both, ["v_c", "phi_c"],
+                                          lambda m: 0.5 * (vs(m) + vr(m)) - 0.5 * (ps(m) + pr(m)))))
 
 
 CLAIMS = (_claim1, _claim2, _claim3, _claim4, _claim5, _claim6, _claim7)
 
 
-def _z(a, sa, b, sb) -> float:
-    """(a - b) / combined error, -inf where it is undefined (for picking the largest drop)."""
-    s = math.hypot(_finite(sa), _finite(sb))
-    z = (a - b) / s if s > 0 else math.nan
-    return z if math.isfinite(z) else -math.inf
-
-
-CRITERIA = {
-    1: "Q_smooth > Q_rough beyond n sigma at every h_o and without obstacle",
-    2: "Q(highest h_o) > Q(lowest h_o) for both systems, no significant drop between successive h_o, "
-       "rough Q(highest h_o) = Q_n within the tolerance",
-    3: "smooth Q/Q_n at the highest h_o below 1 beyond n sigma, and its deficit 1 - Q/Q_n within "
-       "{smooth_deficit:g} ± {smooth_deficit_tolerance:g}",
-    4: "Q/Q_n(rough) > Q/Q_n(smooth) at the lowest h_o; mean deficit 1 - Q/Q_n over the placements larger "
-       "for smooth",
-    5: "v_y(x) = v_y(-x) in every run; -v_c smooth > rough at every h_o; rough profile at the highest h_o "
-       "equals the no-obstacle one, smooth one differs",
-    6: "phi profiles at every h_o above {unchanged_above:g} d equal the no-obstacle one (both systems); "
-       "aperture-mean phi smooth > rough at every h_o",
-    7: "v_c/v_cn moves like Q/Q_n between the lowest and highest h_o; mean deficit of v_c/v_cn larger for "
-       "smooth; mean |1 - phi_c/phi_cn| larger for rough; velocity deficit > solid-fraction change for "
-       "both systems",
-}
-
-# The rule of each relation, in the columns of the long table (n = claims.n_sigma)
-RULES = {
-    ">": "yes if difference > {n:g} combined_error; no if -difference > {n:g} combined_error",
-    "<": "yes if -difference > {n:g} combined_error; no if difference > {n:g} combined_error",
-    "not >": "no if difference > {n:g} combined_error; else yes",
-    "=": "yes if |difference| + {n:g} combined_error <= tolerance; no if |difference| > {n:g} combined_error "
-         "and > tolerance",
-    "profiles =": "yes if D + {n:g} E <= tolerance; no if p < p_threshold and D > tolerance",
-    "profiles !=": "yes if p < p_threshold and D > tolerance; no if D + {n:g} E <= tolerance",
-    "": "no data",
-}
-
-
+# -- tables --------------------------------------------------------------------------------------
 def _criterion(c: Claim, settings: Settings) -> str:
-    return (CRITERIA[c.number].format(**vars(settings))
-            + f" (n = {settings.n_sigma:g}, tolerance = {settings.tolerance:g})")
+    keys = list(dict.fromkeys(t.criterion for t in c.tests if t.criterion))
+    text = "; ".join(CRITERIA[k][1] for k in keys)
+    return (text.replace("smooth_deficit_tolerance", f"{settings.smooth_deficit_tolerance:g}")
+            .replace("smooth_deficit", f"{settings.smooth_deficit:g}").replace("unchanged_above", f"{settings.unchanged_above:g} d")
+            + f" (tolerance = {settings.tolerance:g}; family-wise alpha = {settings.alpha:g}, Holm)")
 
 
 def to_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
     """One row per claim with the numbers as text: the report's Markdown table (claims.md)."""
-    return pd.DataFrame([
-        {
-            "claim": c.number,
-            "statement": STATEMENTS[c.number],
-            "criterion": _criterion(c, settings),
-            "numbers": c.numbers(),
-            "verdict": c.verdict,
-        }
-        for c in claims
-    ])
+    return pd.DataFrame([{"claim": c.number, "statement": STATEMENTS[c.number],
+                          "criterion": _criterion(c, settings), "numbers": c.numbers(), "verdict": c.verdict}
+                         for c in claims])
 
 
 SUMMARY_COLUMNS = ["claim", "statement", "criterion", "roles", "verdict", "tests", "tests_yes", "tests_no",
@@ -610,47 +623,88 @@ def summary_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
     for c in claims:
         outcomes = [t.outcome for t in c.tests]
         rows.append({"claim": c.number, "statement": STATEMENTS[c.number], "criterion": _criterion(c, settings),
-                     "roles": c.roles_text, "verdict": c.verdict, "tests": len(outcomes), "tests_yes": outcomes.count(YES),
-                     "tests_no": outcomes.count(NO), "tests_unresolved": outcomes.count(UNRESOLVED),
-                     "reason": c.reason()})
+                     "roles": c.roles_text, "verdict": c.verdict, "tests": len(outcomes),
+                     "tests_yes": outcomes.count(YES), "tests_no": outcomes.count(NO),
+                     "tests_unresolved": outcomes.count(UNRESOLVED), "reason": c.reason()})
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 
 
-TEST_COLUMNS = ["claim", "test", "label", "quantity", "unit", "relation", "walls", "h_o_label", "value", "error",
-                "reference_quantity", "reference_walls", "reference_h_o_label", "reference", "reference_error",
-                "difference", "combined_error", "z", "tolerance", "D", "E", "chi2", "dof", "p", "p_threshold",
-                "n_sigma", "criterion", "outcome", "note"]
+TEST_COLUMNS = ["claim", "test", "criterion_key", "label", "quantity", "unit", "walls", "h_o_label",
+                "reference_walls", "reference_h_o_label", "runs", "estimate", "plug_in", "error", "dof",
+                "region_lower", "region_upper", "level", "interval_low", "interval_high", "squared_distance", "D",
+                "D_low", "D_high", "decision_estimate", "decision_error", "decision_lower",
+                "decision_upper", "noise", "p_holds", "p_fails", "holm_rank", "family_size", "alpha",
+                "p_difference", "difference_test", "outcome", "note"]
 
 
 def _unit(quantity: str) -> str:
-    if quantity in UNITS:
-        return UNITS[quantity]
-    return "" if "profile" in quantity or quantity.startswith("v_y(") or not quantity else "1"
+    return UNITS.get(quantity, "1" if quantity else "")
+
+
+def _root(v) -> float:
+    return math.sqrt(max(v, 0.0)) if math.isfinite(v) else math.nan
 
 
 def long_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
-    """One row per elementary test with its numbers as numbers (tables/claims_tests.csv; the columns
-    are described in docs/tables.md)."""
-    n = settings.n_sigma
+    """One row per elementary test with its numbers as numbers (tables/claims_tests.csv, docs/tables.md)."""
+    m = sum(len(c.tests) for c in claims)
     rows = []
     for c in claims:
         for i, t in enumerate(c.tests, 1):
-            compared = t.relation in (">", "<", "not >", "=")
-            diff = t.value - t.reference if compared else math.nan
-            comb = math.hypot(_finite(t.error), _finite(t.reference_error)) if compared else math.nan
+            e = t.estimate
+            de, dr = t.decision()
             rows.append({
-                "claim": c.number, "test": i, "label": t.label, "quantity": t.quantity, "unit": _unit(t.quantity),
-                "relation": t.relation, "walls": t.walls, "h_o_label": t.h_o, "value": t.value, "error": t.error,
-                "reference_quantity": t.reference_quantity, "reference_walls": t.reference_walls,
-                "reference_h_o_label": t.reference_h_o, "reference": t.reference,
-                "reference_error": t.reference_error,
-                "difference": diff, "combined_error": comb,
-                "z": diff / comb if compared and comb > 0 else math.nan,
-                "tolerance": t.tolerance,
-                **{k: t.profile.get(k, math.nan) for k in ("D", "E", "chi2", "dof", "p", "p_threshold")},
-                "n_sigma": n, "criterion": RULES[t.relation].format(n=n), "outcome": t.outcome,
-                "note": t.note,
+                "claim": c.number, "test": i, "criterion_key": t.criterion, "label": t.label,
+                "quantity": t.quantity, "unit": _unit(t.quantity), "walls": t.walls, "h_o_label": t.h_o,
+                "reference_walls": t.reference_walls, "reference_h_o_label": t.reference_h_o,
+                "runs": "; ".join(f"{w}/{h}" for w, h in t.runs), "estimate": e.value, "plug_in": e.plain,
+                "error": e.se, "dof": e.dof, "region_lower": t.region.lower, "region_upper": t.region.upper,
+                "level": t.level, "interval_low": t.low, "interval_high": t.high,
+                "squared_distance": t.distance,
+                "D": _root(e.value) if t.distance else math.nan,
+                "D_low": _root(t.low) if t.distance else math.nan,
+                "D_high": _root(t.high) if t.distance else math.nan,
+                "decision_estimate": de.value, "decision_error": de.se, "decision_lower": dr.lower,
+                "decision_upper": dr.upper, "noise": t.bias if t.distance else math.nan,
+                "p_holds": t.p_holds, "p_fails": t.p_fails, "holm_rank": t.holm_rank, "family_size": m,
+                "alpha": settings.alpha, "p_difference": t.p_difference, "difference_test": t.difference_test,
+                "outcome": t.outcome, "note": t.note,
             })
-    df = pd.DataFrame(rows, columns=TEST_COLUMNS)
-    df["dof"] = df["dof"].astype("Int64")   # an integer where there is one, empty elsewhere
-    return df
+    return pd.DataFrame(rows, columns=TEST_COLUMNS)
+
+
+# -- REPORT.md -----------------------------------------------------------------------------------
+def criteria_markdown(settings: Settings) -> str:
+    """The criteria table: per kind of test the paper's sentence, the criterion (with this config's
+    numbers) and why it is a fair reading."""
+    def fill(text):
+        return (text.replace("smooth_deficit_tolerance", f"{settings.smooth_deficit_tolerance:g}")
+                .replace("smooth_deficit", f"{settings.smooth_deficit:g}")
+                .replace("unchanged_above", f"{settings.unchanged_above:g} d")
+                .replace("tolerance^2", f"{settings.tolerance:g}^2").replace("tolerance", f"{settings.tolerance:g}"))
+    rows = ["| test | the paper's sentence | criterion | why this reading |", "| --- | --- | --- | --- |"]
+    rows += [f"| {k} | \"{_cell(q)}\" | {_cell(fill(c))} | {_cell(w)} |" for k, (q, c, w) in CRITERIA.items()]
+    return "\n".join(rows) + "\n"
+
+
+def _cell(text) -> str:
+    """Text for a Markdown table's cell: a '|' escaped."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def comparison_markdown(previous: pd.DataFrame, summary: pd.DataFrame, source: str, run: str) -> str:
+    """The previous rule's verdicts on this run (`previous`: run, claim, verdict, reason) beside this rule's
+    (summary_frame); a line saying there are none where the record has no row of this run."""
+    previous = previous[previous["run"] == run]
+    if previous.empty:
+        return (f"No verdicts of the previous rule are recorded for run `{run}` (workflow/report/previous_rule.csv "
+                "holds the default run's).\n")
+    prev = {int(r.claim): r for r in previous.itertuples()}
+    rows = ["| claim | previous rule | this rule | this rule's reason |", "| --- | --- | --- | --- |"]
+    for r in summary.itertuples():
+        p = prev.get(int(r.claim))
+        rows.append(f"| {r.claim} | {p.verdict if p is not None else '—'}"
+                    + (f" ({_cell(p.reason)})" if p is not None and p.verdict != 'holds' else "")
+                    + f" | **{r.verdict}** | {_cell(r.reason)} |")
+    return (f"The criteria changed with this rule (issue 16): the verdicts by the previous one, {source}, beside "
+            "this rule's.\n\n" + "\n".join(rows) + "\n")

@@ -224,90 +224,80 @@ def mirror_correlation(profiles_sets: pd.DataFrame, col: str = "v_y") -> tuple[f
 
 
 # -- the report's section ------------------------------------------------------------------------
-def symmetry_tests(claims_tests: pd.DataFrame) -> pd.DataFrame:
-    """The symmetry tests of claim 5 from the long table (claims_tests.csv): walls, h_o_label, D, E,
-    chi2 (S), dof (bins), p, p_threshold, outcome, note."""
-    t = claims_tests[(claims_tests["claim"] == 5) & (claims_tests["quantity"] == "v_y(x>0)")]
-    return t[["walls", "h_o_label", "D", "E", "chi2", "dof", "p", "p_threshold", "outcome", "note"]]
+def run_asymmetries(profiles_sets: pd.DataFrame) -> pd.DataFrame:
+    """Per run (walls, h_o_label) from the per-set profiles: the asymmetry D of v_y(x) against v_y(-x)
+    over the mirror pairs where every set has both, as the noise inflates it (plain: the old estimate)
+    and bias-corrected (the jackknife's, analysis/claims.py), the exact sign-flip p of the per-set
+    differences, and the old unpaired test's p (unpaired_p: for comparison)."""
+    from .claims import distance_pair, mirror_pairs
+
+    rows = []
+    for (w, h), g in profiles_sets.groupby(["walls", "h_o_label"], sort=False):
+        t = g.pivot(index="set", columns="x_over_R", values="v_y").sort_index(axis=1)
+        x, v = t.columns.to_numpy(dtype=float), t.to_numpy(dtype=float)
+        pairs = [(i, j) for i, j in mirror_pairs(x) if np.all(np.isfinite(v[:, i])) and np.all(np.isfinite(v[:, j]))]
+        if not pairs or len(v) < 2:
+            continue
+        i, j = np.array(pairs).T
+
+        def asym(m, i=i, j=j):
+            u = m[0]["v"]
+            return float(np.mean((u[i] - u[j]) ** 2) / np.mean(np.concatenate([u[i], u[j]]) ** 2))
+
+        e, _ = distance_pair(asym, {0: {"v": v}})
+        keep = sorted(set(i) | set(j) | set(np.flatnonzero(np.abs(x) <= 1e-9 * np.max(np.abs(x)))))
+        rows.append({"walls": w, "h_o_label": h, "pairs": len(pairs), "sets": len(v),
+                     "D_plain": math.sqrt(max(e.plain, 0.0)), "D": math.sqrt(max(e.value, 0.0)),
+                     "p_sign_flip": sign_flip_test(v[:, i] - v[:, j])["p"],
+                     "p_old": float(unpaired_p(v[None][:, :, keep], x[keep])[0])})
+    return pd.DataFrame(rows)
 
 
 def _num(v, fmt):
     return format(v, fmt) if isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) else "–"
 
 
-def old_test_p(profiles: pd.DataFrame, walls: str, h_o_label: str) -> float:
-    """The old unpaired chi^2 p of one run's mean profile (profiles.csv) against its mirror image, as
-    claim 5 computed it before (claims.profile_comparison): for comparison in the report."""
-    from .claims import Settings, profile_comparison
-
-    p = profiles[(profiles.walls == walls) & (profiles.h_o_label == h_o_label)].sort_values("x_over_R")
-    x, v, s = (p[c].to_numpy(dtype=float) for c in ("x_over_R", "v_y", "v_y_sem"))
-    pos = x > 1e-9
-    mirror = np.array([int(np.argmin(np.abs(x + xi))) for xi in x[pos]], dtype=int)
-    if not pos.any():
-        return math.nan
-    _, num = profile_comparison(v[pos], s[pos], v[mirror], s[mirror], Settings())
-    return num.get("p", math.nan)
-
-
-def symmetry_section(claims_tests: pd.DataFrame, sets: int, rho: float | None = None, scene: dict | None = None,
-                     tolerance: float = 0.05, n_sigma: float = 2.0, trials: int = 20000,
-                     profiles: pd.DataFrame | None = None) -> str:
-    """Markdown for REPORT.md's "The symmetry finding": the table of claim 5's symmetry tests (with the
-    old unpaired test's p of the same run where the mean profiles are given), the old test's false-alarm
-    rate from the Monte Carlo at this run's design (sets, bins; independent bins and the measured mirror
-    correlation rho), and the set-up fixes (fixes_line of scene: width, diameter_max, and the bumps of a
-    sample set with their shape)."""
-    tests = symmetry_tests(claims_tests)
-    if tests.empty:
-        return "## The symmetry finding\n\nNo symmetry test in the claims' table.\n"
-    threshold = float(tests["p_threshold"].dropna().iloc[0]) if tests["p_threshold"].notna().any() \
-        else default_threshold(n_sigma)
-    dof = tests["dof"].dropna()
-    pairs = int(dof.max()) if len(dof) else 5
-    header = ["walls", "h_o", "D", "E", "S", "bins", "p", "outcome"] + (["old test's p"] if profiles is not None else [])
-    rows = []
-    for r in tests.itertuples():
-        row = [r.walls, r.h_o_label, _num(r.D, ".3f"), _num(r.E, ".3f"), _num(r.chi2, ".1f"), _num(r.dof, ".0f"),
-               _num(r.p, ".2g"), f"**{r.outcome}**"]
-        if profiles is not None:
-            row.append(_num(old_test_p(profiles, r.walls, r.h_o_label), ".2g"))
-        rows.append(row)
-    table = "\n".join(["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-                      + ["| " + " | ".join(map(str, r)) + " |" for r in rows])
-    if sets < 2:   # no standard error from one set: neither test says anything
-        return ("## The symmetry finding\n\n" + (fixes_line(**scene) + "\n\n" if scene else "")
-                + f"With {sets} set per run there is no symmetry test (no error from a single set).\n")
-    mc = false_alarm_rates(sets, bins=2 * pairs + 1, rho=0.0, trials=trials, threshold=threshold, paired=False)
-    rates = (f"{mc['old']:.4f} ± {mc['old_se']:.4f} with independent bins ({mc['old'] / threshold:.1f} times the "
-             f"nominal {threshold:.4f})")
-    if rho is not None and np.isfinite(rho):
-        if rho > 0:   # the model's rho is a share of variance: in [0, 1)
-            r = min(rho, 0.95)
-            mr = false_alarm_rates(sets, bins=2 * pairs + 1, rho=r, trials=trials, threshold=threshold, paired=False)
-            rates += (f"; {mr['old']:.4f} ± {mr['old_se']:.4f} ({mr['old'] / threshold:.1f} times) at this run's "
-                      f"measured correlation of mirror bins over the sets, {rho:.2f}")
-        else:
-            rates += (f"; this run's measured correlation of mirror bins over the sets is {rho:.2f}, no positive "
-                      f"correlation: the independent case applies")
-    exact_min = 2.0 / 2**sets
-    never = (f" With {sets} sets the smallest p the exact test can give is 2/2^{sets} = {exact_min:.3g}, "
-             f"{'above' if exact_min >= threshold else 'below'} the threshold {threshold:.2g}"
-             + (": it cannot say no, only yes or unresolved." if exact_min >= threshold else "."))
+def symmetry_section(claims_tests: pd.DataFrame, profiles_sets: pd.DataFrame, sets: int, rho: float | None = None,
+                     scene: dict | None = None, tolerance: float = 0.05, trials: int = 20000) -> str:
+    """Markdown for REPORT.md's "The symmetry finding": claim 5's pooled symmetry test (the long table's
+    row of criterion 5a), each run's asymmetry (run_asymmetries: bias-corrected D, the exact sign-flip p,
+    the old unpaired test's p), the old test's false-alarm rate from the Monte Carlo at this run's design,
+    and the set-up fixes (fixes_line of scene)."""
     fixes = fixes_line(**scene) if scene else ""
-    return (
-        "## The symmetry finding\n\n"
-        + (fixes + "\n\n" if fixes else "")
-        + "Claim 5's symmetry tests compare each run's exit velocity profile v_y(x) with its mirror image "
-        "v_y(-x). The old test took them as independent profiles with exact per-bin errors (an unpaired "
-        "chi^2); on exactly symmetric synthetic profiles of this run's design "
-        f"({sets} sets, {pairs} bin pairs, {trials} trials) it says p < {threshold:.4f} at a rate of "
-        + rates + " (analysis/symmetry.py, false_alarm_rates). The test used now is paired and "
-        "exact: the differences d_k(x) = v_k(x) - v_k(-x) of each set k, S = sum over the bins of t_x^2, "
-        "and p from flipping the sign of whole sets (docs/statistics.md, \"The symmetry finding\"): "
-        f"yes if D + {n_sigma:g} E <= {tolerance:g}; no if p < {threshold:.2g} and D > {tolerance:g}; else "
-        f"unresolved." + never + "\n\n" + table + "\n\n"
-        "D = rms of the mean difference / rms(v), E = rms of its standard error / rms(v), S = the "
-        "sign-flip statistic over the bins x > 0 (`tables/claims_tests.csv`, columns D, E, chi2, dof, p)"
-        + ("; the old test's p: the unpaired chi^2 of the same run's mean profiles (`tables/profiles.csv`)"
-           if profiles is not None else "") + ".\n")
+    head = "## The symmetry finding\n\n" + (fixes + "\n\n" if fixes else "")
+    row = claims_tests[claims_tests["criterion_key"] == "5a"]
+    if row.empty or sets < 2:
+        return head + ("With one set per run there is no symmetry test (no error from a single set).\n" if sets < 2
+                       else "No symmetry test in the claims' table.\n")
+    r = row.iloc[0]
+    pooled = {tuple(x.strip().split("/", 1)) for x in str(r["runs"]).split(";") if "/" in x}   # the runs 5a pools
+    keys = list(zip(profiles_sets["walls"], profiles_sets["h_o_label"].astype(str)))
+    runs = run_asymmetries(profiles_sets[[k in pooled for k in keys]])
+    threshold = default_threshold()
+    pairs = int(runs["pairs"].max()) if len(runs) else 5
+    mc = false_alarm_rates(sets, bins=2 * pairs + 1, rho=0.0, trials=trials, threshold=threshold, paired=False)
+    rates = f"{mc['old']:.4f} ± {mc['old_se']:.4f} with independent bins ({mc['old'] / threshold:.1f} times nominal)"
+    if rho is not None and np.isfinite(rho) and rho > 0:
+        mr = false_alarm_rates(sets, bins=2 * pairs + 1, rho=min(rho, 0.95), trials=trials, threshold=threshold,
+                               paired=False)
+        rates += f", {mr['old']:.4f} ({mr['old'] / threshold:.1f} times) at this run's mirror correlation {rho:.2f}"
+    table = ["| walls | h_o | D as noise inflates it | D bias-corrected | exact sign-flip p | old unpaired p |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    table += [f"| {q.walls} | {q.h_o_label} | {q.D_plain:.3f} | {q.D:.3f} | {_num(q.p_sign_flip, '.2g')} | "
+              f"{_num(q.p_old, '.2g')} |" for q in runs.itertuples()]
+    smallest = runs.loc[runs["p_sign_flip"].idxmin()] if len(runs) else None
+    return (head
+            + "The paper expects the exit velocity profiles to be symmetric about the outlet centre. The claim is "
+            "tested as that expectation about all the profiles at once: the mean over every run of D^2, the "
+            "squared rms of v_y(x) - v_y(-x) relative to the profile's, bias-corrected (noise alone adds the "
+            "errors' squares to it), against the tolerance: "
+            f"**D = {_num(r['D'], '.3f')} [{_num(r['D_low'], '.3f')}, {_num(r['D_high'], '.3f')}]** "
+            f"at its Holm level {r['level']:.2g} against D < {tolerance:g}: **{r['outcome']}**. "
+            "Beside it, each run's exact sign-flip test of \"no asymmetry at all\" (the per-set differences "
+            "d_k(x) = v_k(x) - v_k(-x), whole sets' signs flipped; docs/statistics.md, \"The symmetry finding\")"
+            + (f": the smallest p is {smallest.p_sign_flip:.2g} ({smallest.walls}, h_o = {smallest.h_o_label}), "
+               f"from {len(runs)} runs" if smallest is not None else "")
+            + ". The old test took v(x) and v(-x) as independent profiles with exact errors (an unpaired chi^2); "
+            f"on exactly symmetric synthetic profiles of this design ({sets} sets, {pairs} bin pairs, {trials} "
+            f"trials) it says p < {threshold:.4f} at a rate of {rates} (analysis/symmetry.py, false_alarm_rates).\n\n"
+            + "\n".join(table) + "\n")

@@ -47,7 +47,9 @@ figures:
   fig1: {y_max: 25}
 
 claims:
-  n_sigma: 2.0
+  n_sigma: 2.0        # steadiness and accuracy-cost bands (n standard errors); no longer decides a claim
+  alpha: 0.05         # family-wise error of all the claims' verdicts (Holm, Student-t intervals)
+  calibration_trials: 400   # tables/calibration.csv in seconds (the default's 4000: a smaller Monte Carlo error)
   tolerance: 0.05
   smooth_deficit: 0.10
   smooth_deficit_tolerance: 0.05

@@ -69,8 +69,9 @@ figures:
   fig1: {y_max: 60}   # the front view shows exit_y <= y <= y_max
 
 claims:               # thresholds of analysis/claims.py
-  n_sigma: 2.0        # a difference counts when it exceeds n combined standard errors
-  tolerance: 0.05     # "equal" = the n-sigma interval of the relative difference lies within this
+  n_sigma: 2.0        # steadiness and accuracy-cost bands (n standard errors); no longer decides a claim
+  alpha: 0.05         # family-wise error of all the claims' verdicts (Holm, Student-t intervals)
+  tolerance: 0.05     # "equal" = the relative difference (or profile distance D) lies within this
   smooth_deficit: 0.10            # claim 3: "about 10 % below" ...
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this

@@ -47,8 +47,8 @@ from analysis.tables import read  # noqa: E402
 CONFIG = REPO / "config" / "ci.yaml"
 FIGURES = [f"fig{i}" for i in range(1, 6)]
 SIGNATURES = {".png": b"\x89PNG", ".pdf": b"%PDF"}
-TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests", "power", "power_claims",
-          "power_cost", "independence", "steadiness", "series", "costs"]
+TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests", "calibration", "power",
+          "power_claims", "power_cost", "independence", "steadiness", "series", "costs"]
 OUTCOMES = {"yes", "no", "unresolved"}
 # The third system of check_third_system (the first system beyond smooth and rough gets this colour:
 # analysis/plotstyle.py SYSTEM_CYCLE[0], tab:green)
@@ -330,7 +330,7 @@ def check_third_system(check, copy, work, run, cfg, cores):
         check(needle in text, f"third system: REPORT.md lacks {needle!r}")
     c, t = check_claims_tables(check, res3)
     if c is not None:
-        check(set(t["walls"].dropna()) | set(t["reference_walls"].dropna()) <= {"smooth", "rough", ""},
+        check(set(t["walls"].dropna()) | set(t["reference_walls"].dropna()) <= {"smooth", "rough", "all", ""},
               f"third system: the claims' tests use {set(t['walls'])}")
         check(all(r.startswith("smooth: smooth") for r in c["roles"]), f"third system: roles {list(c['roles'])}")
     import h5py

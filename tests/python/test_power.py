@@ -10,224 +10,74 @@ from test_tables_docs import documented_columns
 
 from analysis import claims as cl
 from analysis import power as pw
-from analysis.tables import combine_profiles, combine_runs
 
-Z80 = 0.8416212335729143        # Phi^-1(0.8)
-
-
-def test_z_of_power():
-    assert pw.z_of(0.5) == 0.0
-    assert pw.z_of(0.8) == pytest.approx(Z80, abs=1e-12)
-    for bad in (0.0, 1.0, 1.2):
-        with pytest.raises(ValueError, match="claims.power"):
-            pw.z_of(bad)
+from analysis.inference import Region, decide, jackknife, p_values
 
 
-# -- '>', '<' ------------------------------------------------------------------------------------
-def test_greater_known_answers():
-    # d = 1, s = 0.25, n = 2: at power 0.5 the n-sigma edge is reached at s_k = 0.5, k = 0.25
-    assert pw.factor_greater(1.0, 0.25, 2.0, 0.0)[:2] == (0.25, "yes")
-    # power 0.8: ((2 + 0.8416) 0.25 / 1)^2 = 0.504676
-    assert pw.factor_greater(1.0, 0.25, 2.0, Z80)[0] == pytest.approx(0.5046757021932782, rel=1e-12)
-    assert pw.factor_greater(-1.0, 0.25, 2.0, 0.0)[:2] == (0.25, "no")          # resolves as no
-    assert pw.factor_greater(-1.0, 0.25, 2.0, 0.0, sign=-1)[:2] == (0.25, "yes")  # '<'
-    assert pw.factor_greater(0.5, 1.0, 2.0, 0.0)[0] == 16.0                     # unresolved now: 16x longer
+# -- the factor against its formula and against the claims' own decision -----------------------------
+def test_plain_factor_known_answers():
+    c = pw.clearance(0.025, 1e6, 0.8)
+    assert c == pytest.approx(1.959964 + 0.841621, rel=1e-5)
+    k, exp = pw.factor_plain(1.0, 0.25, 0.0, math.inf, c)
+    assert exp == "yes" and k == pytest.approx((c * 0.25) ** 2)
+    k, exp = pw.factor_plain(-0.5, 0.25, 0.0, math.inf, c)          # beyond the edge: expected no
+    assert exp == "no" and k == pytest.approx((c * 0.25 / 0.5) ** 2)
+    k, exp = pw.factor_plain(0.02, 0.01, -0.05, 0.05, c)            # inside two edges: the nearer decides
+    assert exp == "yes" and k == pytest.approx((c * 0.01 / 0.03) ** 2)
+    assert pw.factor_plain(0.0, 0.3, 0.0, math.inf, c)[0] == math.inf   # on the edge
 
 
-def test_greater_boundary_and_no_error():
-    k, expected, _, note = pw.factor_greater(0.0, 0.25, 2.0, Z80)
-    assert k == math.inf and expected == "" and "exactly 0" in note
-    assert math.isnan(pw.factor_greater(1.0, 0.0, 2.0, Z80)[0])
-    assert math.isnan(pw.factor_greater(1.0, math.nan, 2.0, Z80)[0])
-
-
-def test_greater_resolves_with_the_stated_power():
-    """Draws of the difference at the k found, through claims.greater: resolved in 80 % of them."""
+@pytest.mark.parametrize("theta,lower,upper", [(0.3, 0.0, math.inf), (-0.2, 0.0, math.inf), (0.01, -0.05, 0.05),
+                                               (0.08, -0.05, 0.05)])
+def test_plain_factor_resolves_with_the_stated_power(theta, lower, upper):
+    """Sets k times longer: estimates drawn about theta with error s / sqrt(k) (9 dof) resolve by the
+    claims' own rule (analysis.inference.decide) in about `power` of the draws."""
     rng = np.random.default_rng(1)
-    d, s, n = 0.3, 0.25, 2.0
-    k = pw.factor_greater(d, s, n, Z80)[0]
-    sk = s / math.sqrt(k)
-    out = [cl.greater(x, sk, 0.0, 0.0, n) for x in d + sk * rng.standard_normal(20000)]
-    assert np.mean([o != cl.UNRESOLVED for o in out]) == pytest.approx(0.8, abs=0.01)
+    s, dof, level, power = 0.1, 9.0, 0.01, 0.8
+    k, expected = pw.factor_plain(theta, s, lower, upper, pw.clearance(level, dof, power))
+    from analysis.inference import Estimate
+
+    hits = 0
+    for _ in range(4000):
+        se = s / math.sqrt(k) * math.sqrt(rng.chisquare(dof) / dof)   # the error is estimated too
+        e = Estimate(theta + s / math.sqrt(k) * rng.standard_normal(), se, dof, math.nan)
+        hits += decide(*p_values(e, Region(lower, upper)), level) == expected
+    assert hits / 4000 == pytest.approx(power, abs=0.04)
 
 
-def test_not_greater_is_always_resolved():
-    k, k_exp, expected, _, _ = pw.factor_not_greater(-0.1, 0.05, 2.0, Z80)
-    assert (k, k_exp, expected) == (0.0, 0.0, "yes")
-    # a drop (d > 0) of 1 sigma: yes now, and read as noise; were it real it turns no at k = (2 s / d)^2 = 4
-    k, k_exp, expected, _, note = pw.factor_not_greater(0.05, 0.05, 2.0, 0.0, "yes")
-    assert (k, k_exp, expected) == (0.0, 0.0, "yes") and "from k = 4" in note and "drop" in note
-    assert "no drop" in pw.factor_not_greater(-0.05, 0.05, 2.0, 0.0, "yes")[4]
-    # a significant drop (d = 3 s): no now, and no with power 0.8 from k = ((2 + 0.84) / 3)^2 on
-    k, k_exp, expected, _, _ = pw.factor_not_greater(0.15, 0.05, 2.0, Z80, "no")
-    assert (k, expected) == (0.0, "no") and k_exp == pytest.approx(((2 + Z80) / 3) ** 2)
+def test_distance_factor_resolves_with_the_stated_power():
+    """A profile distance: truth D = 0.02 against the tolerance 0.05. k from the present noise; then
+    profiles with the noise / sqrt(k) are decided as analysis/claims.py decides them, yes in about
+    `power` of the draws."""
+    from analysis.calibration import perturbed, profile_sets, shape
+    from analysis.claims import Test, distance2, distance_pair
 
-
-# -- '=' -------------------------------------------------------------------------------------
-def test_equal_known_answers():
-    # |d| = 0.01 inside t = 0.05: two-sided, so beyond the one-sided (n s / (t - |d|))^2 = 0.25 at power 0.5,
-    # and P(yes) = Phi((t - |d| - n s_k) / s_k) - Phi((-t - |d| + n s_k) / s_k) = 0.5 at the k found
-    from scipy import stats
-
-    k, expected = pw.factor_equal(0.01, 0.01, 0.05, 2.0, 0.0)[:2]
-    assert k > 0.25 and expected == "yes"
-    sk = 0.01 / math.sqrt(k)
-    assert stats.norm.cdf((0.04 - 2 * sk) / sk) - stats.norm.cdf((-0.06 + 2 * sk) / sk) == pytest.approx(0.5, abs=1e-10)
-    # far from the other side the one-sided answer holds: ((2 + 0.8416) 0.01 / 0.02)^2
-    assert pw.factor_equal(-0.03, 0.01, 0.05, 2.0, Z80)[0] == pytest.approx(2.0187028087731127, rel=1e-6)
-    # outside: "no" once |d| > n s_k and |d| - t > z s_k: max((2.84 0.01 / 0.08)^2, (0.84 0.01 / 0.03)^2)
-    k, expected = pw.factor_equal(0.08, 0.01, 0.05, 2.0, Z80)[:2]
-    assert k == pytest.approx(0.12616892554831954, rel=1e-12) and expected == "no"
-    # just outside the tolerance (by 1.5 s) the second condition decides: (0.8416 0.01 / 0.015)^2
-    assert pw.factor_equal(0.065, 0.01, 0.05, 2.0, Z80)[0] == pytest.approx((Z80 * 0.01 / 0.015) ** 2, rel=1e-12)
-    assert pw.factor_equal(0.05, 0.01, 0.05, 2.0, Z80)[0] == math.inf
-    # knife-edge: ||d| - t| < s, the side of the tolerance is not known: k at the point estimate, said so
-    k, expected, _, note = pw.factor_equal(0.055, 0.01, 0.05, 2.0, Z80)
-    assert k == pytest.approx(max((2.8416212335729143 * 0.01 / 0.055) ** 2, (Z80 * 0.01 / 0.005) ** 2), rel=1e-9)
-    assert expected == "no" and "within its error of the boundary" in note
-    assert math.isnan(pw.factor_equal(0.01, 0.0, 0.05, 2.0, Z80)[0])
-
-
-@pytest.mark.parametrize("d,want", [(0.03, cl.YES), (0.0, cl.YES), (0.08, cl.NO), (0.065, cl.NO)])
-def test_equal_resolves_with_the_stated_power(d, want):
-    """a = 1 + d against b = 1 (tolerance 5 % of b) through claims.equal, errors scaled to the k found
-    (d = 0: both sides of the tolerance matter, the two-sided yes power)."""
     rng = np.random.default_rng(2)
-    s, n, tol = 0.01, 2.0, 0.05
-    k = pw.factor_equal(d, s, tol, n, Z80)[0]
-    sk = s / math.sqrt(k)
-    out = [cl.equal(1 + x, sk, 1.0, 0.0, n, tol) for x in d + sk * rng.standard_normal(20000)]
-    assert np.mean([o == want for o in out]) == pytest.approx(0.8, abs=0.012)
-
-
-# -- profiles -------------------------------------------------------------------------------
-def test_true_difference_and_yes_noise():
-    assert pw.true_difference(0.05, 0.03) == pytest.approx(0.04)
-    assert pw.true_difference(0.02, 0.03) == 0.0            # all noise
-    assert pw.yes_noise(0.0, 0.05, 2.0) == pytest.approx(0.05 / 3)   # (1 + c) u = t
-    for Dt, c in ((0.02, 2.0), (0.04, 2.84), (0.01, 1.0), (0.03, 0.6)):
-        u = pw.yes_noise(Dt, 0.05, c)
-        assert math.hypot(Dt, u) + c * u == pytest.approx(0.05, abs=1e-15)
-
-
-def profiles_with(D, E, m=20):
-    """A profile pair whose D and E (claims.profile_comparison) are exactly D and E: b = 1, a - b = +-D,
-    errors E / sqrt(2) on each."""
-    b = np.ones(m)
-    a = b + D * np.where(np.arange(m) % 2, 1.0, -1.0)
-    s = np.full(m, E / math.sqrt(2))
-    return a, s, b, s
-
-
-def test_profile_yes_k_solves_the_inequality_exactly():
-    n, tol, Dt, E = 2.0, 0.05, 0.02, 0.03
-    D = math.hypot(Dt, E)                           # what noise E makes of D_true
-    k, expected, _, _ = pw.factor_profiles(D, E, 20, 0.01, tol, n, Z80, 0.8)
-    assert expected == "yes"
-    Ek = E / math.sqrt(k)
-    assert math.hypot(Dt, Ek) + (n + Z80) * Ek == pytest.approx(tol, abs=1e-14)
-    # at power 0.5 the expected D_k, E_k lie on the criterion's edge: the claims' own test says yes just
-    # beyond k and unresolved just short of it
-    k0 = pw.factor_profiles(D, E, 20, 0.01, tol, n, 0.0, 0.5)[0]
-    assert k0 == pytest.approx((E / pw.yes_noise(Dt, tol, n)) ** 2)
-    settings = cl.Settings(n_sigma=n, tolerance=tol)
-    for f, want in ((1 + 1e-6, cl.YES), (1 - 1e-6, cl.UNRESOLVED)):
-        Ek = E / math.sqrt(k0 * f)
-        out, num = cl.profile_comparison(*profiles_with(math.hypot(Dt, Ek), Ek), settings)
-        assert num["D"] == pytest.approx(math.hypot(Dt, Ek)) and num["E"] == pytest.approx(Ek)
-        assert out == want, f
-    # profiles != swaps the expected outcome, not k
-    assert pw.factor_profiles(D, E, 20, 0.01, tol, n, Z80, 0.8, differ=True)[:2] == (k, "no")
-
-
-def test_profile_yes_simulated():
-    """Noisy profiles with D_true = 0.02 and errors scaled to the k found resolve as yes at least with
-    the stated power (the criterion's n E margin is wider than D's own scatter: the k is conservative)."""
-    rng = np.random.default_rng(3)
-    n, tol, Dt, E, m = 2.0, 0.05, 0.02, 0.03, 20
-    k = pw.factor_profiles(math.hypot(Dt, E), E, m, 0.01, tol, n, Z80, 0.8)[0]
-    Ek = E / math.sqrt(k)
-    truth_b = np.ones(m)
-    truth_a = truth_b + Dt * np.where(np.arange(m) % 2, 1.0, -1.0)
-    s = np.full(m, Ek / math.sqrt(2))
-    settings = cl.Settings(n_sigma=n, tolerance=tol)
-    yes = [cl.profile_comparison(truth_a + s * rng.standard_normal(m), s, truth_b + s * rng.standard_normal(m),
-                                 s, settings)[0] == cl.YES for _ in range(2000)]
-    assert np.mean(yes) >= 0.8
-
-
-def test_profile_no_reaches_the_power_in_chi2():
-    from scipy import stats
-
-    n, tol, Dt, E, dof, pth = 2.0, 0.05, 0.10, 0.03, 20, 0.0455 / 4
-    k, expected, _, _ = pw.factor_profiles(math.hypot(Dt, E), E, dof, pth, tol, n, Z80, 0.8)
-    assert expected == "no" and k > 0
-    lam = dof * Dt**2 / (E**2 / k)
-    assert stats.ncx2.sf(stats.chi2.isf(pth, dof), dof, lam) == pytest.approx(0.8, abs=1e-9)
-    # simulated: exact reference (s_b = 0), a = b + delta + noise of the scaled errors; claims' test says
-    # no in 80 % of the draws
-    rng = np.random.default_rng(4)
-    b = np.ones(dof)
-    delta = Dt * np.where(np.arange(dof) % 2, 1.0, -1.0)
-    sa, sb = np.full(dof, E / math.sqrt(k)), np.zeros(dof)
-    settings = cl.Settings(n_sigma=n, tolerance=tol)
-    m = 4   # p_threshold = alpha / 4
-    assert settings.alpha / m == pytest.approx(pth, rel=1e-3)
-    pth_exact = settings.alpha / m
-    k = pw.factor_profiles(math.hypot(Dt, E), E, dof, pth_exact, tol, n, Z80, 0.8)[0]
-    sa = np.full(dof, E / math.sqrt(k))
-    no = [cl.profile_comparison(b + delta + sa * rng.standard_normal(dof), sa, b, sb, settings, m=m)[0] == cl.NO
-          for _ in range(5000)]
-    assert np.mean(no) == pytest.approx(0.8, abs=0.02)
-
-
-def test_profile_boundaries():
-    # D_true = 0.5 exactly (D = 5/8, E = 3/8, binary-exact) on a tolerance of 0.5: no set length moves it off
-    k, expected, _, note = pw.factor_profiles(0.625, 0.375, 20, 0.01, 0.5, 2.0, Z80, 0.8)
-    assert pw.true_difference(0.625, 0.375) == 0.5 and k == math.inf and expected == "" and "boundary" in note
-    # knife-edge: |D_true - t| < E (D_true = 0.04, E = 0.03, t = 0.05): k at the point estimate, said so
-    k, expected, _, note = pw.factor_profiles(0.05, 0.03, 20, 0.01, 0.05, 2.0, Z80, 0.8)
-    assert k == pytest.approx((0.03 / pw.yes_noise(0.04, 0.05, 2.0 + Z80)) ** 2, rel=1e-12)
-    assert expected == "yes" and "within its error of the boundary" in note
-    k, _, _, note = pw.factor_profiles(0.05, 0.0, 20, 0.01, 0.05, 2.0, Z80, 0.8)
-    assert math.isnan(k) and "no noise" in note
-    assert math.isnan(pw.factor_profiles(math.nan, math.nan, 0, math.nan, 0.05, 2.0, Z80, 0.8)[0])
-
-
-def test_symmetry_rows_use_the_sign_flip_test():
-    """Claim 5's paired rows: "no" comes from the sign-flip test (its p >= 2 / 2^sets), not the chi^2."""
-    n, tol, Dt, E, bins, pth = 2.0, 0.05, 0.15, 0.03, 2, cl.Settings().alpha / 6
-    D = math.hypot(Dt, E)
-    # 5 sets: p >= 2/32 > p_threshold at every set length: more sets, not longer ones
-    k, expected, _, note = pw.factor_profiles(D, E, bins, pth, tol, n, Z80, 0.8, sign_flip_sets=5)
-    assert k == math.inf and expected == "" and "needs more sets, not longer ones" in note
-    # 10 sets: the Monte Carlo k; an independent simulation of the same test at that k says no ~80 %
-    k, expected, method, _ = pw.factor_profiles(D, E, bins, pth, tol, n, Z80, 0.8, sign_flip_sets=10)
-    assert expected == "no" and 0 < k < math.inf and "sign-flip" in method
-    assert k != pw.factor_profiles(D, E, bins, pth, tol, n, Z80, 0.8)[0]      # not the chi^2 answer
-    noise = np.random.default_rng(7).standard_normal((600, 10, bins))
-    assert pw.sign_flip_no_probability(k, Dt, E, tol, bins, 10, pth, noise) == pytest.approx(0.8, abs=0.06)
-    # through claims.symmetry_comparison on mirrored per-set profiles: v(x) - v(-x) = D_true + noise
-    rng = np.random.default_rng(8)
-    settings, m = cl.Settings(n_sigma=n, tolerance=tol), 6
-    assert settings.alpha / m == pytest.approx(pth)
-    x = np.array([-2.0, -1.0, 1.0, 2.0])
-    amp = E / math.sqrt(k) * math.sqrt(10)
-    no = []
+    x, base = shape(11)
+    a_true = perturbed(base, x, 0.02)
+    f = distance2(0, 1, "v", np.ones(11, dtype=bool))
+    level, power, noise = 0.01, 0.8, 0.12
+    draws = [distance_pair(f, {0: {"v": profile_sets(rng, a_true, noise, 10, 0.3)},
+                               1: {"v": profile_sets(rng, base, noise, 10, 0.3)}}) for _ in range(300)]
+    s_root = float(np.median([r.se for _, r in draws]))
+    b = float(np.mean([e.plain - e.value for e, _ in draws]))
+    dof = float(np.median([r.dof for _, r in draws]))
+    k, expected = pw.factor_distance(0.02**2, s_root, b, -math.inf, 0.05**2, pw.clearance(level, dof, power))
+    assert expected == "yes" and 1 < k < 100
+    hits = 0
     for _ in range(300):
-        d = Dt + amp * rng.standard_normal((10, bins))      # relative to rms(v) = 1
-        v = np.column_stack([1 - d[:, 1] / 2, 1 - d[:, 0] / 2, 1 + d[:, 0] / 2, 1 + d[:, 1] / 2])
-        no.append(cl.symmetry_comparison(x, v, settings, m=m)[0] == cl.NO)
-    assert np.mean(no) == pytest.approx(0.8, abs=0.08)
-    # the "yes" branch is the other profile tests'
-    assert pw.factor_profiles(0.01, 0.005, bins, pth, tol, n, Z80, 0.8, sign_flip_sets=10)[:2] == \
-        pw.factor_profiles(0.01, 0.005, bins, pth, tol, n, Z80, 0.8)[:2]
+        pair = distance_pair(f, {0: {"v": profile_sets(rng, a_true, noise / math.sqrt(k), 10, 0.3)},
+                                 1: {"v": profile_sets(rng, base, noise / math.sqrt(k), 10, 0.3)}})
+        e, region = Test("", "", "", region=Region(upper=0.05**2), estimate=pair[0], root=pair[1],
+                         distance=True).decision()
+        hits += decide(*p_values(e, region), level) == "yes"
+    assert hits / 300 == pytest.approx(power, abs=0.12)
 
 
 # -- the tables on a whole claims evaluation -----------------------------------------------
 def synthetic_tests(noise=0.03):
     sets, prof = paper_like_sets(noise=noise)
-    claims = cl.evaluate(combine_runs(sets), combine_profiles(prof), cl.Settings())
+    claims = cl.evaluate(sets, prof, cl.Settings())
     return cl.long_frame(claims, cl.Settings()), cl.summary_frame(claims, cl.Settings())
 
 
@@ -240,47 +90,27 @@ def tiny_cost():
 def test_power_frame_on_a_claims_evaluation():
     tests, summary = synthetic_tests()
     cost = tiny_cost()
-    placements = ["5", "10", "15", "20", "25"]
-    table = pw.power_frame(tests, cost, 0.8, placements, n_sigma=2.0)
+    table = pw.power_frame(tests, cost, 0.8)
     assert list(table.columns) == pw.POWER_COLUMNS and len(table) == len(tests)
     assert (table[["claim", "test"]].to_numpy() == tests[["claim", "test"]].to_numpy()).all()
-    assert (table.loc[table.relation == "not >", "k"] == 0).all()
-    # a resolved '>' test needs k < ((n + z) / n)^2 (it clears n s now), an unresolved one k > 1
-    gt = table[table.relation.isin([">", "<"]) & np.isfinite(table.k)]
-    assert (gt.loc[gt.outcome != "unresolved", "k"] < ((2 + Z80) / 2) ** 2).all()
-    assert (gt.loc[gt.outcome == "unresolved", "k"] > 1).all()
-    row = table[table.label == "Q: smooth h_o=5 > rough h_o=5"].iloc[0]
+    finite = table[np.isfinite(table.k)]
+    assert len(finite) == len(table)
+    assert (finite.k_low <= finite.k + 1e-12).all() and (finite.k <= finite.k_high + 1e-12).all()
+    assert (table.loc[table.outcome == "unresolved", "k"] > 1).all()
+    row = table[table.label == "Q: smooth h_o=5 - rough h_o=5 > 0"].iloc[0]
     assert row.runs == "smooth/5; rough/5" and row.set_time_now == 2.0
-    mean = table[table.label.str.startswith("mean 1 - Q_ratio")].iloc[0]
-    assert mean.runs.split("; ")[:6] == [f"smooth/{h}" for h in placements] + ["smooth/none"]
-    # every finite k, applied to the long table's own numbers with the errors / sqrt(k), resolves the
-    # test by claims.greater / claims.equal at power 0.5 (z = 0) just beyond k, not just short of it
-    half = pw.power_frame(tests, cost, 0.5, placements)
-    checked = 0
-    for r, t in zip(half.itertuples(), tests.itertuples()):
-        if r.relation not in (">", "<", "=") or not np.isfinite(r.k):
-            continue
-        checked += 1
-        # '=' yes is two-sided: at power 0.5 its point estimate is already inside at k (k above the edge)
-        edges = ((1 + 1e-6, True),) if (r.relation == "=" and r.expected == "yes") else ((1 + 1e-6, True), (1 - 1e-6, False))
-        for f, resolved in edges:
-            q = 1 / math.sqrt(r.k * f)
-            if r.relation == "=":
-                out = cl.equal(t.value, t.error * q, t.reference, np.nan_to_num(t.reference_error) * q, 2.0,
-                               t.tolerance / abs(t.reference))
-            else:
-                a, b = (t.value, t.reference) if r.relation == ">" else (t.reference, t.value)
-                sa, sb = (t.error, t.reference_error) if r.relation == ">" else (t.reference_error, t.error)
-                out = cl.greater(a, np.nan_to_num(sa) * q, b, np.nan_to_num(sb) * q, 2.0)
-            assert (out != cl.UNRESOLVED) == resolved, (r.label, f, out)
-    assert checked > 30 and (table.relation == "=").sum() == 2
+    # the sets of the runs a test reads alone: k x sets x (set length x CPU s per time unit + coarse graining)
+    c = cost.set_index("walls")
+    per_run = {w: c.loc[w, "sets"] * (c.loc[w, "set_time"] * c.loc[w, "cpu_s_per_time_unit"]
+                                      + c.loc[w, "coarse_grain_cpu_s_per_set"]) for w in c.index}
+    assert row.cpu_hours_runs == pytest.approx(row.k * (per_run["smooth"] + per_run["rough"]) / 3600, rel=1e-9)
     cfr = pw.claim_frame(table, cost, verdicts=dict(zip(summary.claim, summary.verdict)))
     assert list(cfr.columns) == pw.CLAIM_COLUMNS and list(cfr.claim) == list(range(1, 8))
     for c in cfr.itertuples():
         g = table[table.claim == c.claim]
         assert c.k_all_tests == pytest.approx(g.k.max())
         if c.expected_verdict == "holds":
-            assert c.k == pytest.approx(g.k_expected.max())
+            assert c.k == pytest.approx(g.k.max())
         assert c.wall_hours == pytest.approx(c.cpu_hours / 2)
     md = pw.report_section(table, cfr, cost)
     assert md.startswith("## Statistics sized for the claims") and md.count("\n| ") >= 1 + 7
@@ -288,13 +118,13 @@ def test_power_frame_on_a_claims_evaluation():
 
 def test_claim_frame_fails_now_and_picks_the_first_no():
     rows = [  # claim 1: one test no now (resolved), one unresolved; claim 2: all expected yes
-        dict(claim=1, test=1, relation=">", outcome="no", expected="no", k=0.3, k_expected=0.3),
-        dict(claim=1, test=2, relation=">", outcome="unresolved", expected="no", k=4.0, k_expected=4.0),
-        dict(claim=1, test=3, relation=">", outcome="unresolved", expected="yes", k=9.0, k_expected=9.0),
-        dict(claim=2, test=1, relation="not >", outcome="yes", expected="yes", k=0.0, k_expected=0.0),
-        dict(claim=2, test=2, relation="=", outcome="unresolved", expected="yes", k=2.5, k_expected=2.5),
+        dict(claim=1, test=1, outcome="no", expected="no", k=0.3),
+        dict(claim=1, test=2, outcome="unresolved", expected="no", k=4.0),
+        dict(claim=1, test=3, outcome="unresolved", expected="yes", k=9.0),
+        dict(claim=2, test=1, outcome="yes", expected="yes", k=0.1),
+        dict(claim=2, test=2, outcome="unresolved", expected="yes", k=2.5),
     ]
-    table = pd.DataFrame([{**r, "power": 0.8, "set_time_now": 1.0, "frames_now": 50} for r in rows])
+    table = pd.DataFrame([{**r, "power": 0.8, "set_time_now": 1.0, "frames_now": 50, "note": ""} for r in rows])
     cfr = pw.claim_frame(table, tiny_cost()).set_index("claim")
     assert cfr.loc[1, "expected_verdict"] == "fails" and cfr.loc[1, "k"] == 0.3 and cfr.loc[1, "k_all_tests"] == 9.0
     assert bool(cfr.loc[1, "resolved_now"]) and "fails now" in cfr.loc[1, "note"] and cfr.loc[1, "deciding_tests"] == "#1"
@@ -348,12 +178,12 @@ def test_cost_arithmetic_on_a_tiny_benchmark_table(tmp_path):
 def test_bad_input_gives_a_clear_error(tmp_path):
     tests, _ = synthetic_tests()
     cost = tiny_cost()
-    with pytest.raises(ValueError, match=r"lacks the columns \['combined_error'\]"):
-        pw.power_frame(tests.drop(columns="combined_error"), cost, 0.8, ["5"])
+    with pytest.raises(ValueError, match=r"lacks the columns \['decision_error'\]"):
+        pw.power_frame(tests.drop(columns="decision_error"), cost, 0.8)
     with pytest.raises(ValueError, match="no rows"):
-        pw.power_frame(tests.iloc[:0], cost, 0.8, ["5"])
-    with pytest.raises(ValueError, match="n_sigma"):
-        pw.power_frame(tests, cost, 0.8, ["5"], n_sigma=3.0)
+        pw.power_frame(tests.iloc[:0], cost, 0.8)
+    with pytest.raises(ValueError, match="claims.power"):
+        pw.power_frame(tests, cost, 0.3)
     empty = tmp_path / "sample/walls=smooth/h_o=none/set=0.tsv"
     empty.parent.mkdir(parents=True)
     empty.write_text("s\tcpu_time\n")

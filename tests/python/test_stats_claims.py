@@ -1,14 +1,15 @@
 """Set statistics and the claims logic on synthetic per-set tables with a known verdict."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.claims import (NO, UNRESOLVED, YES, Settings, all_of, equal, evaluate, greater, long_frame,
+from analysis.claims import (NO, UNRESOLVED, YES, Settings, all_of, evaluate, long_frame,
                              summary_frame, to_frame)
 from analysis.stats import chi2_difference, chi2_sf, mean_sem, ratio, trend_slope, two_sided_p
-from analysis.tables import combine_profiles, combine_runs, read
+from analysis.tables import combine_runs, read
 
 H = [5.0, 10.0, 15.0, 20.0, 25.0]
 X = np.linspace(-1, 1, 11)
@@ -67,7 +68,6 @@ def test_two_sided_normal_level():
     assert two_sided_p(1.959964) == pytest.approx(0.05, rel=1e-5)
     assert two_sided_p(2.0) == pytest.approx(0.0455003, rel=1e-5)
     assert two_sided_p(3.0) == pytest.approx(0.0026998, rel=1e-4)
-    assert Settings(n_sigma=2.0).alpha == pytest.approx(math.erfc(2.0 / math.sqrt(2.0)), rel=1e-12)
 
 
 def test_mean_sem_edges():
@@ -91,15 +91,6 @@ def test_trend_slope_error_is_the_least_squares_standard_error():
     slope, err = trend_slope(y)
     assert slope == pytest.approx(b) and err == pytest.approx(math.sqrt(np.sum(resid**2) / 4 / np.sum(x * x)))
     assert all(math.isnan(v) for v in trend_slope([1.0, 2.0]))
-
-
-def test_elementary_tests():
-    assert greater(10, 1, 5, 1, 2) == YES
-    assert greater(5, 1, 10, 1, 2) == NO
-    assert greater(10, 3, 9, 3, 2) == UNRESOLVED
-    assert equal(100.5, 0.5, 100, 0.5, 2, 0.05) == YES
-    assert equal(150, 1, 100, 1, 2, 0.05) == NO
-    assert equal(100, 20, 100, 20, 2, 0.05) == UNRESOLVED   # weak data do not confirm an equality
 
 
 def paper_like_sets(noise=0.002, sets=10, swap=False, seed=0):
@@ -130,7 +121,7 @@ def paper_like_sets(noise=0.002, sets=10, swap=False, seed=0):
 
 def verdicts(**kw):
     sets, prof = paper_like_sets(**kw)
-    claims = evaluate(combine_runs(sets), combine_profiles(prof), Settings())
+    claims = evaluate(sets, prof, Settings())
     return {c.number: c.verdict for c in claims}, claims
 
 
@@ -146,12 +137,12 @@ def test_swapped_walls_fail_the_wall_claims():
 
 def test_noisy_data_leave_claims_unresolved():
     v, _ = verdicts(noise=0.5)
-    assert v[1] == "not resolved at these error bars"
+    assert set(v.values()) == {"not resolved at these error bars"}
 
 
 def test_claims_table_has_every_claim_and_a_verdict():
     sets, prof = paper_like_sets()
-    df = to_frame(evaluate(combine_runs(sets), combine_profiles(prof), Settings()), Settings())
+    df = to_frame(evaluate(sets, prof, Settings()), Settings())
     assert list(df.claim) == list(range(1, 8))
     assert set(df.columns) >= {"statement", "criterion", "numbers", "verdict"}
 
@@ -174,7 +165,7 @@ def test_runs_table_has_no_repeated_prose_column():
 
 def claims_of(**kw):
     sets, prof = paper_like_sets(**kw)
-    return evaluate(combine_runs(sets), combine_profiles(prof), Settings())
+    return evaluate(sets, prof, Settings())
 
 
 @pytest.mark.parametrize("kw", [{}, {"swap": True}, {"noise": 0.5}])
@@ -186,11 +177,11 @@ def test_long_claims_table_one_row_per_test(kw):
     for c, g in tests.groupby("claim"):
         assert list(g["test"]) == list(range(1, len(g) + 1))
     assert set(tests["outcome"]) <= {YES, NO, UNRESOLVED}
-    numeric = ["value", "error", "reference", "reference_error", "difference", "combined_error", "z",
-               "tolerance", "D", "E", "chi2", "p", "p_threshold", "n_sigma"]
+    numeric = ["estimate", "plug_in", "error", "dof", "region_lower", "region_upper", "level", "interval_low",
+               "interval_high", "p_holds", "p_fails", "alpha"]
     assert all(pd.api.types.is_float_dtype(tests[c]) for c in numeric)
-    assert pd.api.types.is_integer_dtype(tests["dof"]) and pd.api.types.is_integer_dtype(tests["test"])
-    # the verdict of every claim follows from its rows
+    assert pd.api.types.is_integer_dtype(tests["holm_rank"]) and pd.api.types.is_integer_dtype(tests["test"])
+    assert sorted(tests["holm_rank"]) == list(range(1, len(tests) + 1))
     verdict = {"yes": "holds", "no": "fails", "unresolved": "not resolved at these error bars"}
     for r in summary.itertuples():
         rows = tests[tests.claim == r.claim]
@@ -200,22 +191,26 @@ def test_long_claims_table_one_row_per_test(kw):
     assert list(summary["verdict"]) == list(to_frame(claims, settings)["verdict"])
 
 
-def test_long_claims_table_rows_follow_their_criterion():
-    n = Settings().n_sigma
-    for kw in ({}, {"swap": True}, {"noise": 0.5}):
-        t = long_frame(claims_of(**kw), Settings())
-        cmp = t[t.relation.isin([">", "<"])]
-        sign = np.where(cmp.relation == ">", 1.0, -1.0)
-        lead = sign * cmp["difference"]
-        margin = n * cmp["combined_error"]
-        expect = np.where(lead > margin, YES, np.where(-lead > margin, NO, UNRESOLVED))
-        assert list(cmp["outcome"]) == list(expect)
-        assert np.allclose(cmp["difference"], cmp["value"] - cmp["reference"])
-        assert np.allclose(cmp["z"], cmp["difference"] / cmp["combined_error"])
-        prof = t[t.relation.str.startswith("profiles")]
-        assert prof[["D", "E", "chi2", "p", "p_threshold"]].notna().all().all() and prof["dof"].notna().all()
-        assert prof["value"].isna().all()
-        assert (t.loc[t.quantity == "Q", "unit"] == "rho d^3 sqrt(g/d)").all()
+@pytest.mark.parametrize("kw", [{}, {"swap": True}, {"noise": 0.03}, {"noise": 0.5}])
+def test_every_row_follows_the_symmetric_rule(kw):
+    """yes: the decision interval inside the region; no: wholly outside; else unresolved; the level is
+    Holm's for the row's rank, and a row resolves only if every row ranked before it does."""
+    from scipy import stats
+
+    t = long_frame(claims_of(**kw), Settings()).sort_values("holm_rank")
+    m, alpha = len(t), float(t["alpha"].iloc[0])
+    resolved_so_far = True
+    for r in t.itertuples():
+        half = stats.t.isf(r.level, r.dof) * r.decision_error
+        lo, hi = r.decision_estimate - half, r.decision_estimate + half
+        inside = lo > r.decision_lower and hi < r.decision_upper
+        outside = hi < r.decision_lower or lo > r.decision_upper
+        passes = min(r.p_holds, r.p_fails) < alpha / (m - r.holm_rank + 1)
+        resolved_so_far = resolved_so_far and passes
+        expect = (YES if inside else NO if outside else UNRESOLVED) if resolved_so_far else UNRESOLVED
+        assert r.outcome == expect, r.label
+        if not r.squared_distance:
+            assert (r.interval_low, r.interval_high) == pytest.approx((lo, hi), rel=1e-9, abs=1e-12)
 
 
 def test_paper_like_summary_reason_and_swapped_reason():
@@ -223,7 +218,7 @@ def test_paper_like_summary_reason_and_swapped_reason():
     assert all(r.startswith("all ") and r.endswith(" tests yes") for r in s["reason"])
     s = summary_frame(claims_of(swap=True), Settings())
     r1 = s.loc[s.claim == 1, "reason"].iloc[0]
-    assert r1.startswith("6 of 6 tests no: #1 Q: smooth h_o=none > rough h_o=none")
+    assert r1.startswith("6 of 6 tests no: #1 Q: smooth h_o=none - rough h_o=none > 0")
 
 
 def test_claims_tables_round_trip_through_csv(tmp_path):
@@ -232,4 +227,62 @@ def test_claims_tables_round_trip_through_csv(tmp_path):
     back = read(tmp_path / "t.csv")
     assert back["h_o_label"].map(type).eq(str).all() and "none" in set(back["h_o_label"])
     assert back["reference_h_o_label"].dropna().map(type).eq(str).all()
-    assert pd.api.types.is_float_dtype(back["value"]) and pd.api.types.is_integer_dtype(back["claim"])
+    assert pd.api.types.is_float_dtype(back["estimate"]) and pd.api.types.is_integer_dtype(back["claim"])
+
+
+def test_every_criterion_quotes_the_paper_verbatim():
+    """CRITERIA's sentences occur in the paper's text (whitespace aside), and every test names one."""
+    from analysis.claims import CRITERIA
+
+    paper = " ".join((Path(__file__).resolve().parents[3] / "shared" / "paper"
+                      / "sharma-bhateja-obstacle-silo.txt").read_text().split())
+    for key, (quote, criterion, why) in CRITERIA.items():
+        assert " ".join(quote.split()) in paper, key
+        assert criterion and why
+    keys = {t.criterion for c in claims_of() for t in c.tests}
+    assert keys == set(CRITERIA)
+
+
+def test_the_deficit_is_bias_free_and_shares_its_denominator():
+    """Claim 3's deficit 1 - Q/Q_n against the two runs' sets: the jackknife error of a ratio of
+    independent runs equals the delta method's to first order, and Q_n's sets enter once."""
+    rng = np.random.default_rng(3)
+    n = 10
+    sets, prof = paper_like_sets()
+    q25 = rng.normal(90.0, 2.0, n)
+    qn = rng.normal(100.0, 3.0, n)
+    sets.loc[(sets.walls == "smooth") & (sets.h_o_label == "25"), "Q"] = q25
+    sets.loc[(sets.walls == "smooth") & (sets.h_o_label == "none"), "Q"] = qn
+    t = long_frame(evaluate(sets, prof, Settings()), Settings())
+    row = t[t.criterion_key == "3a"].iloc[0]
+    r = q25.mean() / qn.mean()
+    delta = r * math.sqrt((q25.std(ddof=1) / q25.mean()) ** 2 / n + (qn.std(ddof=1) / qn.mean()) ** 2 / n)
+    assert row["plug_in"] == pytest.approx(1 - r, rel=1e-12)
+    assert row["error"] == pytest.approx(delta, rel=0.05)
+
+
+def test_a_profile_distance_is_not_inflated_by_noise():
+    """Equal true profiles, much noise: the plug-in D grows with the noise, the bias-corrected D^2
+    scatters about 0 (its mean over many draws is within its error of 0)."""
+    from analysis.claims import distance_pair, distance2
+
+    rng = np.random.default_rng(4)
+    bins = np.ones(11, dtype=bool)
+    f = distance2("a", "b", "v", bins)
+    base = -(1 - 0.8 * X**2)
+    plain, fixed = [], []
+    for _ in range(400):
+        a = base + 0.1 * rng.standard_normal((10, 11))
+        b = base + 0.1 * rng.standard_normal((10, 11))
+        e, _ = distance_pair(f, {"a": {"v": a}, "b": {"v": b}})
+        plain.append(e.plain)
+        fixed.append(e.value)
+    assert np.mean(plain) > 10 * np.std(fixed) / math.sqrt(len(fixed))
+    assert abs(np.mean(fixed)) < 3 * np.std(fixed) / math.sqrt(len(fixed))
+
+
+def test_docs_carry_the_code_criteria_table():
+    from analysis.claims import criteria_markdown
+
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "statistics.md").read_text()
+    assert criteria_markdown(Settings()) in docs

@@ -13,13 +13,11 @@ import pytest
 import yaml
 from test_stats_claims import paper_like_sets
 
-from analysis.claims import NO, UNRESOLVED, YES, Settings, evaluate, long_frame, profile_comparison, \
-    symmetry_comparison
-from analysis.stats import paired_difference, sign_flip_test
+from analysis.claims import NO, UNRESOLVED, YES, Settings, evaluate, long_frame
+from analysis.stats import chi2_difference, paired_difference, sign_flip_test
 from analysis.symmetry import (bin_positions, circle_bumps, default_threshold, false_alarm_rates, fixes_line,
-                               lattice_row, mirror_correlation, mirror_offset, setup_asymmetries, symmetry_section,
-                               symmetry_tests, synthetic_sets, unpaired_p)
-from analysis.tables import combine_profiles, combine_runs
+                               lattice_row, mirror_correlation, mirror_offset, run_asymmetries, setup_asymmetries,
+                               symmetry_section, synthetic_sets, unpaired_p)
 
 THRESHOLD = default_threshold()   # alpha / m = 0.0455 / 12
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -167,8 +165,8 @@ def test_the_monte_carlo_runs_the_old_test_of_the_claims():
     mirror = [int(np.argmin(np.abs(x + xi))) for xi in x[pos]]
     for trial, p in zip(v, unpaired_p(v, x)):
         m, s = trial.mean(0), trial.std(0, ddof=1) / math.sqrt(5)
-        _, num = profile_comparison(m[pos], s[pos], m[mirror], s[mirror], Settings())
-        assert num["p"] == pytest.approx(p, rel=1e-10)
+        _, _, p_old = chi2_difference(m[pos], s[pos], m[mirror], s[mirror])   # the old claims' chi^2
+        assert p_old == pytest.approx(p, rel=1e-10)
 
 
 def test_the_old_test_is_exact_only_with_the_true_errors():
@@ -214,25 +212,20 @@ def test_new_test_is_exact_at_its_attainable_levels():
 def test_new_test_detects_a_known_tilt_with_ten_sets():
     r = false_alarm_rates(10, tilt=0.1, trials=1000)
     assert r["new"] > 0.95, r
-    # and the claims' outcome on one such run is "no" (D well above the 5 % tolerance)
     x = bin_positions(11)
     v = synthetic_sets(np.random.default_rng(5), 1, 10, x, tilt=0.1)[0]
-    out, num = symmetry_comparison(x, v, Settings(), m=12)
-    assert out == NO and num["D"] > 0.1 and num["p"] == pytest.approx(2 / 1024)
+    pos = np.flatnonzero(x > 0)
+    mirror = [int(np.argmin(np.abs(x + x[i]))) for i in pos]
+    assert sign_flip_test(v[:, pos] - v[:, mirror])["p"] == pytest.approx(2 / 1024)
 
 
-def test_five_sets_can_never_say_no():
+def test_five_sets_give_p_at_least_one_sixteenth():
     x = bin_positions(11)
     v = synthetic_sets(np.random.default_rng(6), 1, 5, x, tilt=0.5)[0]
-    out, num = symmetry_comparison(x, v, Settings(), m=12)
-    assert out == UNRESOLVED and num["p"] == num["p_min"] == 2 / 32 > num["p_threshold"]
-
-
-def test_symmetric_profiles_with_small_noise_are_yes():
-    x = bin_positions(11)
-    v = synthetic_sets(np.random.default_rng(7), 1, 10, x, noise=0.005)[0]
-    out, num = symmetry_comparison(x, v, Settings(), m=12)
-    assert out == YES and num["D"] + 2 * num["E"] <= 0.05 and num["dof"] == 5 and num["sets"] == 10
+    pos = np.flatnonzero(x > 0)
+    mirror = [int(np.argmin(np.abs(x + x[i]))) for i in pos]
+    r = sign_flip_test(v[:, pos] - v[:, mirror])
+    assert r["p"] == r["p_min"] == 2 / 32
 
 
 def test_mirror_correlation_of_per_set_profiles():
@@ -253,67 +246,53 @@ def tilted(prof, walls, label, tilt):
     return prof
 
 
-def claim5(prof, sets, paired=True):
-    claims = evaluate(combine_runs(sets), combine_profiles(prof), Settings(), profiles_sets=prof if paired else None)
+def claim5(prof, sets):
+    claims = evaluate(sets, prof, Settings())
     tests = long_frame(claims, Settings())
-    return claims[4], tests[(tests.claim == 5) & (tests.quantity == "v_y(x>0)")]
+    return claims[4], tests[tests.criterion_key == "5a"].iloc[0], tests
 
 
-def test_claim5_uses_the_paired_test_of_the_per_set_profiles():
+def test_claim5_pools_the_runs_asymmetry():
     sets, prof = paper_like_sets()
-    c, sym = claim5(prof, sets)
-    assert c.verdict == "holds" and len(sym) == 12 and set(sym.outcome) == {YES}
-    assert sym["note"].str.contains("sign-flip test of 10 sets, exact over 2^10 = 1024", regex=False).all()
-    assert (sym["dof"] == 5).all()
-    tilt = tilted(prof, "rough", "10", 0.3)
-    c, sym = claim5(tilt, sets)
-    row = sym[(sym.walls == "rough") & (sym.h_o_label == "10")].iloc[0]
-    assert c.verdict == "fails" and row.outcome == NO and row.p == pytest.approx(2 / 1024)
-    assert (sym[(sym.walls != "rough") | (sym.h_o_label != "10")].outcome == YES).all()
+    c, row, _ = claim5(prof, sets)
+    assert c.verdict == "holds" and row.outcome == YES and row["D"] < 0.01
+    assert row.runs.count(";") == 11 and "sign-flip p=" in row.note
+    # one strongly tilted run of twelve: the pooled D^2 is a twelfth of its own D^2
+    c, row, _ = claim5(tilted(prof, "rough", "10", 1.0), sets)
+    runs = run_asymmetries(tilted(prof, "rough", "10", 1.0))
+    own = runs[(runs.walls == "rough") & (runs.h_o_label == "10")].iloc[0]
+    assert row.estimate == pytest.approx(own.D**2 / 12, rel=0.02)
+    assert row.outcome == NO and c.verdict == "fails" and row.p_difference == pytest.approx(2 / 1024)
 
 
-def test_claim5_with_five_sets_says_it_cannot_fail():
-    sets, prof = paper_like_sets(sets=5)
-    c, sym = claim5(tilted(prof, "rough", "10", 0.3), sets)
-    row = sym[(sym.walls == "rough") & (sym.h_o_label == "10")].iloc[0]
-    assert row.outcome == UNRESOLVED and "can never say no" in row.note
-
-
-def test_claim5_without_per_set_profiles_says_its_test_is_unpaired():
-    sets, prof = paper_like_sets()
-    _, sym = claim5(prof, sets, paired=False)
-    assert sym["note"].str.startswith("unpaired chi^2").all()
+def test_claim5_asymmetry_is_bias_corrected():
+    # symmetric truth, noisy sets: the plain D (as the noise inflates it) is several times the corrected one
+    sets, prof = paper_like_sets(noise=0.05)
+    runs = run_asymmetries(prof)
+    assert (runs.D_plain > runs.D).all() and runs.D_plain.mean() > 3 * runs.D.mean()
 
 
 def test_per_set_profiles_must_cover_the_runs():
     sets, prof = paper_like_sets()
     with pytest.raises(ValueError, match="no per-set profiles of walls=rough h_o=10"):
-        evaluate(combine_runs(sets), combine_profiles(prof), Settings(),
-                 profiles_sets=prof[~((prof.walls == "rough") & (prof.h_o_label == "10"))])
+        evaluate(sets, prof[~((prof.walls == "rough") & (prof.h_o_label == "10"))], Settings())
     with pytest.raises(ValueError, match="twice"):
-        evaluate(combine_runs(sets), combine_profiles(prof), Settings(), profiles_sets=pd.concat([prof, prof]))
+        evaluate(sets, pd.concat([prof, prof]), Settings())
 
 
 def test_report_section_from_the_long_table(solver_bumps):
     sets, prof = paper_like_sets()
-    _, sym = claim5(tilted(prof, "rough", "10", 0.3), sets)
-    tests = long_frame(evaluate(combine_runs(sets), combine_profiles(prof), Settings(),
-                                profiles_sets=tilted(prof, "rough", "10", 0.3)), Settings())
-    assert symmetry_tests(tests).equals(sym[symmetry_tests(tests).columns])
-    md = symmetry_section(tests, sets=10, rho=0.3, trials=2000,
+    prof_t = tilted(prof, "rough", "10", 0.3)
+    _, _, tests = claim5(prof_t, sets)
+    md = symmetry_section(tests, prof_t, sets=10, rho=0.3, trials=2000,
                           scene={"width": 50.0, "diameter_max": 1.1, "bumps": solver_bumps(10.0), "shape": "circle"})
     lines = md.splitlines()
     assert lines[0] == "## The symmetry finding"
     assert sum(line.startswith("| rough | 10 |") for line in lines) == 1
-    assert "| rough | 10 |" in md and "**no** |" in md and md.count("**yes** |") == 11
-    assert "independent bins" in md and "correlation of mirror bins over the sets, 0.30" in md
-    assert "101 bumps" in md and "2/2^10" in md and "old test's p" not in md
-    # with the mean profiles: the old unpaired test's p of each run beside the new one
-    prof_t = tilted(prof, "rough", "10", 0.3)
-    md = symmetry_section(tests, sets=10, rho=-0.1, trials=2000, profiles=combine_profiles(prof_t))
-    assert "| old test's p |" in md and "no positive correlation: the independent case applies" in md
-    row = next(line for line in md.splitlines() if line.startswith("| rough | 10 |"))
-    assert float(row.rstrip(" |").split("|")[-1]) < 1e-6       # the old test flags the tilted run too
+    assert "independent bins" in md and "mirror correlation 0.30" in md and "101 bumps" in md
+    row = next(line for line in lines if line.startswith("| rough | 10 |")).rstrip(" |").split("|")
+    assert float(row[-2]) == pytest.approx(2 / 1024, rel=0.03)   # the exact test's smallest p (2 digits)
+    assert float(row[-1]) < 1e-6                                  # the old test flags it too
 
 
 # -- the set-up's former asymmetries ----------------------------------------------------------------

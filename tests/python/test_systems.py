@@ -19,7 +19,7 @@ from analysis.claims import Settings, evaluate, long_frame, summary_frame
 from analysis.config_check import (ConfigError, SceneCheck, author_env, check_accuracy_cost, check_config,
                                    check_scenes, check_validation, resolve_roles, scene_config_key)
 from analysis.scene import build_scene, deep_merge, system_scene
-from analysis.tables import combine_profiles, combine_runs
+
 from conftest import REPO
 
 SCHEMA = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text())
@@ -225,7 +225,7 @@ def tables(**kw):
 
 
 def frames(sets, prof):
-    return combine_runs(sets), combine_profiles(prof)
+    return sets, prof
 
 
 def test_an_extra_system_changes_no_claim():
@@ -245,7 +245,7 @@ def test_roles_played_by_other_systems_give_the_same_verdicts():
     s = summary_frame(claims, Settings())
     assert list(s["verdict"]) == list(base["verdict"]) == ["holds"] * 7
     assert s.loc[0, "roles"] == "smooth: mu0; rough: mu04"
-    assert set(long_frame(claims, Settings())["walls"].dropna()) <= {"mu0", "mu04"}
+    assert set(long_frame(claims, Settings())["walls"].dropna()) <= {"mu0", "mu04", "all"}   # all: pooled tests
 
 
 def test_a_claim_without_a_system_for_its_role_is_not_resolved():

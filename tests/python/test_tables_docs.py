@@ -89,14 +89,14 @@ class Files(dict):
 
 
 def run_claims_script(tmp_path, sets, prof, roles, systems):
-    combine_runs(sets).to_csv(tmp_path / "runs.csv", index=False)
-    combine_profiles(prof).to_csv(tmp_path / "profiles.csv", index=False)
+    sets.to_csv(tmp_path / "sets.csv", index=False)
+    prof.to_csv(tmp_path / "profiles_sets.csv", index=False)
     out = Files(csv=str(tmp_path / "claims.csv"), tests=str(tmp_path / "claims_tests.csv"),
                 md=str(tmp_path / "claims.md"))
     sm = type("Snakemake", (), {})()
-    sm.input = Files(runs=str(tmp_path / "runs.csv"), profiles=str(tmp_path / "profiles.csv"))
+    sm.input = Files(sets=str(tmp_path / "sets.csv"), profiles_sets=str(tmp_path / "profiles_sets.csv"))
     sm.output = out
-    sm.params = Files(claims={"n_sigma": 2.0, "tolerance": 0.05, "smooth_deficit": 0.10,
+    sm.params = Files(claims={"alpha": 0.05, "tolerance": 0.05, "smooth_deficit": 0.10,
                               "smooth_deficit_tolerance": 0.05, "unchanged_above": 10},
                       roles=roles, systems=systems)
     sm.log = [str(tmp_path / "claims.log")]
@@ -114,7 +114,7 @@ def test_claims_script_writes_summary_long_table_and_markdown(tmp_path):
     assert set(summary["verdict"]) == {"holds"}
     assert "numbers" not in summary.columns    # the numbers live in the long table
     assert list(tests.columns) == TEST_COLUMNS and len(tests) == summary["tests"].sum()
-    assert np.issubdtype(tests["value"].dtype, np.floating)
+    assert np.issubdtype(tests["estimate"].dtype, np.floating)
     lines = md.splitlines()
     assert lines[0].startswith("Roles of the systems in the claims") and "the smooth role: system `smooth`" in lines[0]
     assert "the rough role: system `rough` (18560 grains" in lines[0] and "Not in the claims" not in lines[0]

@@ -12,6 +12,7 @@ from snakemake.common import Mode
 
 from analysis.config_check import (H_O_LABEL_PATTERN, SceneCheck, author_env, check_accuracy_cost,
                                    check_scenes, check_validation, resolve_roles)
+from analysis.coarse import bin_centres
 from analysis.scene import build_scene, dump_scene, h_o_label
 
 PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with numpy, h5py, ...)
@@ -270,8 +271,10 @@ def report_sections(wildcards):
 
 # What publish.smk copies into report.publish, as {path relative to results/<run>/ -> source}
 PUBLISH_DIR = config["report"]["publish"]
-PUBLISHED_TABLES = ["runs", "profiles", "sets", "claims", "claims_tests", "power", "power_claims", "power_cost",
-                    "independence", "steadiness", "costs"]
+# with the per-set values every verdict reads (sets, profiles_sets, series, independence): a test
+# recomputes every verdict from the published copy alone
+PUBLISHED_TABLES = ["runs", "profiles", "sets", "profiles_sets", "series", "claims", "claims_tests", "calibration",
+                    "power", "power_claims", "power_cost", "independence", "steadiness", "costs"]
 PUBLISHED_FIGURES = FIGURE_NAMES + ["steadiness"]
 
 
@@ -295,6 +298,7 @@ def all_targets(wildcards):
     publish = [f"{PUBLISH_DIR}/{rel}" for rel in published()] if PUBLISH_DIR else []
     steadiness = [f"{FIGURES}/steadiness.png", f"{FIGURES}/steadiness.pdf", f"{TABLES}/steadiness.csv"]
     return figures + vtu + steadiness + [f"{TABLES}/claims.csv", f"{TABLES}/power.csv", f"{TABLES}/independence.csv",
+                                         f"{TABLES}/calibration.csv",
                                          f"{RES}/REPORT.md", f"{RES}/REPORT.html"] + publish
 
 

@@ -5,11 +5,11 @@ localrules: report_html
 
 rule claims:
     input:
-        runs=f"{TABLES}/runs.csv",
-        profiles=f"{TABLES}/profiles.csv",
-        profiles_sets=f"{TABLES}/profiles_sets.csv",   # claim 5's paired symmetry test
+        sets=f"{TABLES}/sets.csv",                     # every test reads the per-set values
+        profiles_sets=f"{TABLES}/profiles_sets.csv",
         independence=f"{TABLES}/independence.csv",     # error bars widened where sets are correlated
-        code=code("analysis/claims.py", "analysis/stats.py", "analysis/tables.py", "analysis/independence.py"),
+        code=code("analysis/claims.py", "analysis/inference.py", "analysis/stats.py", "analysis/tables.py",
+                  "analysis/independence.py"),
     output:
         csv=report(f"{TABLES}/claims.csv", caption="../report/claims.rst", category="Claims"),
         tests=f"{TABLES}/claims_tests.csv",
@@ -18,7 +18,8 @@ rule claims:
         f"{LOGS}/claims.log",
     params:
         # the thresholds (power is the power analysis's, statistics.smk: it changes no claim)
-        claims={k: v for k, v in config["claims"].items() if k not in ("roles", "power")},
+        claims={k: v for k, v in config["claims"].items()
+                if k not in ("roles", "power", "n_sigma", "calibration_trials")},
         roles=CLAIM_ROLES,          # role -> the system that plays it (None: none does)
         systems=config["systems"],
     resources:
@@ -57,6 +58,10 @@ rule report_md:
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
         claims_tests=f"{TABLES}/claims_tests.csv",   # the symmetry finding (analysis/symmetry.py)
+        claims_csv=f"{TABLES}/claims.csv",           # beside the previous rule's verdicts
+        previous_rule=code("workflow/report/previous_rule.csv")[0],
+        calibration=f"{TABLES}/calibration.csv",     # are the tests calibrated? (statistics.smk)
+        calibration_code=code("analysis/calibration.py"),
         # its bumps' numbers: those the solver laid, in the first sample set of the first system at the
         # config's first h_o (H_O holds only the obstacle placements; none: no set, the line says so)
         obstacle_set=[SET_FRAMES.format(walls=WALLS[0], h_o=H_O[0], k=SETS[0])] if H_O else [],

@@ -21,9 +21,7 @@ rule power:
         f"{BENCH}/power.tsv"
     params:
         power=config["claims"]["power"],
-        n_sigma=config["claims"]["n_sigma"],
         systems={w: sample_design(w) for w in WALLS},
-        placements=H_O,
         threads=config["solver"]["threads"],    # a solver job's: the cap of the CPU-time correction
     resources:
         **ANALYSIS_RESOURCES,
@@ -49,3 +47,27 @@ rule independence:
         **ANALYSIS_RESOURCES,
     script:
         "../scripts/independence_table.py"
+
+
+# Are the claims' tests calibrated? Every kind of test on synthetic data with a known truth, built with
+# this config's sets and bins: wrong-verdict rates against their nominal level, and power
+# (analysis/calibration.py; docs/statistics.md, "Calibration").
+rule calibration:
+    input:
+        code=code("analysis/calibration.py", "analysis/inference.py", "analysis/claims.py", "analysis/stats.py"),
+    output:
+        f"{TABLES}/calibration.csv",
+    log:
+        f"{LOGS}/calibration.log",
+    benchmark:
+        f"{BENCH}/calibration.tsv"
+    params:
+        sets=config["sampling"]["sets"],
+        bins=len(bin_centres(config["scene"]["silo"]["aperture"], config["coarse_graining"]["spacing"],
+                             config["coarse_graining"]["x_range"])),
+        tolerance=config["claims"]["tolerance"],
+        trials=config["claims"]["calibration_trials"],
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/calibration_table.py"

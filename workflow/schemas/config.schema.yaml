@@ -375,7 +375,24 @@ properties:
     required: [n_sigma, tolerance, smooth_deficit, smooth_deficit_tolerance, unchanged_above]
     properties:
       n_sigma: {$ref: "#/definitions/positive"}
+      alpha:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 0.5
+        default: 0.05
+        description: >
+          optional; the family-wise error of the claims' verdicts: the chance that any of the report's tests
+          says yes or no wrongly (Holm's step-down over all of them, Student-t intervals; docs/statistics.md,
+          "How a claim is decided"). n_sigma no longer decides a claim: it is the steadiness and
+          accuracy-cost studies' band.
       tolerance: {$ref: "#/definitions/positive"}
+      calibration_trials:
+        type: integer
+        minimum: 100
+        default: 4000
+        description: >
+          optional; synthetic trials per row of tables/calibration.csv (analysis/calibration.py). At 4000 a
+          rate at level 0.01 has a Monte Carlo error of 0.0016, a third of the way to the 1.5 x nominal bound.
       smooth_deficit: {$ref: "#/definitions/nonneg"}
       smooth_deficit_tolerance: {$ref: "#/definitions/positive"}
       unchanged_above: {$ref: "#/definitions/nonneg"}

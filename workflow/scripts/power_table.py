@@ -6,8 +6,8 @@
   power_cost.csv    one row per system: CPU s per time unit of a sample set (from the sample jobs'
                     benchmark files), coarse graining per set, fill and equilibrate CPU s
 input: tests (claims_tests.csv), claims (claims.csv), the benchmark files of the sample, coarse_grain,
-fill and equilibrate jobs; params: power, n_sigma, systems ({walls: set_time, frames, runs, sets}),
-placements (the h_o labels), threads (a solver
+fill and equilibrate jobs; params: power, systems ({walls: set_time, frames, runs, sets}),
+threads (a solver
 job's threads: the cap of the CPU-time correction, analysis/costs.py)."""
 from analysis.power import (FILL_PATH, RUN_PATH, SAMPLE_PATH, benchmark_frame, claim_frame, cost_frame,
                             power_frame)
@@ -19,7 +19,7 @@ cost = cost_frame(benchmark_frame(snakemake.input.sample, SAMPLE_PATH, th), dict
                   coarse_grain=benchmark_frame(snakemake.input.coarse_grain, SAMPLE_PATH),
                   fill=benchmark_frame(snakemake.input.fill, FILL_PATH, th),
                   equilibrate=benchmark_frame(snakemake.input.equilibrate, RUN_PATH, th))
-tests = power_frame(read(snakemake.input.tests), cost, float(p.power), list(p.placements), n_sigma=float(p.n_sigma))
+tests = power_frame(read(snakemake.input.tests), cost, float(p.power))
 summary = read(snakemake.input.claims)
 claims = claim_frame(tests, cost, verdicts=dict(zip(summary.claim.astype(int), summary.verdict)))
 tests.to_csv(snakemake.output.tests, index=False)

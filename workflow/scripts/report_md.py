@@ -261,13 +261,28 @@ if "claims_tests" in snakemake.input.keys():
     obstacle_set = list(getattr(snakemake.input, "obstacle_set", []))
     obstacle = SampleSet(obstacle_set[0]).obstacle() if obstacle_set else None
     symmetry_md = symmetry_section(
-        read(snakemake.input.claims_tests), sets=int(cfg["sampling"]["sets"]), rho=rho,
-        scene={"width": float(sc["silo"]["width"]), "diameter_max": float(sc["grains"]["diameter_max"]),
-               "bumps": None if obstacle is None else obstacle["position"],
-               "shape": "none" if obstacle is None else obstacle["shape"],
-               "rotation": 0.0 if obstacle is None else obstacle["rotation"]},
-        tolerance=float(cfg["claims"]["tolerance"]), n_sigma=float(cfg["claims"]["n_sigma"]),
-        profiles=read(snakemake.input.profiles)) + "\n"
+        read(snakemake.input.claims_tests), read(snakemake.input.profiles_sets), sets=int(cfg["sampling"]["sets"]),
+        rho=rho, scene={"width": float(sc["silo"]["width"]), "diameter_max": float(sc["grains"]["diameter_max"]),
+                        "bumps": None if obstacle is None else obstacle["position"],
+                        "shape": "none" if obstacle is None else obstacle["shape"],
+                        "rotation": 0.0 if obstacle is None else obstacle["rotation"]},
+        tolerance=float(cfg["claims"]["tolerance"])) + "\n"
+
+# -- how the claims are decided, the previous rule, calibration -----------------------------------
+from analysis.calibration import markdown_section as calibration_section
+from analysis.claims import Settings, comparison_markdown, criteria_markdown
+
+claim_settings = Settings(**{k: cfg["claims"][k] for k in ("alpha", "tolerance", "smooth_deficit",
+                                                            "smooth_deficit_tolerance", "unchanged_above")})
+criteria_md = criteria_markdown(claim_settings)
+claims_family = len(read(snakemake.input.claims_tests))
+comparison_md = comparison_markdown(read(snakemake.input.previous_rule), read(snakemake.input.claims_csv),
+                                    "published in docs/reproduction/ at commit 176f8ac from the same simulations "
+                                    "(n = 2 normal errors; a \"no\" needed only the point estimate outside the "
+                                    "criterion; noise-inflated profile distances; workflow/report/previous_rule.csv)",
+                                    cfg["run"])
+calibration_md = calibration_section(read(snakemake.input.calibration),
+                                     path=os.path.relpath(snakemake.input.calibration, out.parent))
 
 # -- figures -------------------------------------------------------------------------------------
 # Snakemake's report renders the captions as Jinja templates with `snakemake.config` (its Environment's
@@ -289,8 +304,9 @@ text = f"""# Reproduction report: run `{cfg['run']}`
 Sharma & Bhateja, *Impact of an obstacle on granular flow through apertures* — DEM of a quasi-2D silo
 with an obstacle above the outlet, for {len(systems)} system{'s' * (len(systems) > 1)} of front/rear walls:
 {', '.join(f'{label(n)} (`{n}`)' for n in systems)}. Units: d, rho d^3, sqrt(d/g).
-Every ± is the standard error of the mean over the {cfg['sampling']['sets']} sample sets of a run
-(std with ddof = 1, divided by sqrt(n)); ratios carry first-order propagated errors.
+Every ± in the figures and run tables is the standard error of the mean over the {cfg['sampling']['sets']}
+sample sets of a run (std with ddof = 1, divided by sqrt(n)); ratios there carry first-order propagated
+errors. The claims use intervals of their own (below, "Claims").
 
 ## Setup
 
@@ -322,9 +338,24 @@ from the start of the first priced job to the end of the last, **{span:.0f} s ({
 {steadiness_md}{independence_md}## Claims
 
 {Path(snakemake.input.claims).read_text()}
-Criteria: analysis/claims.py (n = {cfg['claims']['n_sigma']:g} combined standard errors; equality within
-a relative tolerance of {cfg['claims']['tolerance']:g}, required to hold over the whole n-sigma interval).
+How a claim is decided (docs/statistics.md, "How a claim is decided"): every test estimates one quantity
+from the per-set values of the runs it reads (a jackknife over each run's sets, bias-corrected, with
+Welch-Satterthwaite degrees of freedom; errors widened where consecutive sets are correlated) and
+compares its Student-t interval with the criterion's region: **yes** when the whole interval lies inside,
+**no** when it lies wholly outside, unresolved otherwise. The {claims_family} tests of all seven claims are
+one family: Holm's step-down sets each test's level so that the chance of any wrong verdict in this report
+is at most alpha = {cfg['claims']['alpha']:g}. A claim holds when all its tests say yes and fails when one
+says no. Every test's numbers: `tables/claims_tests.csv`.
 
+### Criteria from the paper's sentences
+
+Fixed before the run (analysis/claims.py CRITERIA; tolerance {cfg['claims']['tolerance']:g}):
+
+{criteria_md}
+### The previous rule's verdicts
+
+{comparison_md}
+{calibration_md}
 {power_md}{symmetry_md}{extra_md}
 ## Files
 

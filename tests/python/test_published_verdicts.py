@@ -1,0 +1,42 @@
+"""Every verdict of the published reproduction (docs/reproduction/) recomputed from its own tables alone:
+the per-set values (sets.csv, profiles_sets.csv) and the independence table give back claims_tests.csv
+and claims.csv, with the default config's criteria."""
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from analysis.claims import Settings, evaluate, long_frame, summary_frame
+from analysis.tables import read
+
+REPO = Path(__file__).resolve().parents[2]
+TABLES = REPO / "docs" / "reproduction" / "tables"
+
+
+@pytest.fixture(scope="module")
+def recomputed():
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["claims"]
+    settings = Settings(**{k: cfg[k] for k in ("alpha", "tolerance", "smooth_deficit", "smooth_deficit_tolerance",
+                                               "unchanged_above")})
+    claims = evaluate(read(TABLES / "sets.csv"), read(TABLES / "profiles_sets.csv"), settings,
+                      independence=read(TABLES / "independence.csv"))
+    return long_frame(claims, settings), summary_frame(claims, settings)
+
+
+def test_every_test_recomputed(recomputed):
+    tests, _ = recomputed
+    published = read(TABLES / "claims_tests.csv")
+    assert list(published.columns) == list(tests.columns) and len(published) == len(tests)
+    for col in ("label", "criterion_key", "outcome", "runs", "holm_rank"):
+        assert list(published[col].fillna("")) == list(tests[col].fillna("")), col
+    for col in ("estimate", "error", "dof", "level", "interval_low", "interval_high", "p_holds", "p_fails"):
+        assert np.allclose(published[col], tests[col], rtol=1e-9, atol=1e-12, equal_nan=True), col
+
+
+def test_every_verdict_recomputed(recomputed):
+    _, summary = recomputed
+    published = read(TABLES / "claims.csv")
+    assert list(published["verdict"]) == list(summary["verdict"])
+    assert list(published["reason"]) == list(summary["reason"])
