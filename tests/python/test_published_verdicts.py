@@ -40,3 +40,14 @@ def test_every_verdict_recomputed(recomputed):
     published = read(TABLES / "claims.csv")
     assert list(published["verdict"]) == list(summary["verdict"])
     assert list(published["reason"]) == list(summary["reason"])
+
+
+def test_independence_recomputed_from_the_series():
+    """The error bars' widening factors the claims read come back from the per-frame series."""
+    from analysis.independence import independence_table
+
+    published = read(TABLES / "independence.csv")
+    again = independence_table(read(TABLES / "series.csv"), read(TABLES / "sets.csv"))
+    assert list(again.columns) == list(published.columns) and len(again) == len(published)
+    assert list(again["inflation"]) == pytest.approx(list(published["inflation"]), rel=1e-9)
+    assert list(again["correlated"]) == list(published["correlated"])

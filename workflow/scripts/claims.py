@@ -46,7 +46,7 @@ roles_line = ("Roles of the systems in the claims (config `claims.roles`): "
               + "; ".join(played_by(r) for r in ROLES) + "."
               + (f" Not in the claims: {', '.join(f'`{n}`' for n in others)}." if others else ""))
 table = to_frame(claims, settings)
-lines = [roles_line, "", "| # | claim | criterion | numbers (estimate [interval at its Holm level] vs the criterion) | verdict |",
+lines = [roles_line, "", "| # | claim | criterion | numbers (each test: its estimate [interval at its Holm level]) | verdict |",
          "| --- | --- | --- | --- | --- |"]
 lines += [f"| {r.claim} | {cell(r.statement)} | {cell(r.criterion)} | {cell(r.numbers)} | **{r.verdict}** |"
           for r in table.itertuples()]
