@@ -50,7 +50,8 @@ NEEDED = ["claim", "test", "label", "criterion_key", "runs", "estimate", "error"
 POWER_COLUMNS = ["claim", "test", "label", "outcome", "expected", "k", "k_low", "k_high", "power",
                  "set_time_now", "set_time_needed", "frames_now", "frames_needed", "runs", "cpu_hours",
                  "cpu_hours_runs", "method", "note"]
-CLAIM_COLUMNS = ["claim", "verdict_now", "resolved_now", "expected_verdict", "k", "k_all_tests", "deciding_tests",
+CLAIM_COLUMNS = ["claim", "verdict_now", "resolved_now", "expected_verdict", "k", "k_low", "k_high", "k_all_tests",
+                 "deciding_tests",
                  "power", "set_time_now", "set_time_needed", "frames_now", "frames_needed", "cpu_hours",
                  "wall_hours", "note"]
 COST_COLUMNS = ["walls", "runs", "sets", "set_time", "frames", "sample_jobs", "sample_cpu_s", "clock",
@@ -288,17 +289,22 @@ def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=MACHI
         verdict = (verdicts or {}).get(int(c), VERDICT[now])
         exp = list(g.expected.fillna(""))
         nothing = g[g.expected.fillna("") == ""]
+        # k_low, k_high: the same choice with every test's truth at the cheap or the dear end of its band
+        band = {c: (g[c] if c in g.columns else g.k) for c in ("k_low", "k_high")}
         if len(nothing):        # a role no system plays (or no data): longer sets do not help
             k, deciding, expected = math.nan, nothing, verdict
+            k_low = k_high = math.nan
         elif NO in exp:
             fail = g[g.expected == NO]
             k = float(fail.k.min())
             deciding = fail[fail.k == k]
             expected = VERDICT[NO]
+            k_low, k_high = (float(band[c][fail.index].min()) for c in ("k_low", "k_high"))
         else:
             k = _nanmax(g.k)
             deciding = g[g.k == k]
             expected = VERDICT[YES]
+            k_low, k_high = (_nanmax(band[c]) for c in ("k_low", "k_high"))
         k_all = _nanmax(g.k)
         notes = []
         if now == NO:
@@ -310,7 +316,7 @@ def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=MACHI
         f_now = int(g.frames_now.max())
         cpu = dag_cpu_hours(k, cost)
         rows.append({"claim": int(c), "verdict_now": verdict, "resolved_now": now != UNRESOLVED,
-                     "expected_verdict": expected, "k": k, "k_all_tests": k_all,
+                     "expected_verdict": expected, "k": k, "k_low": k_low, "k_high": k_high, "k_all_tests": k_all,
                      "deciding_tests": ", ".join(f"#{t}" for t in deciding.test),
                      "power": float(g.power.iloc[0]), "set_time_now": t_now,
                      "set_time_needed": k * t_now if np.isfinite(k) else k,
@@ -344,10 +350,12 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
     T, F = float(cost.set_time.max()), int(cost.frames.max())
     sets = int(cost.sets.max())
     rows = ["| claim | verdict now | expected with longer sets | deciding tests | k = T_needed / T_now | "
-            "set length needed: time units (frames) | CPU h, whole config | wall time on this machine |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+            "k over the truths within one error | set length needed: time units (frames) | CPU h, whole config | "
+            "wall time on this machine |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in claims.itertuples():
         rows.append(f"| {r.claim} | {r.verdict_now} | {r.expected_verdict} | {r.deciding_tests or '—'} | {_num(r.k)} | "
+                    f"{_num(r.k_low)} – {_num(r.k_high)} | "
                     f"{_num(r.set_time_needed)} ({_num(r.frames_needed, '{:.0f}')}) | {_num(r.cpu_hours, '{:.3g}')} | "
                     f"{_hours(r.wall_hours)} |")
     open_ = claims[~claims.resolved_now.astype(bool)]
@@ -373,7 +381,10 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
     return ("## Statistics sized for the claims\n\n"
             f"For every test of the claims, the factor k by which every sample set must be longer (same number of "
             f"sets, errors scaling as 1/sqrt(T)) for the test to resolve with probability {power:g} "
-            "(config `claims.power`) at the same criteria; a claim's k is where each of its deciding tests resolves "
+            "(config `claims.power`) at the same criteria and levels, if the truth is the estimate; the range "
+            "beside it takes every test's truth anywhere within one error of its estimate (∞: an edge of the "
+            "criterion lies within that band, so which verdict longer sets will give is itself uncertain); a claim's "
+            "k is where each of its deciding tests resolves "
             "with that probability (a claim expected to hold needs all its tests, one expected to fail one \"no\"; "
             "the claim as a whole, needing several tests, resolves with less; docs/statistics.md, \"Power "
             "analysis\"). Cost measured from this run's "

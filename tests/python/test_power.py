@@ -112,7 +112,9 @@ def test_power_frame_on_a_claims_evaluation():
         if c.expected_verdict == "holds":
             assert c.k == pytest.approx(g.k.max())
         assert c.wall_hours == pytest.approx(c.cpu_hours / 2)
+        assert c.k_low <= c.k * (1 + 1e-12) and c.k <= c.k_high * (1 + 1e-12)   # the band holds the estimate's k
     md = pw.report_section(table, cfr, cost)
+    assert "k over the truths within one error" in md
     assert md.startswith("## Statistics sized for the claims") and md.count("\n| ") >= 1 + 7
 
 
