@@ -106,7 +106,8 @@ def jackknife(f: Callable[[dict], float], samples: Mapping, inflation: Mapping |
         f2 = float((inflation or {}).get(r, 1.0)) ** 2
         v_r = f2 * (n - 1) / n * float(np.sum((loo - loo.mean()) ** 2))
         var += v_r
-        dof_den += v_r**2 / (n - 1)
+        # correlated sets hold fewer independent values: n / f^2 of them for the degrees of freedom
+        dof_den += v_r**2 / max(n / f2 - 1, 1.0)
         bias += f2 * (n - 1) * (loo.mean() - plain)
     value = plain - bias if bias_correct else plain
     se = math.sqrt(var)

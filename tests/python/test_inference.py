@@ -126,3 +126,11 @@ def test_inflation_scales_the_noise_correction_too():
     e = jackknife(f, {"a": {"q": a}, "b": {"q": b}}, inflation={"a": 2.0})
     noise = 4 * a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b)
     assert e.value == pytest.approx((a.mean() - b.mean()) ** 2 - noise, rel=1e-10)
+
+
+def test_inflation_lowers_the_degrees_of_freedom():
+    """Correlated sets (factor f) count as n / f^2 independent ones in the degrees of freedom."""
+    a, _ = two_runs(9)
+    e = jackknife(lambda m: m["r"]["q"], {"r": {"q": a}}, inflation={"r": 1.5})
+    assert e.dof == pytest.approx(len(a) / 1.5**2 - 1, rel=1e-12)
+    assert jackknife(lambda m: m["r"]["q"], {"r": {"q": a}}, inflation={"r": 10.0}).dof == pytest.approx(1.0)
