@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from .claims import Test, distance2, distance_pair, mean_deficit
+from .claims import Test, asymmetry2, distance2, distance_pair, mean_deficit, mirror_pairs
 from .inference import Region, decide, jackknife, p_values, permutation_test, YES, NO
 from .stats import sign_flip_test
 
@@ -165,13 +165,9 @@ def calibrate(sets=10, bins=11, trials=2000, levels=(0.05, 0.01), tolerance=0.05
                          int(np.sum(perm < a_)), a_, "499 random splits"))
 
     # 5. pooled asymmetry over 12 runs (claim 5a), and the sign-flip test of one run
-    pairs = [(i, bins - 1 - i) for i in range(bins // 2 + 1, bins)]
+    pairs = mirror_pairs(x)
     i_idx, j_idx = np.array(pairs).T
-
-    def asym(m):
-        out = [np.mean((m[r]["v"][i_idx] - m[r]["v"][j_idx]) ** 2)
-               / np.mean(np.concatenate([m[r]["v"][i_idx], m[r]["v"][j_idx]]) ** 2) for r in m]
-        return float(np.mean(out))
+    asym = asymmetry2([(r, i_idx, j_idx) for r in range(12)], q="v")
 
     tilt_shape = x * base          # an odd change: v(x) - v(-x) = 2 c x base(x)
     norm = math.sqrt(np.mean((2 * tilt_shape[i_idx]) ** 2) / np.mean(base[np.r_[i_idx, j_idx]] ** 2))

@@ -42,9 +42,8 @@ import pandas as pd
 
 from .config_check import ROLES
 from .inference import (NO, NO_ESTIMATE as NONE, UNRESOLVED, YES, Estimate, Region, decide, holm_levels,
-                        interval, jackknife, p_values, permutation_test)
+                        holm_order, interval, jackknife, p_values, permutation_test)
 from .stats import sign_flip_test
-from .tables import h_o_column
 
 VERDICT = {YES: "holds", NO: "fails", UNRESOLVED: "not resolved at these error bars"}
 UNPLAYED = "not resolved: no system plays the {roles}"
@@ -159,6 +158,14 @@ class Settings:
     smooth_deficit: float = 0.10        # claim 3: "nearly 10 %"
     smooth_deficit_tolerance: float = 0.05
     unchanged_above: float = 10.0       # claim 6: profiles unchanged for h_o > this
+
+    @classmethod
+    def from_config(cls, claims: dict) -> "Settings":
+        """The settings from the config's `claims:` section; its other keys (roles, power, n_sigma,
+        calibration_trials) belong to other rules."""
+        from dataclasses import fields
+
+        return cls(**{f.name: claims[f.name] for f in fields(cls) if f.name in claims})
 
     def __post_init__(self):
         if not 0 < self.alpha < 0.5:
@@ -377,6 +384,25 @@ def distance2(a, b, q, bins):
     return f
 
 
+def asymmetry2(parts, q="v_y"):
+    """The pooled squared asymmetry: the mean over parts (run, i, j) of mean((v[i] - v[j])^2) / mean of v^2
+    over both halves, v the run's mean profile of q, i and j the bins at x > 0 and their mirror bins."""
+    def f(m):
+        out = []
+        for r, i, j in parts:
+            v = m[r][q]
+            out.append(np.mean((v[i] - v[j]) ** 2) / np.mean(np.concatenate([v[i], v[j]]) ** 2))
+        return float(np.mean(out))
+    return f
+
+
+def complete_mirror_pairs(x, v):
+    """mirror_pairs of x where every set of v (sets x bins) has both bins: index arrays (i, j), empty
+    where there is none."""
+    pairs = [(i, j) for i, j in mirror_pairs(x) if np.all(np.isfinite(v[:, i])) and np.all(np.isfinite(v[:, j]))]
+    return tuple(np.array(pairs, dtype=int).reshape(-1, 2).T)
+
+
 def mirror_pairs(x):
     """Index pairs (i, j) with x_j = -x_i, x_i > 0."""
     width = np.max(np.abs(x)) if len(x) else 0.0
@@ -416,20 +442,15 @@ def decide_family(tests: list[Test], alpha: float) -> None:
     """Every test's p-values, Holm level, interval and outcome, the family being all of them."""
     for t in tests:
         t.p_holds, t.p_fails = p_values(*t.decision())
-    levels, passes = holm_levels([t.p_decisive for t in tests], alpha)
-    order = sorted(range(len(tests)), key=lambda i: (not math.isfinite(tests[i].p_decisive),
-                                                      tests[i].p_decisive if math.isfinite(tests[i].p_decisive) else 0))
-    for rank, i in enumerate(order, 1):
+    p = [t.p_decisive for t in tests]
+    levels, passes = holm_levels(p, alpha)
+    for rank, i in enumerate(holm_order(p), 1):
         t = tests[i]
         t.level, t.holm_rank = levels[i], rank
         t.low, t.high = interval(t.decision()[0], t.level)
         if t.distance:   # back to the D^2 scale: the plug-in's square less the noise
             t.low, t.high = (v * abs(v) - t.bias if math.isfinite(v) else v for v in (t.low, t.high))
         t.outcome = decide(t.p_holds, t.p_fails, t.level) if passes[i] else UNRESOLVED
-
-
-def scalar(q):
-    return lambda r: (lambda m: float(m[r][q]))
 
 
 def difference_test(c, data, key, q, a, b, label, sign=1.0):
@@ -511,26 +532,18 @@ def _claim5(c, data, s, S, R):
     for w in (S, R):
         for h in labels:
             r = (w, _hlab(h))
-            v = data.run(*r)["v_y"]
-            pairs = [(i, j) for i, j in mirror_pairs(data.run(*r)["x"])
-                     if np.all(np.isfinite(v[:, i])) and np.all(np.isfinite(v[:, j]))]
-            if not pairs:
+            run = data.run(*r)
+            v = run["v_y"]
+            i, j = complete_mirror_pairs(run["x"], v)
+            if not len(i):
                 continue
-            i, j = np.array(pairs).T
             runs.append(r)
             parts.append((r, i, j))
             flips.append((r, sign_flip_test(v[:, i] - v[:, j])))
 
-    def asym(m):
-        out = []
-        for r, i, j in parts:
-            v = m[r]["v_y"]
-            out.append(np.mean((v[i] - v[j]) ** 2) / np.mean(np.concatenate([v[i], v[j]]) ** 2))
-        return float(np.mean(out))
-
     p_min = min((f["p"] for _, f in flips if math.isfinite(f["p"])), default=math.nan)
     worst = min(flips, key=lambda rf: rf[1]["p"] if math.isfinite(rf[1]["p"]) else 2.0)[0] if flips else ("", "")
-    e, root = distance_estimates(data, runs, ["v_y"], asym) if runs else (NONE, None)
+    e, root = distance_estimates(data, runs, ["v_y"], asymmetry2(parts)) if runs else (NONE, None)
     c.tests.append(Test("5a", f"v_y(x) vs v_y(-x), pooled over {len(runs)} runs: D < {s.tolerance:g}",
                         "D^2 v_y(x), v_y(-x)", walls="all", h_o="all", region=Region(upper=s.tolerance**2),
                         estimate=e, root=root, runs=tuple(runs), distance=True, p_difference=p_min,

@@ -134,16 +134,6 @@ class Region:
             out.append((self.upper, -1))
         return out
 
-    def text(self, name: str = "theta", fmt: str = "{:.4g}") -> str:
-        lo, hi = math.isfinite(self.lower), math.isfinite(self.upper)
-        if lo and hi:
-            return f"{fmt.format(self.lower)} < {name} < {fmt.format(self.upper)}"
-        if lo:
-            return f"{name} > {fmt.format(self.lower)}"
-        if hi:
-            return f"{name} < {fmt.format(self.upper)}"
-        return f"any {name}"
-
 
 def p_values(est: Estimate, region: Region) -> tuple[float, float]:
     """(p_holds, p_fails): one-sided Student-t p-values that theta is inside the region (the largest over
@@ -180,13 +170,18 @@ def interval(est: Estimate, level: float) -> tuple[float, float]:
     return est.value - h, est.value + h
 
 
+def holm_order(p: list[float]) -> list[int]:
+    """The indices of p in Holm's order: ascending, NaN (no data) last."""
+    return sorted(range(len(p)), key=lambda i: (not math.isfinite(p[i]), p[i] if math.isfinite(p[i]) else 0.0))
+
+
 def holm_levels(p: list[float], alpha: float) -> tuple[list[float], list[bool]]:
     """Holm's step-down over a family of tests with decisive p-values p (NaN: no data, last): the level
     each test is decided at and whether it may resolve. Rank j (0-based, ascending p) gets alpha / (m - j);
     the first rank whose p misses its level stops the procedure, and it and every later rank are decided
     at that stopping level (at which none of them resolves)."""
     m = len(p)
-    order = sorted(range(m), key=lambda i: (not math.isfinite(p[i]), p[i] if math.isfinite(p[i]) else 0.0))
+    order = holm_order(p)
     levels, passes = [math.nan] * m, [False] * m
     stop = m
     for j, i in enumerate(order):

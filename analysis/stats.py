@@ -153,31 +153,3 @@ def sign_flip_test(d, exact_max: int = SIGN_FLIP_EXACT_MAX, draws: int = SIGN_FL
     out.update(S=s_obs, p=float(p), flips=len(signs), exact=exact,
                p_min=2.0 / 2**n if exact else 1.0 / (1 + draws))
     return out
-
-
-def paired_difference(a, b, **flip) -> dict:
-    """Paired comparison of two profiles measured in the same sets (a, b: sets x bins, row k of both
-    from set k; NaN = no value): the per-set differences d_k = a_k - b_k, their relative RMS mean
-    D = rms_x(mean_k d) / rms(v), their relative noise E = rms_x(sem_k d) / rms(v) (rms(v) over the bins
-    of both mean profiles), and the sign-flip test of d (sign_flip_test; `flip` passes its options).
-    A set enters a bin only where both a and b have a value. Returns {} where rms(v) is 0 or no bin has
-    two sets; else D, E and sign_flip_test's numbers."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if a.shape != b.shape or a.ndim != 2:
-        raise ValueError(f"paired_difference: a and b must be sets x bins of one shape, got {a.shape}, {b.shape}")
-    both = np.isfinite(a) & np.isfinite(b)
-    d = np.where(both, a - b, np.nan)
-    count = both.sum(axis=0)
-    keep = count >= 2
-    if not keep.any():
-        return {}
-    with np.errstate(invalid="ignore"):
-        mean_v = np.concatenate([np.nanmean(np.where(both, a, np.nan)[:, keep], axis=0),
-                                 np.nanmean(np.where(both, b, np.nan)[:, keep], axis=0)])
-        scale = math.sqrt(np.mean(mean_v**2))
-        if scale == 0:
-            return {}
-        mean_d = np.nanmean(d[:, keep], axis=0)
-        sem_d = np.nanstd(d[:, keep], axis=0, ddof=1) / np.sqrt(count[keep])
-    test = sign_flip_test(d, **flip)
-    return {"D": math.sqrt(np.mean(mean_d**2)) / scale, "E": math.sqrt(np.mean(sem_d**2)) / scale, **test}

@@ -15,8 +15,8 @@ The old symmetry test compared v_y(x) with v_y(-x) of the same run as if they we
 profiles, with per-bin standard errors from a few sets taken as exact, in a chi^2. Both are wrong:
 v(x) and v(-x) come from the same sets (a set-wide fluctuation moves both), and a standard error from
 5 sets is itself uncertain by about 35 %. The Monte Carlo measures what that does to the false-alarm
-rate on exactly symmetric synthetic profiles; the new test (analysis.stats.paired_difference, the
-sign-flip test of the per-set differences) is exact by construction.
+rate on exactly symmetric synthetic profiles; the new test (analysis.stats.sign_flip_test of the
+per-set differences) is exact by construction.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from .stats import paired_difference, sign_flip_test, two_sided_p
+from .stats import sign_flip_test, two_sided_p
 
 
 # -- the set-up's asymmetries --------------------------------------------------------------------
@@ -229,24 +229,18 @@ def run_asymmetries(profiles_sets: pd.DataFrame) -> pd.DataFrame:
     over the mirror pairs where every set has both, as the noise inflates it (plain: the old estimate)
     and bias-corrected (the jackknife's, analysis/claims.py), the exact sign-flip p of the per-set
     differences, and the old unpaired test's p (unpaired_p: for comparison)."""
-    from .claims import distance_pair, mirror_pairs
+    from .claims import asymmetry2, complete_mirror_pairs, distance_pair
 
     rows = []
     for (w, h), g in profiles_sets.groupby(["walls", "h_o_label"], sort=False):
         t = g.pivot(index="set", columns="x_over_R", values="v_y").sort_index(axis=1)
         x, v = t.columns.to_numpy(dtype=float), t.to_numpy(dtype=float)
-        pairs = [(i, j) for i, j in mirror_pairs(x) if np.all(np.isfinite(v[:, i])) and np.all(np.isfinite(v[:, j]))]
-        if not pairs or len(v) < 2:
+        i, j = complete_mirror_pairs(x, v)
+        if not len(i) or len(v) < 2:
             continue
-        i, j = np.array(pairs).T
-
-        def asym(m, i=i, j=j):
-            u = m[0]["v"]
-            return float(np.mean((u[i] - u[j]) ** 2) / np.mean(np.concatenate([u[i], u[j]]) ** 2))
-
-        e, _ = distance_pair(asym, {0: {"v": v}})
+        e, _ = distance_pair(asymmetry2([(0, i, j)]), {0: {"v_y": v}})
         keep = sorted(set(i) | set(j) | set(np.flatnonzero(np.abs(x) <= 1e-9 * np.max(np.abs(x)))))
-        rows.append({"walls": w, "h_o_label": h, "pairs": len(pairs), "sets": len(v),
+        rows.append({"walls": w, "h_o_label": h, "pairs": len(i), "sets": len(v),
                      "D_plain": math.sqrt(max(e.plain, 0.0)), "D": math.sqrt(max(e.value, 0.0)),
                      "p_sign_flip": sign_flip_test(v[:, i] - v[:, j])["p"],
                      "p_old": float(unpaired_p(v[None][:, :, keep], x[keep])[0])})

@@ -18,8 +18,7 @@ TABLES = REPO / "docs" / "reproduction" / "tables"
 @pytest.fixture(scope="module")
 def recomputed():
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["claims"]
-    settings = Settings(**{k: cfg[k] for k in ("alpha", "tolerance", "smooth_deficit", "smooth_deficit_tolerance",
-                                               "unchanged_above")})
+    settings = Settings.from_config(cfg)
     claims = evaluate(read(TABLES / "sets.csv"), read(TABLES / "profiles_sets.csv"), settings,
                       independence=read(TABLES / "independence.csv"))
     return long_frame(claims, settings), summary_frame(claims, settings)

@@ -286,3 +286,32 @@ def test_docs_carry_the_code_criteria_table():
 
     docs = (Path(__file__).resolve().parents[2] / "docs" / "statistics.md").read_text()
     assert criteria_markdown(Settings()) in docs
+
+
+@pytest.mark.parametrize("key,value,message", [("alpha", 0.5, "0.5 is greater than or equal to the maximum of 0.5"),
+                                               ("alpha", 0.0, "0.0 is less than or equal to the minimum of 0"),
+                                               ("alpha", "a lot", "'a lot' is not of type 'number'"),
+                                               ("calibration_trials", 10, "10 is less than the minimum of 100"),
+                                               ("calibration_trials", 400.5, "400.5 is not of type 'integer'")])
+def test_the_new_claims_keys_are_refused_when_nonsense(key, value, message):
+    """claims.alpha must be a family-wise level in (0, 0.5), claims.calibration_trials an integer of at
+    least 100: the schema names the key and what was wrong, and Settings refuses a bad alpha itself."""
+    import jsonschema
+    import yaml
+
+    repo = Path(__file__).resolve().parents[2]
+    schema = yaml.safe_load((repo / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    cfg = yaml.safe_load((repo / "config" / "config.yaml").read_text())
+    cfg["claims"][key] = value
+    with pytest.raises(jsonschema.ValidationError) as e:
+        jsonschema.Draft7Validator(schema).validate(cfg)
+    assert message in str(e.value) and f"'{key}'" in str(e.value)
+    if key == "alpha" and isinstance(value, float):
+        with pytest.raises(ValueError, match=r"claims.alpha = .*expected a family-wise error level in \(0, 0.5\)"):
+            Settings(alpha=value)
+
+
+def test_settings_from_config_take_their_own_keys():
+    s = Settings.from_config({"alpha": 0.01, "tolerance": 0.1, "n_sigma": 2.0, "power": 0.8, "calibration_trials": 400,
+                              "smooth_deficit": 0.1, "smooth_deficit_tolerance": 0.05, "unchanged_above": 10})
+    assert (s.alpha, s.tolerance, s.unchanged_above) == (0.01, 0.1, 10)

@@ -14,7 +14,7 @@ import yaml
 from test_stats_claims import paper_like_sets
 
 from analysis.claims import NO, UNRESOLVED, YES, Settings, evaluate, long_frame
-from analysis.stats import chi2_difference, paired_difference, sign_flip_test
+from analysis.stats import chi2_difference, sign_flip_test
 from analysis.symmetry import (bin_positions, circle_bumps, default_threshold, false_alarm_rates, fixes_line,
                                lattice_row, mirror_correlation, mirror_offset, run_asymmetries, setup_asymmetries,
                                symmetry_section, synthetic_sets, unpaired_p)
@@ -130,21 +130,6 @@ def test_missing_values_and_degenerate_input():
     assert r["bins"] == 0 and math.isnan(r["S"]) and math.isnan(r["p"])
     with pytest.raises(ValueError, match="sets x bins"):
         sign_flip_test(np.zeros((2, 2, 2)))
-
-
-def test_paired_difference_numbers():
-    a = np.array([[2.0, 4.0], [2.0, 4.0], [2.0, 6.0]])
-    b = np.array([[1.0, 4.0], [1.0, 4.0], [1.0, 4.0]])
-    # d: bin 1 (1, 1, 1): mean 1, sem 0; bin 2 (0, 0, 2): mean 2/3, sd 2/sqrt(3), sem 2/3
-    # rms(v) over the mean profiles (2, 14/3) and (1, 4): sqrt((4 + 196/9 + 1 + 16) / 4)
-    r = paired_difference(a, b)
-    scale = math.sqrt((4 + 196 / 9 + 1 + 16) / 4)
-    assert r["D"] == pytest.approx(math.sqrt((1 + 4 / 9) / 2) / scale)
-    assert r["E"] == pytest.approx(math.sqrt((0 + 4 / 9) / 2) / scale)
-    assert r["bins"] == 2 and r["sets"] == 3
-    assert paired_difference(np.zeros((3, 2)), np.zeros((3, 2))) == {}
-    with pytest.raises(ValueError, match="one shape"):
-        paired_difference(a, b[:2])
 
 
 # -- the Monte Carlo: old test against new ---------------------------------------------------------

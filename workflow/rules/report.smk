@@ -17,9 +17,9 @@ rule claims:
     log:
         f"{LOGS}/claims.log",
     params:
-        # the thresholds (power is the power analysis's, statistics.smk: it changes no claim)
-        claims={k: v for k, v in config["claims"].items()
-                if k not in ("roles", "power", "n_sigma", "calibration_trials")},
+        # the criteria and alpha (Settings.from_config takes its own keys; power, n_sigma and
+        # calibration_trials are other rules')
+        claims={k: v for k, v in config["claims"].items() if k != "roles"},
         roles=CLAIM_ROLES,          # role -> the system that plays it (None: none does)
         systems=config["systems"],
     resources:

@@ -13,7 +13,7 @@ from analysis.claims import CLAIM_ROLES, Settings, evaluate, long_frame, summary
 from analysis.config_check import ROLES
 from analysis.tables import read
 
-settings = Settings(**snakemake.params.claims)
+settings = Settings.from_config(snakemake.params.claims)
 roles = dict(snakemake.params.roles)
 systems = dict(snakemake.params.systems)
 # without an independence table (a rule that gives none): the plain errors, said so in the log

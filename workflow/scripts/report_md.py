@@ -272,8 +272,7 @@ if "claims_tests" in snakemake.input.keys():
 from analysis.calibration import markdown_section as calibration_section
 from analysis.claims import Settings, comparison_markdown, criteria_markdown
 
-claim_settings = Settings(**{k: cfg["claims"][k] for k in ("alpha", "tolerance", "smooth_deficit",
-                                                            "smooth_deficit_tolerance", "unchanged_above")})
+claim_settings = Settings.from_config(cfg["claims"])
 criteria_md = criteria_markdown(claim_settings)
 claims_family = len(read(snakemake.input.claims_tests))
 comparison_md = comparison_markdown(read(snakemake.input.previous_rule), read(snakemake.input.claims_csv),
