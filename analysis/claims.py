@@ -76,7 +76,7 @@ STATEMENTS = {
 }
 
 # Each kind of test: the paper's sentence (verbatim, checked against the paper by
-# tests/python/test_stats_claims.py), the criterion, and why it is a fair reading. Fixed before the run;
+# tests/python/test_paper_figures.py), the criterion, and why it is a fair reading. Fixed before the run;
 # docs/statistics.md and REPORT.md print this table.
 CRITERIA = {
     "1": ("As expected, the flow rate is lower due to increased dissipation.",

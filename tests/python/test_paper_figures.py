@@ -133,3 +133,13 @@ def test_render_lists_the_numbers_or_says_there_are_none():
     two = paper.render(figs["fig2"])
     assert two.startswith("**The paper:** Q grows. Bears on claims 2, 3 (see Claims).")
     assert '- drop: **nearly 10 %** (§3.1: "decreases by nearly 10%")' in two
+
+
+def test_every_criterion_of_the_claims_quotes_the_paper(paper_text):
+    """analysis/claims.py CRITERIA: each sentence a criterion is read from occurs in the paper's text
+    (whitespace aside)."""
+    from analysis.claims import CRITERIA
+
+    text = " ".join(paper_text.split())
+    missing = [key for key, (quote, _, _) in CRITERIA.items() if " ".join(quote.split()) not in text]
+    assert not missing, f"CRITERIA sentences not in the paper: {missing}"

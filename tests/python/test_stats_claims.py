@@ -230,15 +230,13 @@ def test_claims_tables_round_trip_through_csv(tmp_path):
     assert pd.api.types.is_float_dtype(back["estimate"]) and pd.api.types.is_integer_dtype(back["claim"])
 
 
-def test_every_criterion_quotes_the_paper_verbatim():
-    """CRITERIA's sentences occur in the paper's text (whitespace aside), and every test names one."""
+def test_every_test_names_a_criterion():
+    """Every test of a claim reads one CRITERIA entry, with its sentence, criterion and reason (the
+    sentences against the paper's text: tests/python/test_paper_figures.py), and every entry is used."""
     from analysis.claims import CRITERIA
 
-    paper = " ".join((Path(__file__).resolve().parents[3] / "shared" / "paper"
-                      / "sharma-bhateja-obstacle-silo.txt").read_text().split())
     for key, (quote, criterion, why) in CRITERIA.items():
-        assert " ".join(quote.split()) in paper, key
-        assert criterion and why
+        assert quote and criterion and why, key
     keys = {t.criterion for c in claims_of() for t in c.tests}
     assert keys == set(CRITERIA)
 
