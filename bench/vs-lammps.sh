@@ -65,7 +65,7 @@ ours_ns() {  # scene state threads -> ns per particle-step
 lammps_ns() {  # scene state ranks -> ns per particle-step (LAMMPS loop time)
   local scene=$1 st=$2 np=$3 dir="$WORK/lammps-$(basename "$scene" .yaml)-np$3"
   rm -rf "$dir"
-  pin "$np" "$PY" workflow/scripts/lammps_run.py --scene "$scene" --state "$st" --work-dir "$dir" \
+  pin "$np" "$PY" -m analysis.lammps.run --scene "$scene" --state "$st" --work-dir "$dir" \
     --mode run --steps "$STEPS" --ranks "$np" --solver "$SILO" >&2
   "$PY" -c "import json,sys; print(f\"{json.load(open(sys.argv[1]))['ns_per_particle_step']:.2f}\")" "$dir/timing.json"
 }

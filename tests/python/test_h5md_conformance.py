@@ -1,7 +1,7 @@
 """Conformance of the sample-set files with H5MD 1.1 (https://nongnu.org/h5md/h5md.html) and its units
 module, for every kind of file the project writes: a solver sample set without snapshots, one with
 snapshots (`silo sample --snapshot-every 1`), and a LAMMPS-converted set
-(workflow/scripts/lammps_convert.py).
+(analysis/lammps/convert.py).
 
 Each file is checked against the spec's required structure (h5md group with version, creator and
 author; a box with dimension and boundary, and edges, in every particles subgroup; every element a
@@ -31,10 +31,9 @@ import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-sys.path.insert(0, os.path.join(ROOT, "workflow", "scripts"))
-import lammps_convert as lc  # noqa: E402
-import lammps_deck as ld  # noqa: E402
-
+sys.path.insert(0, ROOT)
+from analysis.lammps import convert as lc  # noqa: E402
+from analysis.lammps import deck as ld  # noqa: E402
 from analysis.h5md import SampleSet  # noqa: E402
 
 SILO = os.environ.get("SILO_BINARY", os.path.join(ROOT, "build", "bin", "silo"))

@@ -1,4 +1,4 @@
-"""Tests of the scene -> LAMMPS translation (workflow/scripts/lammps_*.py).
+"""Tests of the scene -> LAMMPS translation (analysis/lammps/).
 
 Deck-text tests always run: the surfaces of a format-2 scene each with its own law, the obstacle's
 bumps taken from the state (or a sample set) as the solver laid them, never recomputed. The
@@ -25,10 +25,9 @@ import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-sys.path.insert(0, os.path.join(ROOT, "workflow", "scripts"))
 sys.path.insert(0, ROOT)
-import lammps_convert as lc  # noqa: E402
-import lammps_deck as ld  # noqa: E402
+from analysis.lammps import convert as lc  # noqa: E402
+from analysis.lammps import deck as ld  # noqa: E402
 from analysis.contacts import contact, solver_check  # noqa: E402
 
 SCENE = os.path.join(HERE, "data", "small-smooth-ho5.yaml")

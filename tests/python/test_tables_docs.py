@@ -68,12 +68,8 @@ def test_docs_name_every_column_of_the_combined_and_claims_tables():
 
 
 def test_docs_name_every_column_of_the_validation_table():
-    sys.path.insert(0, str(REPO / "workflow" / "scripts"))
-    try:
-        import lammps_compare
-    finally:
-        sys.path.remove(str(REPO / "workflow" / "scripts"))
-    assert documented_columns()["lammps.csv"] == {"status", *lammps_compare.FIELDS}
+    from analysis.lammps import compare
+    assert documented_columns()["lammps.csv"] == {"status", *compare.FIELDS}
 
 
 def test_docs_name_the_accuracy_cost_columns():

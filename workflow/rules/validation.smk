@@ -95,8 +95,8 @@ use rule sample as validation_sample with:
 rule validation_lammps:
     input:
         **SOLVER_INPUT,
-        code=code("workflow/scripts/lammps_run.py", "workflow/scripts/lammps_deck.py",
-                  "workflow/scripts/lammps_convert.py", "analysis/contacts.py"),
+        code=code("analysis/lammps/run.py", "analysis/lammps/deck.py", "analysis/lammps/convert.py",
+                  "analysis/contacts.py"),
         scene=f"{VAL}/scenes/{VAL_RUN_DIR}.yaml",
         state=f"{VAL}/states/{VAL_RUN_DIR}/equilibrate.h5",
     output:
@@ -115,7 +115,7 @@ rule validation_lammps:
         mem_mb=int(RES_CFG["analysis_mem_mb"]),
         runtime=lammps_resources,
     shell:
-        "$SILO_PYTHON {input.code[0]} --scene {input.scene} --state {input.state}"
+        "$SILO_PYTHON -m analysis.lammps.run --scene {input.scene} --state {input.state}"
         " --work-dir {output.work} --mode sample --sets {params.sets} --ranks {params.ranks}"
         " --solver {input.solver} --out '{params.out}' > {log} 2>&1"
 

@@ -1,9 +1,8 @@
-#!/usr/bin/python3
 """Export a scene + state to LAMMPS, run it, and (mode sample) convert its output to sample sets.
 
-  lammps_run.py --scene S.yaml --state ST.h5 --work-dir DIR --solver build/bin/silo --mode sample \
-                --frames F --frame-interval K --sets N --out 'OUT/set={}.h5' [--ranks P]
-  lammps_run.py --scene S.yaml --state ST.h5 --work-dir DIR --solver build/bin/silo --mode run --steps N [--ranks P]
+  python3 -m analysis.lammps.run --scene S.yaml --state ST.h5 --work-dir DIR --solver build/bin/silo --mode sample \
+                                 --frames F --frame-interval K --sets N --out 'OUT/set={}.h5' [--ranks P]
+  python3 -m analysis.lammps.run --scene S.yaml --state ST.h5 --work-dir DIR --solver build/bin/silo --mode run --steps N [--ranks P]
 
 Writes DIR/timing.json: LAMMPS' loop time (setup and file reading excluded), steps, moving grains,
 ranks and ns per particle-step = loop_time / (steps * moving grains). One rank runs plain `lmp`;
@@ -18,9 +17,8 @@ import shutil
 import subprocess
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import lammps_convert as lc  # noqa: E402
-import lammps_deck as ld  # noqa: E402
+from analysis.lammps import convert as lc
+from analysis.lammps import deck as ld
 
 LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 

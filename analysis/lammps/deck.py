@@ -1,7 +1,7 @@
 """Translate a silo scene (docs/scene.md) and optionally a state file (docs/output-format.md)
 into a LAMMPS input deck and data file.
 
-This is the library behind `lammps_export.py`; the translation of every physical parameter is
+This is the library behind `python3 -m analysis.lammps.export`; the translation of every physical parameter is
 documented in docs/lammps.md. Nothing here imports LAMMPS: the deck is plain text and runs on the
 Debian `lmp` (29 Sep 2021, GRANULAR package) or on any cluster build with the GRANULAR package.
 
@@ -13,16 +13,10 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 import yaml
-
-# the analysis package (analysis.contacts, analysis.h5md), imported where used: this file lies in workflow/scripts
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-if REPO not in sys.path:
-    sys.path.insert(0, REPO)
 
 # atom types in the deck
 TYPE_GRAIN = 1
@@ -73,7 +67,7 @@ def has_obstacle(scene):
 # The silo's surfaces (their names: the one Python list, analysis.scene); the deck places and
 # parameterises its walls from `silo check --format json` (its `surfaces` and `contacts`), never from
 # silo: or surfaces: of the scene.
-from analysis.scene import SURFACES  # noqa: E402  (after the sys.path line above)
+from analysis.scene import SURFACES
 AXES = "xyz"
 
 
@@ -379,7 +373,7 @@ def write_data(path, scene, grains, obs_pos, obs_dia, box=None):
         pos[:, 1] = wrap_y(scene, pos[:, 1])
     order = np.argsort(grains.ids, kind="stable")
     lines = [
-        f"LAMMPS data file: scene {scene.get('name', '?')} (written by workflow/scripts/lammps_export.py)",
+        f"LAMMPS data file: scene {scene.get('name', '?')} (written by analysis/lammps/export.py)",
         "",
         f"{n + m} atoms",
         f"{2 if m else 1} atom types",
@@ -454,7 +448,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
     L_ = []
     a = L_.append
     a(f"# LAMMPS input deck for silo scene '{scene.get('name', '?')}', mode {opts.mode}")
-    a("# written by workflow/scripts/lammps_export.py; the translation is explained in docs/lammps.md")
+    a("# written by analysis/lammps/export.py; the translation is explained in docs/lammps.md")
     for line in derived_lines(check):
         a(line)
     for note in grains.notes:

@@ -1,9 +1,8 @@
-#!/usr/bin/python3
 """Cross-validation: compare sample sets of our solver and of LAMMPS (both in the H5MD layout of
 docs/output-format.md) for one or more variants, and write one CSV.
 
-  lammps_compare.py --variant NAME --ours A/set_000.h5 A/set_001.h5 ... --lammps B/set_000.h5 ... \
-                    [--variant NAME2 ...] --out lammps.csv [--w 1.0] [--nbins 21] [--nsigma 2]
+  python3 -m analysis.lammps.compare --variant NAME --ours A/set_000.h5 A/set_001.h5 ... --lammps B/set_000.h5 ... \
+                                     [--variant NAME2 ...] --out lammps.csv [--w 1.0] [--nbins 21] [--nsigma 2]
 
 Per set (the sets are the blocks of the error bars), with the pipeline's own analysis
 (analysis/coarse.py, analysis/stats.py), so both engines are measured exactly as the paper's runs:
@@ -14,15 +13,12 @@ Two engines agree on a quantity when |ours - lammps| <= nsigma * sqrt(err_ours^2
 import argparse
 import csv
 import math
-import os
 import sys
 
 import numpy as np
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, REPO)
-from analysis.coarse import Kernel, coarse_grain_set  # noqa: E402  (the pipeline's own definitions)
-from analysis.stats import mean_sem  # noqa: E402
+from analysis.coarse import Kernel, coarse_grain_set  # the pipeline's own definitions
+from analysis.stats import mean_sem
 
 
 def engine_summary(paths, w=1.0, spacing=None, x_range=1.0, kernel="heaviside", cutoff=3.0):
@@ -75,6 +71,50 @@ def compare_rows(variant, ours, lam, nsigma):
 FIELDS = ["variant", "quantity", "x_over_R", "ours", "ours_err", "lammps", "lammps_err", "diff", "rel_diff",
           "combined_err", "z", "agree", "sets_ours", "sets_lammps"]
 
+
+
+# The validation table's row when `lmp` is absent: the rule still ends, and the table says why.
+SKIPPED = ("validation against LAMMPS skipped: `lmp` is not on PATH (install Debian's `lammps` package or a "
+           "LAMMPS build with the GRANULAR package, then delete this file and rerun the target)")
+
+
+def kernel_options(cg):
+    """engine_summary's coarse-graining options from a config's `coarse_graining:` section."""
+    cg = cg or {}
+    return dict(w=float(cg.get("width", 1.0)), spacing=float(cg.get("spacing", cg.get("width", 1.0))),
+                x_range=float(cg.get("x_range", 1.0)), kernel=cg.get("kernel", "heaviside"),
+                cutoff=float(cg.get("gaussian_cutoff", 3.0)))
+
+
+def validation_table(out, val_dir, runs, sets, cg, nsigma, lmp_found, log):
+    """Rule validation_table: both engines' sets of every (system, h_o) run under val_dir, compared
+    (docs/lammps.md) into the CSV `out`; a summary line per scalar to `log`. Without `lmp` a one-row
+    CSV with status `skipped` and the reason (printed to stderr and the log as well)."""
+    if not lmp_found:
+        print(SKIPPED, file=sys.stderr)
+        print(SKIPPED, file=log)
+        with open(out, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["status", "reason"])
+            w.writerow(["skipped", "lmp not on PATH"])
+        return
+    kw = kernel_options(cg)
+    rows = []
+    for walls, h_o in runs:
+        name = f"walls={walls}/h_o={h_o}"
+        ours = [f"{val_dir}/ours/{name}/set={k}.h5" for k in sets]
+        lam = [f"{val_dir}/lammps/{name}/set={k}.h5" for k in sets]
+        rows += compare_rows(name, engine_summary(ours, **kw), engine_summary(lam, **kw), nsigma)
+    with open(out, "w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=["status"] + FIELDS)
+        wr.writeheader()
+        for r in rows:
+            wr.writerow({"status": "compared", **{k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()}})
+    for r in rows:
+        if r["quantity"] in ("Q", "v_c", "phi_c"):
+            print(f"{r['variant']:>22} {r['quantity']:>6}: ours {r['ours']:.4g} +- {r['ours_err']:.2g}  lammps "
+                  f"{r['lammps']:.4g} +- {r['lammps_err']:.2g}  z = {r['z']:.2f} {'agree' if r['agree'] else 'DISAGREE'}",
+                  file=log)
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

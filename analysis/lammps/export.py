@@ -1,10 +1,9 @@
-#!/usr/bin/python3
 """Scene YAML [+ state HDF5] -> LAMMPS input deck (in.silo), data file (data.silo), meta.json.
 
-  lammps_export.py --scene S.yaml --state STATE.h5 --out-dir DIR --solver build/bin/silo [--mode sample|run]
-                   [--frames F --frame-interval K --sets S] [--steps N] [--obstacle-from FILE.h5]
-  lammps_export.py --scene S.yaml --mode full --out-dir DIR --solver build/bin/silo [--obstacle-from FILE.h5]
-                                                                  # LAMMPS fills and equilibrates itself
+  python3 -m analysis.lammps.export --scene S.yaml --state STATE.h5 --out-dir DIR --solver build/bin/silo [--mode sample|run]
+                                    [--frames F --frame-interval K --sets S] [--steps N] [--obstacle-from FILE.h5]
+  python3 -m analysis.lammps.export --scene S.yaml --mode full --out-dir DIR --solver build/bin/silo [--obstacle-from FILE.h5]
+                                                                                   # LAMMPS fills and equilibrates itself
 
 The walls (their planes, the base and its aperture) and every contact law are the solver's:
 `silo check --format json` of the scene (--solver), which also puts t_c and e_n in the deck's header.
@@ -12,14 +11,13 @@ The obstacle's bumps are those the solver laid: the state's obstacle/position, o
 state or a sample set's particles/obstacle; needed in mode full where the scene has an obstacle).
 
 Then:  cd DIR && lmp -in in.silo            (or: mpirun -np P lmp -in in.silo)
-Convert the sample output with lammps_convert.py. See docs/lammps.md.
+Convert the sample output with `python3 -m analysis.lammps.convert`. See docs/lammps.md.
 """
 import argparse
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import lammps_deck as ld  # noqa: E402
+from analysis.lammps import deck as ld
 
 
 def main(argv=None):

@@ -1,9 +1,8 @@
-#!/usr/bin/python3
 """Convert the output of a LAMMPS sample run (exit.dump, obs.txt in a directory made by
-lammps_export.py) into sample-set files in the solver's H5MD layout (docs/output-format.md), so
+analysis.lammps.export) into sample-set files in the solver's H5MD layout (docs/output-format.md), so
 that the same analysis reads both engines.
 
-  lammps_convert.py --run-dir DIR --out DIR/set_{:03d}.h5     # one file per set
+  python3 -m analysis.lammps.convert --run-dir DIR --out DIR/set_{:03d}.h5     # one file per set
 
 Frames: frame k of set s is LAMMPS step (s*F + k)*K from the start of the run (step 0 = the
 state's step, so steps and times are the solver's). Outflow counters continue the state's.
@@ -25,8 +24,7 @@ import sys
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import lammps_deck as ld  # noqa: E402
+from analysis.lammps import deck as ld
 
 
 def read_dump(path):
@@ -182,7 +180,7 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
         c = h.create_group("creator")
         c.attrs["name"] = _fixed("LAMMPS")
         c.attrs["version"] = _fixed(version)
-        c.attrs["converter"] = _fixed("silo workflow/scripts/lammps_convert.py")
+        c.attrs["converter"] = _fixed("silo analysis/lammps/convert.py")
         a = h.create_group("author")
         a.attrs["name"] = _fixed(author_name())
         if os.environ.get("H5MD_EMAIL"):
@@ -217,7 +215,7 @@ def write_set(path, scene, scene_text, meta, frames_dump, obs, steps_rel, start_
         ex_r = scene["sample"]["exit_region"]
         has_ob = ld.has_obstacle(scene)
         ob = scene["obstacle"] if has_ob else {}
-        mu = {f"mu_{n}": float(meta["surfaces"][n]["mu"]) for n in ld.SURFACES}   # the solver's (lammps_deck.export)
+        mu = {f"mu_{n}": float(meta["surfaces"][n]["mu"]) for n in ld.SURFACES}   # the solver's (analysis/lammps/deck.py:export)
         pa = dict(
             solver_version="lammps", scene_name=str(scene.get("name", "")), width=W, thickness=t,
             aperture=float(scene["silo"]["aperture"]), density=float(scene["grains"].get("density", 1.0)),
