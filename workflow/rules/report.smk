@@ -54,6 +54,7 @@ rule report_md:
         unpack(report_sections),
         costs=f"{TABLES}/costs.csv",
         script=code("workflow/scripts/report_md.py")[0],
+        report_code=code("analysis/report.py"),
         runs=f"{TABLES}/runs.csv",
         sets=f"{TABLES}/sets.csv",
         claims=f"{TABLES}/claims.md",
