@@ -28,7 +28,7 @@
 # whose ended children's CPU time the benchmark would miss); the CPU seconds are the benchmark files'
 # cpu_time, corrected for Snakemake's last-poll undercount (analysis.accuracy.job_cpu_seconds).
 # Config: the optional `accuracy_cost:` section (keys and defaults in workflow/schemas/config.schema.yaml);
-# the variants' scenes: acc_scene in common.smk. The stages are those of simulate.smk.
+# the variants' scenes: analysis/studies.py. The stages are those of simulate.smk.
 
 localrules: acc_scene, acc_fill_scene, accuracy_cost, accuracy_decision
 
@@ -37,21 +37,7 @@ if study_on("accuracy_cost"):
 
 # The scenes this file builds, for the solver's check before any job (SCENE_CHECKS, common.smk).
 if study_on("accuracy_cost"):
-    for _knob, _vals in ((k, list(ACC_CFG[k])) for k in ACC_SIM_KNOBS):
-        for _i, _v in enumerate(_vals):
-            _key = f"accuracy_cost.{_knob}[{_i}]"
-            _keys = {"dt": {"integration.dt": _key, "integration.min_steps_per_collision": _key},
-                     "k_n": {k: f"{_key} (scene.{k} scaled with it)" for k in
-                             ("contact.k_n", "contact.k_t", "contact.gamma_n", "contact.gamma_t",
-                              "integration.dt", "integration.max_overlap")},
-                     "fill": {"grains.count": f"{_key} (of systems.{ACC_REF[0]}.count)",
-                              "recirculation.top_y": f"{_key} (scene.recirculation.top_y scaled with it)"},
-                     }[_knob]
-            _wc = SimpleNamespace(knob=_knob, value=repr(float(_v)))
-            for _h, _name in ((None, f"{ACC_DIR}.yaml"), ("none", f"{ACC_DIR}.fill.yaml")):
-                SCENE_CHECKS.append(SceneCheck(
-                    f"{ACC}/scenes/{_name}".format(knob=_wc.knob, value=_wc.value), acc_scene(_wc, h_o=_h),
-                    ACC_REF[0], "accuracy_cost.reference.h_o", _keys, system_overrides(ACC_REF[0])))
+    SCENE_CHECKS += studies.accuracy_checks(config, f"{ACC}/scenes")
 
 
 use rule scene as acc_scene with:

@@ -6,12 +6,12 @@ import math
 import re
 import shutil
 from pathlib import Path
-from types import SimpleNamespace
 
 from snakemake.common import Mode
 
-from analysis.config_check import (H_O_LABEL_PATTERN, SceneCheck, author_env, check_accuracy_cost,
+from analysis.config_check import (H_O_LABEL_PATTERN, author_env, check_accuracy_cost,
                                    check_scenes, check_validation, resolve_roles)
+from analysis import studies
 from analysis.coarse import bin_centres
 from analysis.scene import build_scene, dump_scene, h_o_label
 
@@ -124,19 +124,18 @@ def study_on(name):
 
 VAL = f"{RES}/validation"
 VAL_SETS = list(range(int(VAL_CFG["sets"])))
-VAL_RUNS = [(str(w), h_o_label(h)) for w, h in VAL_CFG["runs"]]
+VAL_RUNS = studies.validation_runs(config)
 LMP = shutil.which("lmp")
 
 ACC = f"{RES}/accuracy-cost"
-ACC_REF = (str(ACC_CFG["reference"]["walls"]), h_o_label(ACC_CFG["reference"]["h_o"]))
-ACC_SIM_KNOBS = ("dt", "k_n", "fill")
-ACC_VARIANTS = [(k, repr(float(v))) for k in ACC_SIM_KNOBS for v in ACC_CFG[k]]
-ACC_DIR = "knob={knob}/value={value}"
+ACC_REF = studies.accuracy_reference(config)
+ACC_VARIANTS = studies.accuracy_variants(config)
+ACC_DIR = studies.ACCURACY_DIR
 
 
 def system_overrides(walls):
     """The `scene:` overrides of system `walls` (a refusal of a key they set names systems.<walls>.scene.<key>)."""
-    return config["systems"][walls].get("scene") or {}
+    return studies.system_overrides(config, walls)
 
 
 def run_scene(wildcards, h_o=None):
@@ -145,48 +144,13 @@ def run_scene(wildcards, h_o=None):
 
 
 def validation_scene(wildcards, h_o=None):
-    """A run of the cross-validation: the main scene with a lower fill and its own sampling."""
-    sc = build_scene(config, wildcards.walls, h_o or wildcards.h_o)
-    sc["grains"]["count"] = int(round(float(VAL_CFG["count_fraction"]) * sc["grains"]["count"]))
-    sc["recirculation"]["top_y"] = VAL_CFG["top_y"]
-    sc["name"] = f"{sc['name']}-validation"
-    sc["sample"]["frames"] = int(VAL_CFG["frames"])
-    if VAL_CFG["frame_interval"]:
-        sc["sample"]["frame_interval"] = int(VAL_CFG["frame_interval"])
-    sc["sample"]["snapshot_every"] = 0
-    return sc
+    """A run of the cross-validation (analysis/studies.py): the main scene, a lower fill, its own sampling."""
+    return studies.validation_scene(config, wildcards.walls, h_o or wildcards.h_o)
 
 
 def acc_scene(wildcards, h_o=None):
-    """The accuracy-cost reference scene with one knob changed (h_o="none": its fill)."""
-    walls, ref_h_o = ACC_REF
-    sc = build_scene(config, walls, h_o or ref_h_o)
-    v = float(wildcards.value)
-    integ, c = sc["integration"], sc["contact"]
-    if wildcards.knob == "dt":
-        # a coarser step must not be refused by the solver's guard (the knob is what we measure): the
-        # reference passes it (silo check), and t_c / dt falls by dt_ref / dt, so the guard does too;
-        # never below one step per collision (no collision is resolved by less)
-        guard = float(integ["min_steps_per_collision"])
-        integ["min_steps_per_collision"] = min(guard, max(1.0, guard * float(integ["dt"]) / v))
-        integ["dt"] = v
-    elif wildcards.knob == "k_n":
-        # every law (contact:, and a surface's or the obstacle's own): k x s, gamma x sqrt(s), so that
-        # e_n is kept and t_c / dt with dt / sqrt(s) (the guard holds as for the reference)
-        s = v / float(c["k_n"])
-        integ["dt"] = float(integ["dt"]) / math.sqrt(s)
-        integ["max_overlap"] = float(integ["max_overlap"]) / math.sqrt(s)
-        for law in [c, *sc["surfaces"].values(), sc.get("obstacle") or {}]:
-            for key, factor in (("k_n", s), ("k_t", s), ("gamma_n", math.sqrt(s)), ("gamma_t", math.sqrt(s))):
-                if key in law:
-                    law[key] = float(law[key]) * factor
-        c["k_n"] = v   # exactly the knob's value (not v / k_ref x k_ref)
-    elif wildcards.knob == "fill":
-        sc["grains"]["count"] = int(round(v * sc["grains"]["count"]))
-        rc = sc["recirculation"]
-        rc["top_y"] = float(rc["exit_y"]) + v * (float(rc["top_y"]) - float(rc["exit_y"])) + 20.0
-    sc["name"] = f"{sc['name']}-acc-{wildcards.knob}"
-    return sc
+    """The accuracy-cost reference scene with one knob changed (h_o="none": its fill; analysis/studies.py)."""
+    return studies.accuracy_scene(config, wildcards.knob, wildcards.value, h_o=h_o)
 
 
 def fill_of(scene_of):
@@ -394,11 +358,7 @@ def lammps_resources(wildcards):
 # itself (`silo check`) before any job: at parse time when build/bin/silo exists (the Snakefile calls
 # check_scenes_now after including the rule files; scenes it accepted are cached by content in
 # .snakemake/silo-check/), else by the check_scenes job, on which every first simulation depends.
-SCENE_CHECKS = [
-    SceneCheck(SCENE.format(walls=w, h_o=h), build_scene(config, w, h), w,
-               "h_o" if h == "none" else f"h_o[{H_O.index(h)}]", overrides=system_overrides(w))
-    for w, h in RUNS
-]
+SCENE_CHECKS = studies.main_checks(config, SCENE)
 SCENES_CHECKED = f"{RES}/scenes/checked.txt"
 # The flag is an input of the first simulations only where it can matter (no solver yet) or already
 # is one: a new input would make Snakemake 7.21 rerun every existing fill (the set of inputs changed).

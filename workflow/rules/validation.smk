@@ -8,7 +8,7 @@
 #
 # Where `lmp` is not on PATH the target is still made: a one-row CSV that says the comparison was
 # skipped and why (and nothing is simulated). Config: the optional `validation:` section (keys and
-# defaults in workflow/schemas/config.schema.yaml); its scenes: validation_scene in common.smk.
+# defaults in workflow/schemas/config.schema.yaml); its scenes: analysis/studies.py.
 # Our solver's stages are those of simulate.smk, on these scenes and paths.
 
 localrules: validation_scene, validation_table
@@ -18,17 +18,9 @@ if study_on("validation"):   # its runs name systems of the config (the default 
 VAL_RUN_DIR = "walls={walls}/h_o={h_o}"
 
 # The scenes this file builds, for the solver's check before any job (SCENE_CHECKS, common.smk):
-# the runs and the fill scene (h_o=none) of each wall type in them.
+# the runs and the fill scene (h_o=none) of each system in them.
 if study_on("validation"):
-    _val_keys = {"grains.count": "validation.count_fraction (of systems.{walls}.count)",
-                 "recirculation.top_y": "validation.top_y", "sample.frames": "validation.frames",
-                 "sample.frame_interval": "validation.frame_interval"}
-    for _w, _h in dict.fromkeys([(w, "none") for w, _ in VAL_RUNS] + VAL_RUNS):
-        _h_key = next((f"validation.runs[{j}][1]" for j, r in enumerate(VAL_RUNS) if r == (_w, _h)), "validation.runs")
-        SCENE_CHECKS.append(SceneCheck(
-            f"{VAL}/scenes/walls={_w}/h_o={_h}.yaml",
-            validation_scene(SimpleNamespace(walls=_w, h_o=_h)), _w, _h_key,
-            {k: v.format(walls=_w) for k, v in _val_keys.items()}, system_overrides(_w)))
+    SCENE_CHECKS += studies.validation_checks(config, f"{VAL}/scenes/{VAL_RUN_DIR}.yaml")
 
 
 use rule scene as validation_scene with:
