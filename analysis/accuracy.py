@@ -53,6 +53,31 @@ BOTH = "Q and v_c"
 # the knobs whose CPU seconds come from their own simulations; the others re-analyse the reference's
 # frames and change no CPU time at a given sampling time
 SIMULATED_KNOBS = ("dt", "k_n", "fill")
+
+
+@dataclass(frozen=True)
+class KnobNames:
+    """What a knob is called: in a combination of settings (the decision's table and figure), in the
+    accuracy-cost figure's legend, and in the report's table."""
+    short: str
+    legend: str
+    text: str
+
+
+KNOBS = {
+    "dt": KnobNames("dt", "time step dt", "time step dt"),
+    "k_n": KnobNames("k_n (dt scaled)", "stiffness k_n (dt scaled)",
+                     "stiffness k_n (dt scaled to keep the collision resolved)"),
+    "fill": KnobNames("fill", "fill height", "fill (fraction of the grains)"),
+    "frames": KnobNames("frames per set", "frames per set", "frames per set (fraction used)"),
+    "interval": KnobNames("frame interval", "frame interval", "frame interval (every m-th frame)"),
+    "w": KnobNames("w", "coarse-graining width w", "coarse-graining width w"),
+}
+
+
+def knob_name(knob: str, form: str = "short") -> str:
+    """KNOBS[knob].<form> (short, legend or text); an unknown knob by its own name."""
+    return getattr(KNOBS[knob], form) if knob in KNOBS else knob
 COST_COLUMNS = ("fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s", "sampling_time")
 DECISION_COLUMNS = ["target", "quantity", "feasible", "settings", "sampling_time", "sets", "set_length", "cpu_s",
                     "fixed_cpu_s", "sampling_cpu_s", "total_error", "bias", "stat_error",
@@ -393,8 +418,6 @@ def advice(decision: pd.DataFrame) -> str:
 
 # -- the figure -----------------------------------------------------------------------------------
 
-KNOB_LABELS = {"dt": "dt", "k_n": "k_n (dt scaled)", "fill": "fill", "frames": "frames per set",
-               "interval": "frame interval", "w": "w"}
 QUANTITY_LABELS = {"Q": "flow rate $Q$", "v_c": "exit velocity $v_c$"}
 TARGET_MARKERS = ("*", "P", "X", "D", "h", "p")
 
@@ -402,7 +425,7 @@ TARGET_MARKERS = ("*", "P", "X", "D", "h", "p")
 def setting_label(setting: Setting) -> str:
     if not setting.values:
         return "reference settings"
-    return " + ".join(f"{KNOB_LABELS.get(v.knob, v.knob)} = {value_text(v.value)}" for v in setting.values)
+    return " + ".join(f"{knob_name(v.knob)} = {value_text(v.value)}" for v in setting.values)
 
 
 def figure_families(options, decision: pd.DataFrame) -> list[Setting]:

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import paper
-from analysis.accuracy import DECISION_HEADER, advice, decision_rows
+from analysis.accuracy import DECISION_HEADER, advice, decision_rows, knob_name
 from analysis.calibration import markdown_section as calibration_section
 from analysis.claims import STATEMENTS, Settings, comparison_markdown, criteria_markdown
 from analysis.costs import elapsed_s
@@ -178,15 +178,7 @@ def validation_section(path, vcfg, out_dir):
             + table(["run", "profile", f"points within {ns:g} sigma", "largest z"], prof_rows)
             + f"\n\nTable: `{os.path.relpath(path, out_dir)}`.\n")
 
-
-
 # -- what accuracy costs (accuracy.smk) ---------------------------------------------------------
-KNOB_TEXT = {"dt": "time step dt", "k_n": "stiffness k_n (dt scaled to keep the collision resolved)",
-             "fill": "fill (fraction of the grains)", "frames": "frames per set (fraction used)",
-             "interval": "frame interval (every m-th frame)", "w": "coarse-graining width w"}
-
-
-
 def accuracy_section(csv_path, png_path, ns, reference, systems, out_dir):
     """What accuracy costs (accuracy.smk): each knob's deviation from the reference and its CPU seconds."""
     df = pd.read_csv(csv_path, dtype={"value": str})
@@ -198,7 +190,7 @@ def accuracy_section(csv_path, png_path, ns, reference, systems, out_dir):
         devs = [(q, getattr(r, f"{q}_rel_dev"), getattr(r, f"{q}_rel_dev_err")) for q in ("Q", "v_c", "phi_c")]
         biased = [q for q, d, e in devs if np.isfinite(e) and abs(d) > ns * e]
         cells = [f"{100 * d:+.1f} ± {100 * e:.1f} %" + (" *" if q in biased else "") for q, d, e in devs]
-        rows.append([KNOB_TEXT.get(r.knob, r.knob), r.value, f"{r.cpu_s:.0f}", f"{r.cpu_rel:.2f}", *cells])
+        rows.append([knob_name(r.knob, "text"), r.value, f"{r.cpu_s:.0f}", f"{r.cpu_rel:.2f}", *cells])
         what = f"{r.knob} = {r.value} (CPU x{r.cpu_rel:.2f})"
         (keep if biased else relax).append(what + (f": {', '.join(biased)} move" if biased else ""))
     para = ("Within the error bars of these runs (no deviation beyond "

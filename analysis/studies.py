@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import math
 
+from analysis.accuracy import SIMULATED_KNOBS
 from analysis.config_check import SceneCheck
 from analysis.scene import build_scene, h_o_label
 
-# The accuracy-cost knobs that change the simulation (each variant is its own fill, equilibrate and sets);
-# frames, interval and w re-read the reference's own sets.
-ACCURACY_SIMULATION_KNOBS = ("dt", "k_n", "fill")
 # Where a variant's scenes go under the study's folder (accuracy.smk)
 ACCURACY_DIR = "knob={knob}/value={value}"
 
@@ -85,7 +83,7 @@ def accuracy_reference(config):
 def accuracy_variants(config):
     """(knob, value as its path label) of every simulated variant, in the config's order."""
     acc = config["accuracy_cost"]
-    return [(k, repr(float(v))) for k in ACCURACY_SIMULATION_KNOBS for v in acc[k]]
+    return [(k, repr(float(v))) for k in SIMULATED_KNOBS for v in acc[k]]
 
 
 def accuracy_scene(config, knob, value, h_o=None):
@@ -117,7 +115,7 @@ def accuracy_scene(config, knob, value, h_o=None):
         rc = sc["recirculation"]
         rc["top_y"] = float(rc["exit_y"]) + v * (float(rc["top_y"]) - float(rc["exit_y"])) + 20.0
     else:
-        raise ValueError(f"accuracy_scene: knob {knob!r}: expected one of {', '.join(ACCURACY_SIMULATION_KNOBS)}")
+        raise ValueError(f"accuracy_scene: knob {knob!r}: expected one of {', '.join(SIMULATED_KNOBS)}")
     sc["name"] = f"{sc['name']}-acc-{knob}"
     return sc
 
@@ -138,7 +136,7 @@ def accuracy_checks(config, scene_dir):
     the study's scene folder."""
     system = accuracy_reference(config)[0]
     checks = []
-    for knob in ACCURACY_SIMULATION_KNOBS:
+    for knob in SIMULATED_KNOBS:
         for i, v in enumerate(config["accuracy_cost"][knob]):
             keys = accuracy_keys(knob, f"accuracy_cost.{knob}[{i}]", system)
             value = repr(float(v))

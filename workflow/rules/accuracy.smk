@@ -117,7 +117,7 @@ rule accuracy_cost:
                for k, v in ACC_VARIANTS for stage in ("fill", "equilibrate")],
         sample_bench=[f"{BENCH}/accuracy-cost/sample/knob={k}/value={v}/set={s}.tsv" for k, v in ACC_VARIANTS for s in SETS],
         code=code("analysis/coarse.py", "analysis/h5md.py", "analysis/stats.py", "analysis/accuracy.py",
-                  "analysis/costs.py"),
+                  "analysis/accuracy_cost.py", "analysis/costs.py"),
     output:
         csv=report(f"{ACC}/accuracy-cost.csv", category="Accuracy and cost"),
         png=report(f"{ACC}/accuracy-cost.png", category="Accuracy and cost"),
@@ -131,7 +131,7 @@ rule accuracy_cost:
         cfg=ACC_CFG,
         cg=config["coarse_graining"],
         threads=config["solver"]["threads"],
-        # the folders of the variants' frames and benchmark files (accuracy_cost.py composes their paths)
+        # the folders of the variants' frames and benchmark files (the script composes their paths)
         acc=lambda wildcards, output: str(Path(output.csv).parent),
         bench=lambda wildcards, input: str(Path(input.bench[0]).parents[2]) if input.bench else "",
     resources:
