@@ -2,13 +2,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "h5.hpp"
 #include "obstacle.hpp"
 
+#include <map>
+#include <sstream>
+
 namespace silo {
 
 namespace {
+std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 std::vector<double> flatten(const std::vector<Vec3>& v) {
   std::vector<double> out;
   out.reserve(3 * v.size());
@@ -71,6 +80,68 @@ void write_state(hid_t f, const Simulation& sim, const std::string& stage, const
   h5::attr(counters, "outflow_count", sim.outflow_count());
   const auto& r = rng.state();
   h5::write(f, "rng", std::vector<uint64_t>(r.begin(), r.end()), {4});
+  // Last: it covers every attribute above (read back from the file, as a reader will) and the scene.
+  h5::attr(f, "attribute_checksum", attribute_checksum(f));
+}
+
+namespace {
+// FNV-1a, 64 bits: a reader in any language reproduces it in a few lines (docs/output-format.md).
+struct Fnv1a {
+  uint64_t h = 0xcbf29ce484222325ull;
+  void bytes(const void* p, size_t n) {
+    for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<const unsigned char*>(p)[i]) * 0x100000001b3ull;
+  }
+  // One entry: its name, then its value, each as a little-endian uint64 length and the bytes.
+  void entry(const std::string& name, const void* value, size_t n) {
+    for (const auto& [p, len] : {std::pair<const void*, size_t>{name.data(), name.size()}, {value, n}}) {
+      const uint64_t l = len;
+      bytes(&l, 8);
+      bytes(p, len);
+    }
+  }
+};
+
+// The attributes the checksum covers, in its order: (object, attribute, type).
+enum class Kind { text, integer, real };
+struct Covered {
+  const char* object;
+  const char* name;
+  Kind kind;
+};
+constexpr Covered covered_attributes[] = {
+    {"/", "format", Kind::text},          {"/", "format_version", Kind::integer},
+    {"/", "stage", Kind::text},           {"/", "step", Kind::integer},
+    {"/", "time", Kind::real},            {"/", "solver_version", Kind::text},
+    {"/", "outlet_open", Kind::integer},  {"counters", "outflow_mass", Kind::real},
+    {"counters", "outflow_mass_fixed", Kind::integer}, {"counters", "outflow_count", Kind::integer},
+    {"obstacle", "bump_diameter", Kind::real},  // where the state has an obstacle
+};
+}  // namespace
+
+std::string attribute_checksum(hid_t f) {
+  static_assert(sizeof(double) == 8 && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the checksum hashes little-endian values");
+  Fnv1a d;
+  for (const Covered& c : covered_attributes) {
+    const std::string object = c.object;
+    if (object != "/" && !h5::exists(f, object)) continue;
+    h5::Handle g = h5::open_group(f, object);
+    const std::string name = object == "/" ? c.name : object + "/" + c.name;
+    if (c.kind == Kind::text) {
+      const std::string v = h5::attr_string(g, c.name);
+      d.entry(name, v.data(), v.size());
+    } else if (c.kind == Kind::integer) {
+      const int64_t v = h5::attr_int(g, c.name);
+      d.entry(name, &v, 8);
+    } else {
+      const double v = h5::attr_double(g, c.name);
+      d.entry(name, &v, 8);
+    }
+  }
+  const std::string scene = h5::read_string(f, "scene");
+  d.entry("scene", scene.data(), scene.size());
+  char hex[40];
+  std::snprintf(hex, sizeof hex, "fnv1a64:%016llx", (unsigned long long)d.h);
+  return hex;
 }
 
 namespace {
@@ -128,14 +199,75 @@ void validate(const State& st, const std::vector<int64_t>& ids, double time, con
 }
 }  // namespace
 
+namespace {
+// The version a state's layout shows, whatever its format_version attribute says: the checksum
+// attribute is version 3's, surfaces/ and obstacle/ version 2's (and 3's), walls/ version 1's. A
+// state with no history and no obstacle is laid out alike in versions 1 and 2 (0: either).
+int layout_version(hid_t f, const std::string& path, std::string& evidence) {
+  const bool walls = h5::exists(f, "walls"), surfaces = h5::exists(f, "surfaces"), obstacle = h5::exists(f, "obstacle");
+  const bool checksum = h5::has_attr(f, "attribute_checksum");
+  if (walls && (surfaces || obstacle || checksum))
+    throw InputError(path + ": walls: version 1's wall histories beside version " + (checksum ? "3" : "2") + "'s " +
+                     (checksum ? "attribute_checksum" : surfaces ? "surfaces/" : "obstacle/") +
+                     " (a state is one version, read whole by its reader)");
+  if (checksum) return evidence = "it has attribute_checksum", 3;
+  if (surfaces || obstacle) return evidence = std::string("it has ") + (surfaces ? "surfaces/" : "obstacle/"), 2;
+  if (walls) return evidence = "it has walls/", 1;
+  return 0;
+}
+
+// Every history the stored scene calls for is in the file (one per frictional surface), and no other:
+// a history is never dropped unread nor run as zero. Version 1 kept the five walls' under walls/, the
+// side walls by their old names.
+SurfaceHistories read_surface_histories(hid_t f, const Scene& sc, int64_t version, size_t n, const std::string& path) {
+  const std::map<std::string, std::string> v1_names = {
+      {"front", "front"}, {"rear", "rear"}, {"left", "side_left"}, {"right", "side_right"}, {"base", "base"}};
+  const std::string group = version == 1 ? "walls" : "surfaces";
+  auto stored_name = [&](const std::string& surface) { return version == 1 ? v1_names.at(surface) : surface; };
+  SurfaceHistories out;
+  for (const SurfaceSpec& sp : sc.surfaces) {
+    const std::string where = group + "/" + stored_name(sp.name) + "/shear";
+    const bool kept = frictional(sp.law), there = h5::exists(f, where);
+    if (kept && !there)
+      throw InputError(path + ": " + where + ": missing (the stored scene's " + sp.name + " surface is frictional, mu = " +
+                       number_text(sp.law.get("mu")) + ", so the state must carry its tangential history)");
+    if (!kept && there)
+      throw InputError(path + ": " + where + ": a history for the frictionless " + sp.name +
+                       " surface (mu = 0), which keeps none (the state does not belong to its stored scene)");
+    if (!kept) continue;
+    out[sp.name] = unflatten(h5::read_doubles(f, where));
+    if (out[sp.name].size() != n)
+      throw InputError(path + ": " + where + ": has the wrong length (" + std::to_string(out[sp.name].size()) +
+                       " rows for " + std::to_string(n) + " grains)");
+  }
+  if (h5::exists(f, group))
+    for (const std::string& name : h5::member_names(f, group)) {
+      bool known = false;
+      for (const SurfaceSpec& sp : sc.surfaces) known = known || stored_name(sp.name) == name;
+      if (!known) throw InputError(path + ": " + group + "/" + name + ": not a surface of the silo");
+    }
+  return out;
+}
+}  // namespace
+
 State read_state(const std::string& path) {
   auto f = h5::open_file(path);
   if (!h5::has_attr(f, "format") || h5::attr_string(f, "format") != "silo-state")
     throw InputError(path + ": not a silo state file (no format = silo-state attribute)");
   const int64_t v = h5::attr_int(f, "format_version");
-  if (v != state_format_version && v != 1)
-    throw InputError(path + ": state format version " + std::to_string(v) + ", this solver reads versions 1 and " +
+  if (v < 1 || v > state_format_version)
+    throw InputError(path + ": state format version " + std::to_string(v) + ", this solver reads versions 1 to " +
                      std::to_string(state_format_version));
+  std::string evidence;
+  const int layout = layout_version(f, path, evidence);
+  if (layout != 0 ? layout != v : v == 3)
+    throw InputError(path + ": format_version: the attribute says version " + std::to_string(v) + ", the layout is version " +
+                     (layout != 0 ? std::to_string(layout) + "'s (" + evidence + ")"
+                                  : std::string("1's or 2's (no attribute_checksum, which version 3 always has)")) +
+                     "; refused rather than read by the wrong reader");
+  if (v >= 3 && h5::attr_string(f, "attribute_checksum") != attribute_checksum(f))
+    throw InputError(path + ": attribute_checksum: the attributes (step, time, stage, outlet_open, counters/...) or the "
+                     "stored scene differ from what was written (edited after the solver wrote it?)");
   State st;
   st.scene = Scene::from_yaml(h5::read_string(f, "scene"), path + " (stored scene)");
   st.stage = h5::attr_string(f, "stage");
@@ -158,24 +290,9 @@ State read_state(const std::string& path) {
   const auto shear = unflatten(h5::read_doubles(f, "contacts/shear"));
   if (keys.size() != 2 * shear.size()) throw InputError(path + ": contacts/pairs and contacts/shear disagree");
   for (size_t p = 0; p < shear.size(); ++p) st.pairs.push_back({keys[2 * p], keys[2 * p + 1], shear[p]});
-  // Version 2: surfaces/<name>/shear for each of the scene's surfaces (surface_names); version 1 kept
-  // the five walls' under walls/, the side walls by their old names.
-  std::vector<std::pair<std::string, std::string>> names;
-  if (v == 1)
-    names = {{"walls/front", "front"}, {"walls/rear", "rear"}, {"walls/side_left", "left"}, {"walls/side_right", "right"},
-             {"walls/base", "base"}};
-  else
-    for (const char* name : surface_names) names.emplace_back(std::string("surfaces/") + name, name);
-  for (const auto& [group, name] : names) {
-    const std::string where = group + "/shear";
-    if (h5::exists(f, where)) {
-      st.surface_shear[name] = unflatten(h5::read_doubles(f, where));
-      if (st.surface_shear[name].size() != n) throw InputError(path + ": " + where + " has the wrong length");
-    }
-  }
-  if (v >= 2 && h5::exists(f, "surfaces"))
-    for (const std::string& name : h5::member_names(f, "surfaces"))
-      if (!st.surface_shear.count(name)) throw InputError(path + ": surfaces/" + name + ": not a surface of the silo");
+  st.surface_shear = read_surface_histories(f, st.scene, v, n, path);
+  if (v >= 2 && !st.scene.obstacle && h5::exists(f, "obstacle"))
+    throw InputError(path + ": obstacle: bumps in a state whose stored scene has no obstacle");
   if (v >= 2 && st.scene.obstacle) {
     // Derived data, checked: a state whose bumps are not where this solver puts them (another
     // layout, another version) is refused rather than continued against another obstacle.

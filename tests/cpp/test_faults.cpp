@@ -286,6 +286,19 @@ std::string refusal(const std::string& path) {
   }
   return "";
 }
+
+// A copy of `state` edited by `edit` (HDF5 calls on the open file); `resign`: with its attribute
+// checksum recomputed, as a solver writing those values would have (so that the invariants are tested).
+std::string edited(const std::string& state, const std::string& suffix, const std::function<void(hid_t)>& edit,
+                   bool resign = false) {
+  const std::string copy = state + suffix;
+  fs::copy_file(state, copy, fs::copy_options::overwrite_existing);
+  hid_t f = H5Fopen(copy.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  edit(f);
+  if (resign) h5::attr(f, "attribute_checksum", attribute_checksum(f));
+  H5Fclose(f);
+  return copy;
+}
 }  // namespace
 
 TEST_F(Faults, TamperedStatesAreRefusedNamingTheDataset) {
@@ -313,15 +326,125 @@ TEST_F(Faults, TamperedStatesAreRefusedNamingTheDataset) {
     EXPECT_TRUE(contains(m, c.path + ": ")) << m;
     EXPECT_TRUE(contains(m, c.expect)) << "expected '" << c.expect << "' in: " << m;
   }
-  // A negative step (an attribute).
-  const std::string neg = eq_ + ".negstep.h5";
-  fs::copy_file(eq_, neg, fs::copy_options::overwrite_existing);
-  {
-    hid_t f = H5Fopen(neg.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    h5::attr(f, "step", (int64_t)-5);
-    H5Fclose(f);
-  }
+  // A negative step (an attribute), re-signed as a solver would have: the invariant refuses it.
+  const std::string neg = edited(eq_, ".negstep.h5", [](hid_t f) { h5::attr(f, "step", (int64_t)-5); }, true);
   EXPECT_TRUE(contains(refusal(neg), neg + ": step: negative step -5")) << refusal(neg);
+}
+
+// --- states read whole or not at all (issue 21, item 2) -------------------------------------------
+
+TEST_F(Faults, AnEditedAttributeIsRefusedByTheAttributeChecksum) {
+  // The outflow count and the step are attributes: without the checksum they were taken as they were.
+  const std::string count = edited(eq_, ".count.h5", [](hid_t f) {
+    h5::attr(h5::open_group(f, "counters"), "outflow_count", (int64_t)12345);
+  });
+  const std::string step = edited(eq_, ".step.h5", [](hid_t f) { h5::attr(f, "step", (int64_t)-5); });
+  const std::string scene = edited(eq_, ".scene.h5", [](hid_t f) {
+    const std::string text = h5::read_string(f, "scene");
+    H5Ldelete(f, "scene", H5P_DEFAULT);
+    h5::write_string(f, "scene", text + "\n");  // the same scene, one byte more: still not what was written
+  });
+  for (const std::string& path : {count, step, scene})
+    EXPECT_TRUE(contains(refusal(path), path + ": attribute_checksum: the attributes (step, time, stage, outlet_open, "
+                                                "counters/...) or the stored scene differ from what was written"))
+        << refusal(path);
+  // Through the binary: one line, exit 2, no output.
+  const fs::path d = out_dir("edited-count");
+  const Result r = sh(std::string(SILO_BINARY) + " sample --scene " + scene_ + " --state " + count + " --out " +
+                      (d / "s.h5").string() + " --frames-out " + (d / "f.h5").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(r.output, "silo: error: " + count + ": attribute_checksum: the attributes (step, time, stage, outlet_open, "
+                      "counters/...) or the stored scene differ from what was written (edited after the solver wrote "
+                      "it?)\n");
+  EXPECT_TRUE(listing(d).empty());
+  // The checksum is the one docs/output-format.md defines: FNV-1a 64 over (name, value) entries.
+  auto f = h5::open_file(eq_);
+  EXPECT_EQ(h5::attr_string(f, "attribute_checksum"), attribute_checksum(f));
+  EXPECT_EQ(h5::attr_string(f, "attribute_checksum").rfind("fnv1a64:", 0), 0u);
+  EXPECT_EQ(h5::attr_string(f, "attribute_checksum").size(), 8u + 16u);
+}
+
+TEST_F(Faults, AVersionThatDisagreesWithTheLayoutIsRefusedNamingBoth) {
+  // Version 3's layout (it has the checksum) said to be version 1 or 2.
+  for (int64_t v : {1, 2}) {
+    const std::string path = edited(eq_, ".v" + std::to_string(v) + ".h5", [&](hid_t f) { h5::attr(f, "format_version", v); });
+    EXPECT_TRUE(contains(refusal(path), path + ": format_version: the attribute says version " + std::to_string(v) +
+                                            ", the layout is version 3's (it has attribute_checksum); refused rather "
+                                            "than read by the wrong reader"))
+        << refusal(path);
+  }
+  // Version 2's layout (surface histories by name, no checksum) said to be version 1: the version-1
+  // reader would have looked for walls/ and run with no history at all.
+  const std::string v2as1 = edited(eq_, ".v2as1.h5", [](hid_t f) {
+    H5Adelete(f, "attribute_checksum");
+    h5::attr(f, "format_version", (int64_t)1);
+  });
+  EXPECT_TRUE(contains(refusal(v2as1), v2as1 + ": format_version: the attribute says version 1, the layout is version "
+                                                "2's (it has surfaces/)"))
+      << refusal(v2as1);
+  // Version 3 without its checksum: the layout is version 2's.
+  const std::string bare = edited(eq_, ".nosum.h5", [](hid_t f) { H5Adelete(f, "attribute_checksum"); });
+  EXPECT_TRUE(contains(refusal(bare), bare + ": format_version: the attribute says version 3, the layout is version "
+                                              "2's (it has surfaces/)"))
+      << refusal(bare);
+  // Through the binary.
+  const Result r = sh(std::string(SILO_BINARY) + " info --state " + v2as1);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "silo: error: " + v2as1 + ": format_version: the attribute says version 1")) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  // A genuine version 2 file (what the solver wrote before the checksum) is still read, whole.
+  const std::string v2 = edited(eq_, ".v2.h5", [](hid_t f) {
+    H5Adelete(f, "attribute_checksum");
+    h5::attr(f, "format_version", (int64_t)2);
+  });
+  const State a = read_state(v2), b = read_state(eq_);
+  EXPECT_EQ(a.surface_shear, b.surface_shear);
+  EXPECT_EQ(a.outflow_count, b.outflow_count);
+}
+
+TEST_F(Faults, AMissingOrAnExtraHistoryIsRefusedByName) {
+  // The scene's left, right and base surfaces are frictional (mu = 0.4): each must have its history.
+  ASSERT_EQ(read_state(eq_).surface_shear.size(), 3u);
+  const std::string gone = edited(eq_, ".nobase.h5", [](hid_t f) { H5Ldelete(f, "surfaces/base", H5P_DEFAULT); });
+  EXPECT_TRUE(contains(refusal(gone), gone + ": surfaces/base/shear: missing (the stored scene's base surface is "
+                                              "frictional, mu = 0.4, so the state must carry its tangential history)"))
+      << refusal(gone);
+  // A history for a frictionless wall would be dropped unread by the solver: refused too.
+  const std::string extra = edited(eq_, ".front.h5", [](hid_t f) {
+    const std::vector<double> base = h5::read_doubles(f, "surfaces/base/shear");
+    h5::write(f, "surfaces/front/shear", base, {base.size() / 3, 3});
+  });
+  EXPECT_TRUE(contains(refusal(extra), extra + ": surfaces/front/shear: a history for the frictionless front surface "
+                                                "(mu = 0), which keeps none"))
+      << refusal(extra);
+  // Version 1 (walls/): the same rule, by the old names.
+  const std::string v1 = edited(eq_, ".v1.h5", [](hid_t f) {
+    H5Adelete(f, "attribute_checksum");
+    h5::attr(f, "format_version", (int64_t)1);
+    H5Gclose(H5Gcreate2(f, "walls", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    for (const auto& [now, then] : {std::pair<const char*, const char*>{"left", "side_left"}, {"base", "base"}}) {
+      H5Gclose(H5Gcreate2(f, (std::string("walls/") + then).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+      H5Lmove(f, (std::string("surfaces/") + now + "/shear").c_str(), f, (std::string("walls/") + then + "/shear").c_str(),
+              H5P_DEFAULT, H5P_DEFAULT);
+    }
+    H5Ldelete(f, "surfaces", H5P_DEFAULT);
+  });
+  EXPECT_TRUE(contains(refusal(v1), v1 + ": walls/side_right/shear: missing (the stored scene's right surface is frictional"))
+      << refusal(v1);
+  // Both layouts at once.
+  const std::string both = edited(eq_, ".both.h5", [](hid_t f) {
+    H5Gclose(H5Gcreate2(f, "walls", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  });
+  EXPECT_TRUE(contains(refusal(both), both + ": walls: version 1's wall histories beside version 3's attribute_checksum"))
+      << refusal(both);
+  // Through the binary: refused before anything runs, nothing written.
+  const fs::path d = out_dir("nobase");
+  const Result q = sh(std::string(SILO_BINARY) + " run --scene " + scene_ + " --state " + gone + " --steps 10 --out " +
+                      (d / "s.h5").string());
+  EXPECT_EQ(q.status, 2) << q.output;
+  EXPECT_EQ(q.output, "silo: error: " + gone + ": surfaces/base/shear: missing (the stored scene's base surface is "
+                      "frictional, mu = 0.4, so the state must carry its tangential history)\n");
+  EXPECT_TRUE(listing(d).empty());
 }
 
 TEST_F(Faults, AFlippedBitIsRefusedByTheChecksum) {

@@ -231,6 +231,7 @@ TEST(Surfaces, Version1StatesAreRead) {
     }
     H5Ldelete(file, "surfaces", H5P_DEFAULT);
     H5Ldelete(file, "obstacle", H5P_DEFAULT);  // version 1 did not store it
+    H5Adelete(file, "attribute_checksum");     // nor a checksum of its attributes
     hid_t a = H5Aopen(file, "format_version", H5P_DEFAULT);
     const int64_t one = 1;
     H5Awrite(a, H5T_NATIVE_INT64, &one);
