@@ -13,7 +13,12 @@ Modules:
              false-alarm rates (Monte Carlo), the report's section
   power      the set length each claim's tests need to resolve (power analysis), and its CPU time
   accuracy   what accuracy costs, as a decision: the cheapest settings for a target uncertainty
-  paper      what the paper's figures show (workflow/report/paper.yaml), checked, for the report
+  accuracy_cost  what accuracy costs, measured: each setting's error and CPU seconds, its figure
+  studies    the scenes of the studies (main runs, LAMMPS cross-validation, accuracy-cost variants)
+  figures    the report's figures, declared once (workflow/report/figures.yaml)
+  paper      what the paper's figures show (the registry's `paper:` entries), checked, for the report
+  report     REPORT.md, section by section
+  lammps     the LAMMPS route: a scene as a deck, LAMMPS's output as sample sets, both engines compared
   steadiness  each run's outflow record from the opening through every set, Q in windows, the transient (MSER)
   plotstyle  shared figure style
   vtu        export of full snapshots to VTU + PVD (ParaView)

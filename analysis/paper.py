@@ -1,5 +1,5 @@
-"""What the paper's own figures show (workflow/report/paper.yaml), for the report's "**The paper:** ..."
-paragraph after each of our figures (issue 11, item 7).
+"""What the paper's own figures show (the `paper:` entries of workflow/report/figures.yaml), for the
+report's "**The paper:** ..." paragraph after each of our figures (issue 11, item 7).
 
 The file is hand-written from the paper's text; these functions keep it honest: validate() refuses an
 entry without the words (`shows`), a number without its quantity, value or source, an unknown claim;
@@ -17,6 +17,8 @@ import yaml
 FIELDS = ("shows", "numbers", "claims")
 NUMBER_FIELDS = ("quantity", "value", "where")
 NO_NUMBERS = "The paper gives no numbers for this figure."
+# a figure of ours with no counterpart in the paper (its entry's `paper: null`)
+NOT_IN_PAPER = "**The paper:** has no such figure; this one is the reproduction's own.\n"
 # a quote: straight double quotes around at least one character that is not one
 QUOTE = re.compile(r'"([^"]+)"')
 NUMBER = re.compile(r"\d+(?:\.\d+)?")
@@ -39,7 +41,7 @@ def _text(value, where):
     return " ".join(str(value).split())
 
 
-def validate(data, figure_names=None, claim_numbers=None, source="paper.yaml") -> dict:
+def validate(data, figure_names=None, claim_numbers=None, source="figures.yaml") -> dict:
     """{figure: {shows, numbers: [{quantity, value, where}], claims: [int]}}, checked and with its
     whitespace collapsed; a ValueError names the figure and key at fault. figure_names: the figures the
     report shows (each needs an entry, no other is allowed); claim_numbers: the claims that exist."""
@@ -127,7 +129,10 @@ def ungrounded_numbers(figures) -> list:
 
 def render(entry) -> str:
     """The report's Markdown for one figure: '**The paper:** <shows> Bears on claim(s) ...', then its
-    numbers as a list (quantity: **value**, where), or the sentence that it gives none."""
+    numbers as a list (quantity: **value**, where), or the sentence that it gives none; None (a figure
+    the paper does not have): the sentence that says so."""
+    if entry is None:
+        return NOT_IN_PAPER
     claims = entry["claims"]
     bears = (f" Bears on claim{'s' * (len(claims) > 1)} {', '.join(map(str, claims))} (see Claims)."
              if claims else "")

@@ -15,7 +15,7 @@ import jinja2
 import numpy as np
 import pandas as pd
 
-from analysis import paper
+from analysis import figures, paper
 from analysis.accuracy import DECISION_HEADER, advice, decision_rows, knob_name
 from analysis.calibration import markdown_section as calibration_section
 from analysis.claims import STATEMENTS, Settings, comparison_markdown, criteria_markdown
@@ -234,20 +234,21 @@ def decision_section(csv_path, png_path, n_sigma, out_dir):
 
 
 
-def figures_section(figures, captions, paper_yaml, cfg, out_dir):
-    """Each figure with its caption and what the paper's own figure shows (workflow/report/paper.yaml).
+def figures_section(pngs, captions, registry, cfg, out_dir):
+    """Each figure with its caption and what the paper's own figure shows (the registry's `paper:`,
+    workflow/report/figures.yaml).
     Snakemake's report renders the captions as Jinja templates with `snakemake.config` (its
     Environment's settings); the same here, so that both name the config's systems."""
     env = jinja2.Environment(trim_blocks=True, lstrip_blocks=True)
-    paper_figs = paper.load(paper_yaml, [Path(p).stem for p in figures], set(STATEMENTS))
+    declared = figures.load(registry, claim_numbers=set(STATEMENTS))
     figs = []
-    for png, caption in zip(figures, captions):
+    for png, caption in zip(pngs, captions):
         name = Path(png).stem
         text = env.from_string(Path(caption).read_text()).render(snakemake=SimpleNamespace(config=cfg))
         text = " ".join(text.split())
         rel = os.path.relpath(png, out_dir)
         figs.append(f"### {name.replace('fig', 'Fig. ')}\n\n![{name}]({rel})\n\n{text} "
-                    f"(also as [PDF]({rel[:-4]}.pdf))\n\n{paper.render(paper_figs[name])}")
+                    f"(also as [PDF]({rel[:-4]}.pdf))\n\n{paper.render(declared[name].paper)}")
     return "\n".join(figs)
 
 
@@ -312,7 +313,7 @@ def render(inputs, cfg, roles, validation, accuracy, out_dir):
                                         cfg["run"])
     calibration_md = calibration_section(read(inputs["calibration"]),
                                          path=os.path.relpath(inputs["calibration"], out_dir))
-    figs = figures_section(inputs["figures"], inputs["captions"], inputs["paper"], cfg, out_dir)
+    figs = figures_section(inputs["figures"], inputs["captions"], inputs["registry"], cfg, out_dir)
     return f"""# Reproduction report: run `{cfg['run']}`
 
 Sharma & Bhateja, *Impact of an obstacle on granular flow through apertures* — DEM of a quasi-2D silo

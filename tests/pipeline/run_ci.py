@@ -41,11 +41,12 @@ import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
 from analysis.claims import is_verdict  # noqa: E402
+from analysis.figures import load as figure_registry  # noqa: E402
 from analysis.h5md import read_state_info  # noqa: E402
 from analysis.tables import read  # noqa: E402
 
 CONFIG = REPO / "config" / "ci.yaml"
-FIGURES = [f"fig{i}" for i in range(1, 6)]
+FIGURES = list(figure_registry())   # every figure the registry declares (workflow/report/figures.yaml)
 SIGNATURES = {".png": b"\x89PNG", ".pdf": b"%PDF"}
 TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests", "calibration", "power",
           "power_claims", "power_cost", "independence", "steadiness", "series", "costs"]

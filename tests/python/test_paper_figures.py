@@ -1,35 +1,31 @@
-"""workflow/report/paper.yaml, what the paper's figures show (the report's "**The paper:** ..."):
-every figure of the report has an entry, every number its quantity, value and source, and nothing in
+"""The `paper:` entries of workflow/report/figures.yaml, what the paper's figures show (the report's
+"**The paper:** ..."): the paper's five figures have an entry, every number its quantity, value and source, and nothing in
 it is invented: each "quote" occurs in the paper's text and each number of a value in its quote.
 analysis/paper.py's checks on known good and bad input."""
-import ast
 import re
 from pathlib import Path
 
 import pytest
 import yaml
 
+from analysis import figures as registry
 from analysis import paper
 from analysis.claims import STATEMENTS
 
 REPO = Path(__file__).resolve().parents[2]
-PAPER_YAML = REPO / "workflow" / "report" / "paper.yaml"
+REGISTRY = REPO / "workflow" / "report" / "figures.yaml"
 PAPER_NAME = "sharma-bhateja-obstacle-silo.txt"
 # the project's shared folder: beside the repository (CI: ../shared), or /work/shared on the work machine
 PAPER_CANDIDATES = [REPO.parent / "shared" / "paper" / PAPER_NAME, Path("/work/shared/paper") / PAPER_NAME]
 
 
-def figure_names():
-    """FIGURE_NAMES of workflow/rules/common.smk (a Snakemake file, not importable): its list literal."""
-    text = (REPO / "workflow" / "rules" / "common.smk").read_text()
-    m = re.search(r"^FIGURE_NAMES\s*=\s*(\[[^\]]*\])", text, re.M)
-    assert m, "FIGURE_NAMES not found in workflow/rules/common.smk"
-    return ast.literal_eval(m.group(1))
+PAPER_FIGURES = [f"fig{i}" for i in range(1, 6)]   # the paper's Figs. 1-5 (reproduction-notes.md)
 
 
 @pytest.fixture(scope="module")
 def figures():
-    return paper.load(PAPER_YAML, figure_names(), set(STATEMENTS))
+    """The paper's entries of the registry's figures (analysis/figures.py checks them with analysis/paper.py)."""
+    return {n: f.paper for n, f in registry.load(REGISTRY, set(STATEMENTS)).items() if f.paper is not None}
 
 
 @pytest.fixture(scope="module")
@@ -38,20 +34,20 @@ def paper_text():
         if p.exists():
             return p.read_text()
     pytest.skip("the paper's text is not here (looked for " + ", ".join(map(str, PAPER_CANDIDATES))
-                + "): the quotes of paper.yaml cannot be checked against it")
+                + "): the quotes of figures.yaml cannot be checked against it")
 
 
 # -- the file ---------------------------------------------------------------------------------------
-def test_every_figure_of_the_report_has_an_entry(figures):
-    assert list(figures) == figure_names()
+def test_each_of_the_papers_figures_has_an_entry(figures):
+    assert list(figures)[:5] == PAPER_FIGURES
     for fig, entry in figures.items():
         assert len(entry["shows"]) > 40, fig      # words, not a placeholder
 
 
 def test_every_number_has_quantity_value_and_a_quoted_source():
-    raw = yaml.safe_load(PAPER_YAML.read_text())
+    raw = yaml.safe_load(REGISTRY.read_text())
     for fig, entry in raw.items():
-        for num in entry["numbers"]:
+        for num in (entry["paper"] or {"numbers": []})["numbers"]:
             assert set(num) == set(paper.NUMBER_FIELDS), (fig, num)
             assert all(str(num[k]).strip() for k in paper.NUMBER_FIELDS), (fig, num)
             assert paper.quotes(num["where"]), f"{fig}: the source of {num['quantity']!r} quotes nothing"

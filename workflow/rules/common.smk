@@ -11,7 +11,8 @@ from snakemake.common import Mode
 
 from analysis.config_check import (H_O_LABEL_PATTERN, author_env, check_accuracy_cost,
                                    check_scenes, check_validation, resolve_roles)
-from analysis import studies
+from analysis import figures, studies
+from analysis.claims import STATEMENTS
 from analysis.coarse import bin_centres
 from analysis.scene import build_scene, dump_scene, h_o_label
 
@@ -68,7 +69,12 @@ SNAPSHOT = f"{RES}/snapshots/{RUN_DIR}.h5"
 VTU_DIR = f"{RES}/vtu/{RUN_DIR}"
 TABLES = f"{RES}/tables"
 FIGURES = f"{RES}/figures"
-FIGURE_NAMES = ["fig1", "fig2", "fig3", "fig4", "fig5"]
+# The report's figures, each declared once (workflow/report/figures.yaml, analysis/figures.py)
+try:
+    FIGURE_REGISTRY = figures.load(f"{REPO}/workflow/report/figures.yaml", claim_numbers=set(STATEMENTS))
+except ValueError as e:
+    refuse(e)
+FIGURE_NAMES = list(FIGURE_REGISTRY)
 BENCHMARK = {   # one file per job, read back by the report's cost table
     "build_solver": f"{BENCH}/build_solver.tsv",
     "fill": f"{BENCH}/fill/walls={{walls}}.tsv",

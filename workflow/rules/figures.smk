@@ -1,25 +1,22 @@
-# One rule and one script per figure: each figure is its own target, reads only the tidy tables it
-# plots (Fig. 1 its snapshot), and a change of its script redoes it alone (a change of the shared
-# style, all of them).
+# One rule and one script per figure of the registry (workflow/report/figures.yaml): each figure is its
+# own target, reads only what its entry names (the tidy tables it plots, Fig. 1 its snapshot), and a
+# change of its script redoes it alone (a change of the shared style, all of them).
 
-FIGURE_INPUTS = {
-    "fig1": {"snapshot": SNAPSHOT.format(walls=SNAPSHOT_RUNS[0][0], h_o=SNAPSHOT_RUNS[0][1])},
-    "fig2": {"runs": f"{TABLES}/runs.csv"},
-    "fig3": {"profiles": f"{TABLES}/profiles.csv"},
-    "fig4": {"profiles": f"{TABLES}/profiles.csv"},
-    "fig5": {"runs": f"{TABLES}/runs.csv"},
-}
+# What a figure can read, by the names of the registry's `reads:`
+FIGURE_SOURCES = {"snapshot": SNAPSHOT.format(walls=SNAPSHOT_RUNS[0][0], h_o=SNAPSHOT_RUNS[0][1]),
+                  **{t: f"{TABLES}/{t}.csv" for t in PUBLISHED_TABLES if t != "costs"}}
+refusing(figures.check_reads, FIGURE_REGISTRY, FIGURE_SOURCES)
 
-for _fig, _inputs in FIGURE_INPUTS.items():
+for _fig, _entry in FIGURE_REGISTRY.items():
 
     rule:
         name:
             f"figure_{_fig}"
         input:
-            **_inputs,
-            code=code(f"workflow/scripts/{_fig}.py", "analysis/plotstyle.py"),
+            **{name: FIGURE_SOURCES[name] for name in _entry.reads},
+            code=code(_entry.script, "analysis/plotstyle.py"),
         output:
-            png=report(f"{FIGURES}/{_fig}.png", caption=f"../report/{_fig}.rst", category="Figures"),
+            png=report(f"{FIGURES}/{_fig}.png", caption=f"../../{_entry.caption}", category="Figures"),
             pdf=f"{FIGURES}/{_fig}.pdf",
         log:
             f"{LOGS}/figures/{_fig}.log",

@@ -79,8 +79,8 @@ rule report_md:
         independence=f"{TABLES}/independence.csv",   # are consecutive sets independent? (statistics.smk)
         independence_code=code("analysis/independence.py"),
         figures=[f"{FIGURES}/{f}.png" for f in FIGURE_NAMES],
-        captions=code(*(f"workflow/report/{f}.rst" for f in FIGURE_NAMES)),
-        paper=code("workflow/report/paper.yaml")[0],   # what the paper's figures show
+        captions=code(*(FIGURE_REGISTRY[f].caption for f in FIGURE_NAMES)),
+        registry=code("workflow/report/figures.yaml")[0],   # what the paper's figures show
         paper_code=code("analysis/paper.py"),
     output:
         f"{RES}/REPORT.md",
