@@ -185,15 +185,14 @@ def pooled_lag1(groups) -> dict:
 
 # ---------------------------------------------------------------------------------- the tables
 def check_consecutive(sets: pd.DataFrame, run) -> None:
-    """The sets of a run must be consecutive stretches of one run: each starts at the time and
-    outflow mass at which the one before it ended, else their concatenation means nothing."""
+    """The sets of a run must be consecutive stretches of one run (analysis.steadiness.check_join on the
+    table's t_start/t_end and outflow_start/outflow_end), else their concatenation means nothing."""
+    from .steadiness import check_join
+
     s = sets.sort_values("set")
     for a, b in zip(s.iloc[:-1].itertuples(), s.iloc[1:].itertuples()):
-        for start, end in (("t_start", "t_end"), ("outflow_start", "outflow_end")):
-            x, y = float(getattr(b, start)), float(getattr(a, end))
-            if not abs(x - y) <= 1e-9 * max(1.0, abs(x), abs(y)):
-                raise ValueError(f"run walls={run[0]} h_o={run[1]}: set {b.set} starts at {start} = {x!r} but set "
-                                 f"{a.set} ended at {end} = {y!r}: the sets are not consecutive stretches of one run")
+        check_join(f"run walls={run[0]} h_o={run[1]} set {a.set}", {"time": a.t_end, "outflow": a.outflow_end},
+                   f"run walls={run[0]} h_o={run[1]} set {b.set}", {"time": b.t_start, "outflow": b.outflow_start})
 
 
 def check_series_reproduce_sets(series: pd.DataFrame, sets: pd.DataFrame, run) -> None:

@@ -106,6 +106,22 @@ def _close(a, b, rel=1e-9, abs_=1e-9):
 
 
 # ------------------------------------------------------------------------------------- joining
+def check_join(prev: str, end: dict, name: str, start: dict) -> None:
+    """Consecutive pieces of one run (its equilibration, then each sample set) join: `name` begins at the
+    time and outflow counter (and, where both give it, the step) at which `prev` ended, within rounding,
+    else a SteadinessError naming both, the values and the gap. The one statement of what consecutive
+    means, for the raw series here and for the sets' table (analysis/independence.py)."""
+    steps = "step" in start and "step" in end
+    if (steps and start["step"] != end["step"]) or not _close(start["time"], end["time"]):
+        at = (lambda p: f"step {p['step']}, t = {p['time']:.9g}") if steps else (lambda p: f"t = {p['time']:.9g}")
+        raise SteadinessError(f"{name}: begins at {at(start)}, but {prev} ended at {at(end)}: the pieces do not join "
+                              f"(a gap of {start['time'] - end['time']:.6g} time units; the sets are not "
+                              "consecutive stretches of one run)")
+    if not _close(start["outflow"], end["outflow"]):
+        raise SteadinessError(f"{name}: the outflow counter begins at {start['outflow']:.9g}, but {prev} ended at "
+                              f"{end['outflow']:.9g}: the counter jumps by {start['outflow'] - end['outflow']:.6g} at the "
+                              "join (the sets are not consecutive stretches of one run)")
+
 
 @dataclass
 class Record:
@@ -136,15 +152,8 @@ def join(equilibration: Piece, sets: list) -> Record:
         if not np.all(np.isfinite(p.mass)):
             raise SteadinessError(f"{p.source}: the outflow series holds a NaN or infinite counter")
     for prev, p in zip(pieces, pieces[1:]):
-        if p.step[0] != prev.step[-1] or not _close(p.time[0], prev.time[-1]):
-            raise SteadinessError(
-                f"{p.source}: begins at step {p.step[0]}, t = {p.time[0]:.9g}, but {prev.source} ended at step "
-                f"{prev.step[-1]}, t = {prev.time[-1]:.9g}: the pieces do not join (a gap of "
-                f"{p.time[0] - prev.time[-1]:.6g} time units)")
-        if not _close(p.mass[0], prev.mass[-1]):
-            raise SteadinessError(
-                f"{p.source}: the outflow counter begins at {p.mass[0]:.9g}, but {prev.source} ended at "
-                f"{prev.mass[-1]:.9g}: the counter jumps by {p.mass[0] - prev.mass[-1]:.6g} at the join")
+        check_join(prev.source, {"step": prev.step[-1], "time": prev.time[-1], "outflow": prev.mass[-1]},
+                   p.source, {"step": p.step[0], "time": p.time[0], "outflow": p.mass[0]})
     time = np.concatenate([equilibration.time] + [p.time[1:] for p in sets])
     mass = np.concatenate([equilibration.mass] + [p.mass[1:] for p in sets])
     return Record(time, mass, float(equilibration.time[0]), float(equilibration.time[-1]),
