@@ -78,8 +78,8 @@ KNOBS = {
 def knob_name(knob: str, form: str = "short") -> str:
     """KNOBS[knob].<form> (short, legend or text); an unknown knob by its own name."""
     return getattr(KNOBS[knob], form) if knob in KNOBS else knob
-COST_COLUMNS = ("fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s", "sampling_time")
-DECISION_COLUMNS = ["target", "quantity", "feasible", "settings", "sampling_time", "sets", "set_length", "cpu_s",
+COST_COLUMNS = ("fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s", "sampled_time")
+DECISION_COLUMNS = ["target", "quantity", "feasible", "settings", "sampled_time", "sets", "set_length", "cpu_s",
                     "fixed_cpu_s", "sampling_cpu_s", "total_error", "bias", "stat_error",
                     "reference_cpu_s", "unusable", "why"]
 
@@ -185,7 +185,7 @@ class KnobValue:
     fill_factor: float = 1.0
     equilibrate_factor: float = 1.0
     rate_factor: float = 1.0
-    sampling_time: float = math.nan   # of the study's run of this value (the figure marks it)
+    sampled_time: float = math.nan   # of the study's run of this value (the figure marks it)
     set_length_factor: float = 1.0    # its set length over the reference's (dt and frames change it)
 
     @property
@@ -305,7 +305,7 @@ def decide(ref: Reference, options, targets, quantities=(("Q",), ("v_c",), QUANT
             s, (t, cpu, binding, n) = best
             bias = s.bias(binding)
             stat = statistical_error(ref.sigma[binding], ref.t_ref, t)
-            rows.append({**row, "feasible": True, "settings": s.name, "sampling_time": t,
+            rows.append({**row, "feasible": True, "settings": s.name, "sampled_time": t,
                          "sets": n, "set_length": s.set_length(ref), "cpu_s": cpu, "fixed_cpu_s": s.fixed_s(ref),
                          "sampling_cpu_s": s.rate(ref) * t, "total_error": math.hypot(bias, stat),
                          "bias": bias, "stat_error": stat, "why": ""})
@@ -324,7 +324,7 @@ def _required_columns():
 def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES, *, n_sigma: float):
     """The Reference and the KnobValues of accuracy-cost.csv (one row per setting, `reference` first
     or anywhere), each value's bias bounded at n_sigma (claims.n_sigma) errors and its set length its
-    own (sampling_time / n_sets); a clear error where the table is empty, lacks a column, or a row's
+    own (sampled_time / n_sets); a clear error where the table is empty, lacks a column, or a row's
     CPU seconds are not a measurement (0 included: a ratio to it would be a guess)."""
     if table is None or len(table) == 0:
         raise ValueError("accuracy-cost table: empty (no reference, no knob values)")
@@ -343,7 +343,7 @@ def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES, *, n_sigma
     for q in quantities:
         m, e = num(r, q), num(r, f"{q}_sem")
         sigma[q] = abs(e / m) if np.isfinite(m) and m != 0 else math.nan
-    ref = Reference(sigma=sigma, t_ref=num(r, "sampling_time"), set_length=num(r, "sampling_time") / n_sets,
+    ref = Reference(sigma=sigma, t_ref=num(r, "sampled_time"), set_length=num(r, "sampled_time") / n_sets,
                     fill_s=num(r, "fill_cpu_s"), equilibrate_s=num(r, "equilibrate_cpu_s"),
                     sample_s=num(r, "sample_cpu_s"))
     for name, v in (("fill_cpu_s", ref.fill_s), ("equilibrate_cpu_s", ref.equilibrate_s)):
@@ -353,7 +353,7 @@ def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES, *, n_sigma
                              "broken); redo the reference's job rather than guess a factor")
     options = []
     for _, row in table[table["knob"] != "reference"].iterrows():
-        t = num(row, "sampling_time")
+        t = num(row, "sampled_time")
         cost = [num(row, c) for c in ("fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s")]
         sets = num(row, "n_sets")
         if not (np.isfinite(t) and t > 0 and all(np.isfinite(c) and c > 0 for c in cost)
@@ -366,7 +366,7 @@ def reference_and_options(table: pd.DataFrame, quantities=QUANTITIES, *, n_sigma
             bias={q: bias_bound(num(row, f"{q}_rel_dev"), num(row, f"{q}_rel_dev_err"), n_sigma)
                   for q in quantities},
             fill_factor=cost[0] / ref.fill_s, equilibrate_factor=cost[1] / ref.equilibrate_s,
-            rate_factor=(cost[2] / t) / ref.rate, sampling_time=t, set_length_factor=(t / sets) / ref.set_length))
+            rate_factor=(cost[2] / t) / ref.rate, sampled_time=t, set_length_factor=(t / sets) / ref.set_length))
     return ref, options
 
 
@@ -392,7 +392,7 @@ def decision_rows(decision: pd.DataFrame) -> list[list[str]]:
         if not r.feasible:
             rows.append(head + [f"none: {r.why}", "", "", "", "", ruled_out])
             continue
-        rows.append(head + [r.settings, f"{r.sampling_time:.3g} ({int(r.sets)} x {r.set_length:.3g})", f"{r.cpu_s:.3g}",
+        rows.append(head + [r.settings, f"{r.sampled_time:.3g} ({int(r.sets)} x {r.set_length:.3g})", f"{r.cpu_s:.3g}",
                             f"{100 * r.total_error:.2g} % ({100 * r.bias:.2g} %, {100 * r.stat_error:.2g} %)",
                             f"{r.reference_cpu_s:.3g}", ruled_out])
     return rows
@@ -410,7 +410,7 @@ def advice(decision: pd.DataFrame) -> str:
             parts.append(f"{what}: no setting reaches it ({r.why})")
             continue
         saving = "" if r.settings == "reference" else f", {r.cpu_s / r.reference_cpu_s:.2g}x the reference settings' cost"
-        parts.append(f"{what}: {r.settings} sampled for T = {r.sampling_time:.3g} ({int(r.sets)} sets of "
+        parts.append(f"{what}: {r.settings} sampled for T = {r.sampled_time:.3g} ({int(r.sets)} sets of "
                      f"{r.set_length:.3g}, the settings' own), {r.cpu_s:.3g} CPU s{saving}")
     return ("Advice: for " + "; for ".join(parts) + " (a setting ruled out for a target cannot reach it at any "
             "sampling time; these numbers are as good as the reference's error bars, which bound every bias).")
@@ -457,7 +457,7 @@ def plot_decision(ref: Reference, options, decision: pd.DataFrame, paths, dpi=20
     families = figure_families(options, decision)
     targets = sorted(set(decision["target"]), reverse=True)
     t_min = MIN_SETS * ref.set_length
-    t_hi = max([10 * ref.t_ref, 2 * t_min] + [3 * t for t in decision["sampling_time"] if np.isfinite(t)])
+    t_hi = max([10 * ref.t_ref, 2 * t_min] + [3 * t for t in decision["sampled_time"] if np.isfinite(t)])
     times = np.geomspace(t_min, t_hi, 300)
     handles = []
     for j, s in enumerate(families):
@@ -469,7 +469,7 @@ def plot_decision(ref: Reference, options, decision: pd.DataFrame, paths, dpi=20
             if not np.isfinite(err).all():
                 continue
             ax.plot(cpu, 100 * err, **style)
-            t_run = ref.t_ref if not s.values else s.values[0].sampling_time if len(s.values) == 1 else math.nan
+            t_run = ref.t_ref if not s.values else s.values[0].sampled_time if len(s.values) == 1 else math.nan
             if not np.isfinite(t_run):
                 continue
             c0, e0 = error_curve(ref, s, q, [t_run])

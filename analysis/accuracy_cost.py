@@ -70,7 +70,7 @@ def summarise(paths, w, cg, keep=None):
         m, e, n = mean_sem(vals[:, j])
         out[name], out[f"{name}_sem"] = m, e
     out["n_sets"] = len(paths)
-    out["sampling_time"] = float(vals[:, 3].sum())
+    out["sampled_time"] = float(vals[:, 3].sum())
     out["per_set"] = vals   # popped before the table: the analysis knobs pair them with the reference's
     return out
 
@@ -130,7 +130,7 @@ def table(ref_sets, ref_states, ref_bench, variants, variant_paths, acc, cg, thr
         """An analysis of the reference's sets: the error of its deviation from the per-set paired
         differences (the same sets: the two sems are not independent); its cost, the reference's fill and
         equilibrate and the share of its sampling that the analysis's frames span."""
-        share = summary["sampling_time"] / ref["sampling_time"]
+        share = summary["sampled_time"] / ref["sampled_time"]
         per_set = summary.pop("per_set")
         paired = {f"{q}_rel_dev_err": paired_relative_error(per_set[:, j], ref_per_set[:, j])
                   for j, q in enumerate(QUANTITIES)}

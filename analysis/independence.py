@@ -15,14 +15,14 @@ quantity (Q, v_c, phi_c):
     with Sokal's automatic window: M the smallest lag with M >= c tau_int(M), c = SOKAL_C = 5; its
     error sqrt(2 (2M + 1) / N) tau_int (Madras & Sokal 1988). In this convention white noise has
     tau_int = 1/2, an AR(1) process x_t = phi x_{t-1} + e_t has (1 + phi) / (2 (1 - phi)), and the
-    mean of N frames has the variance of N / (2 tau_int) independent ones: a set of length T_set holds
-    n_eff = T_set / (2 tau_int) independent samples. The lag-1 correlation that this rho(t) implies for
+    mean of N frames has the variance of N / (2 tau_int) independent ones: a set of length set_length holds
+    n_eff = set_length / (2 tau_int) independent samples. The lag-1 correlation that this rho(t) implies for
     the means of two adjacent sets of n frames is
 
         rho_expected = sum_{t=1}^{2n-1} min(t, 2n - t) rho(t) / (n + 2 sum_{t=1}^{n-1} (n - t) rho(t))
 
-    (rho(t) = 0 beyond the window), which for T_set >> tau_int is of order tau_int / T_set (for an
-    exponential rho(t): tau_int / (2 T_set)). A correlation rho between consecutive set means makes
+    (rho(t) = 0 beyond the window), which for set_length >> tau_int is of order tau_int / set_length (for an
+    exponential rho(t): tau_int / (2 set_length)). A correlation rho between consecutive set means makes
     the naive standard error of the run's mean too small by about sqrt((1 + rho) / (1 - rho))
     (`underestimate`).
 
@@ -39,7 +39,7 @@ a fixed size: 0.1 leaves the naive error too small by a factor 1.105, well insid
 error from 10 sets). Where correlated, the error bars of that run and quantity are widened by inflation =
 sqrt((1 + rho) / (1 - rho)), rho the larger of rho_expected and (where it is significant) the pooled
 correlation; the alternative, block averages of two sets, is equivalent for correlations confined to
-neighbouring sets. Fewer than MIN_INDEPENDENT = 10 independent samples per set (2 tau_int > T_set / 10)
+neighbouring sets. Fewer than MIN_INDEPENDENT = 10 independent samples per set (2 tau_int > set_length / 10)
 is reported as `short_sets`: a concern for the normality of a set mean, not a correlation between sets,
 so no reason to widen. A run whose tau_int is undefined (constant or empty series) or only a lower bound
 (Sokal's window not reached) says so in `note`: it is never silently "independent". The claims
@@ -56,14 +56,14 @@ import pandas as pd
 QUANTITIES = ("Q", "v_c", "phi_c")
 SOKAL_C = 5.0          # Sokal's window: the smallest M with M >= c tau_int(M)
 N_SIGMA = 2.0          # the pooled correlation is significant beyond this many of its errors
-MIN_INDEPENDENT = 10   # short_sets: a set holds fewer independent samples (2 tau_int > T_set / 10)
+MIN_INDEPENDENT = 10   # short_sets: a set holds fewer independent samples (2 tau_int > set_length / 10)
 RHO_EXPECTED_MAX = 0.1  # correlated if rho_expected exceeds it: naive errors too small by sqrt(1.1/0.9) = 1.105
 RHO_CAP = 0.9          # inflation at most sqrt(1.9 / 0.1) = 4.4: beyond it the sets are far too short to fix
 RUN_KEYS = ["walls", "h_o_label"]
 POOLED = "all"         # walls and h_o_label of the pooled summary rows
 
 COLUMNS = ["scope", "walls", "h_o_label", "h_o", "quantity", "frames", "frame_interval", "tau_int",
-           "tau_int_err", "window", "window_frames", "window_ok", "T_set", "n_eff", "rho_expected",
+           "tau_int_err", "window", "window_frames", "window_ok", "set_length", "n_eff", "rho_expected",
            "underestimate", "n_sets", "rho_sets", "rho_sets_err", "n_pairs", "short_sets",
            "criterion_sets", "correlated", "inflation", "note"]
 
@@ -240,7 +240,7 @@ def run_rows(series: pd.DataFrame, sets: pd.DataFrame, run) -> list[dict]:
             "h_o": math.nan if run[1] == "none" else float(run[1]), "quantity": q,
             "frames": it.samples, "frame_interval": interval, "tau_int": tau, "tau_int_err": it.err * interval,
             "window": it.window * interval, "window_frames": it.window, "window_ok": it.window_ok,
-            "T_set": t_set, "n_eff": t_set / (2.0 * tau) if tau > 0 else math.nan,
+            "set_length": t_set, "n_eff": t_set / (2.0 * tau) if tau > 0 else math.nan,
             "rho_expected": rho_exp, "underestimate": underestimate_factor(rho_exp),
             "n_sets": len(sets), "rho_sets": own["rho"], "rho_sets_err": own["err"], "n_pairs": own["n_pairs"],
             "short_sets": bool(2.0 * tau > t_set / MIN_INDEPENDENT) if np.isfinite(tau) else False,
@@ -288,7 +288,7 @@ def independence_table(series: pd.DataFrame, sets: pd.DataFrame) -> pd.DataFrame
             "frames": int(r["frames"].sum()), "frame_interval": float(r["frame_interval"].median()),
             "tau_int": worst["tau_int"], "tau_int_err": worst["tau_int_err"], "window": worst["window"],
             "window_frames": worst["window_frames"], "window_ok": bool(r["window_ok"].all()),
-            "T_set": float(r["T_set"].median()), "n_eff": float(r["n_eff"].min()),
+            "set_length": float(r["set_length"].median()), "n_eff": float(r["n_eff"].min()),
             "rho_expected": float(r["rho_expected"].max()), "underestimate": float(r["underestimate"].max()),
             "n_sets": int(r["n_sets"].sum()), "rho_sets": p["rho"], "rho_sets_err": p["err"],
             "n_pairs": p["n_pairs"], "short_sets": bool(r["short_sets"].any()), "criterion_sets": significant,
@@ -350,13 +350,13 @@ def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tab
     for q in QUANTITIES:
         r, p = runs[runs.quantity == q], pooled.loc[q]
         verdict_cell = "**correlated**" if p.correlated else "independent"
-        rows.append([q, f"{r.tau_int.min():.3g} .. {r.tau_int.max():.3g}", f"{p.T_set:.3g}",
+        rows.append([q, f"{r.tau_int.min():.3g} .. {r.tau_int.max():.3g}", f"{p.set_length:.3g}",
                      f"{r.n_eff.min():.3g} .. {r.n_eff.max():.3g}",
                      f"{r.rho_expected.min():+.2f} .. {r.rho_expected.max():+.2f}",
                      f"{p.rho_sets:+.2f} ± {p.rho_sets_err:.2f} ({int(p.n_pairs)} pairs)",
                      verdict_cell + (" (see note)" if has_note(p.note) else ""),
                      f"{r.inflation.min():.2f} .. {r.inflation.max():.2f}"])
-    header = ["quantity", "tau_int (range over runs)", "T_set", "T_set / (2 tau_int)", "expected rho of set means",
+    header = ["quantity", "tau_int (range over runs)", "set_length", "set_length / (2 tau_int)", "expected rho of set means",
               "measured rho, pooled", "verdict", "inflation"]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     lines += ["| " + " | ".join(map(str, row)) + " |" for row in rows]
@@ -383,7 +383,7 @@ def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tab
                     "significant, so every factor is 1 and the error bars stand as they are.")
     short = [q for q in QUANTITIES if pooled.loc[q, "short_sets"]]
     if short:
-        sentence += (f" Fewer than {MIN_INDEPENDENT} independent samples per set (2 tau_int > T_set / "
+        sentence += (f" Fewer than {MIN_INDEPENDENT} independent samples per set (2 tau_int > set_length / "
                      f"{MIN_INDEPENDENT}, column `short_sets`) in some run for {', '.join(short)}: the set means "
                      "are less close to normal; reported, not a reason to widen.")
     notes = [f"{q}: {pooled.loc[q, 'note']}" for q in QUANTITIES if has_note(pooled.loc[q, "note"])]
@@ -391,7 +391,7 @@ def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tab
         sentence += " Note (column `note`): " + "; ".join(notes) + "."
     return ("## Are consecutive sets independent?\n\n"
             "Integrated autocorrelation time tau_int of the per-frame series over each run's consecutive sets "
-            f"(Sokal's window, c = {SOKAL_C:g}), in time units sqrt(d/g), against the set length T_set; the lag-1 correlation of "
+            f"(Sokal's window, c = {SOKAL_C:g}), in time units sqrt(d/g), against the set length set_length; the lag-1 correlation of "
             "consecutive set means that it implies, and the one measured, pooled over all runs (standardised set "
             "means; minus its mean -1/n for independent sets; ± its standard deviation for independent sets). "
             f"Correlated: pooled correlation above {N_SIGMA:g} errors, or the implied correlation above "

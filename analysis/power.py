@@ -48,13 +48,13 @@ NEEDED = ["claim", "test", "label", "criterion_key", "runs", "estimate", "error"
           "region_upper", "level", "decision_error", "noise", "squared_distance", "outcome"]
 
 POWER_COLUMNS = ["claim", "test", "label", "outcome", "expected", "k", "k_low", "k_high", "power",
-                 "set_time_now", "set_time_needed", "frames_now", "frames_needed", "runs", "cpu_hours",
+                 "set_length_now", "set_length_needed", "frames_now", "frames_needed", "runs", "cpu_hours",
                  "cpu_hours_runs", "method", "note"]
 CLAIM_COLUMNS = ["claim", "verdict_now", "resolved_now", "expected_verdict", "k", "k_low", "k_high", "k_all_tests",
                  "deciding_tests",
-                 "power", "set_time_now", "set_time_needed", "frames_now", "frames_needed", "cpu_hours",
+                 "power", "set_length_now", "set_length_needed", "frames_now", "frames_needed", "cpu_hours",
                  "wall_hours", "note"]
-COST_COLUMNS = ["walls", "runs", "sets", "set_time", "frames", "sample_jobs", "sample_cpu_s", "clock",
+COST_COLUMNS = ["walls", "runs", "sets", "set_length", "frames", "sample_jobs", "sample_cpu_s", "clock",
                 "cpu_s_per_time_unit", "coarse_grain_cpu_s_per_set", "fill_cpu_s", "equilibrate_cpu_s"]
 BENCH_COLUMNS = ["s", "cpu_time"]    # Snakemake's benchmark columns the cost reads (docs/tables.md)
 SAMPLE_PATH = re.compile(r"walls=(?P<walls>[^/]+)/h_o=(?P<h_o>[^/]+)/set=(?P<set>\d+)\.tsv$")
@@ -184,14 +184,14 @@ def _clock_text(stages: dict) -> str:
 
 def cost_frame(sample: pd.DataFrame, systems: dict, coarse_grain=None, fill=None, equilibrate=None) -> pd.DataFrame:
     """Per system: CPU seconds per time unit of a sample set (cost), coarse graining per set and the
-    measured fill and equilibrate CPU seconds. systems: {walls: {set_time, frames, runs, sets}} (the
-    config's; set_time = frames x frame_interval x dt). The other frames are benchmark_frame()s."""
+    measured fill and equilibrate CPU seconds. systems: {walls: {set_length, frames, runs, sets}} (the
+    config's; set_length = frames x frame_interval x dt). The other frames are benchmark_frame()s."""
     if sample is None or sample.empty:
         raise ValueError("no sample benchmark files: the cost per time unit cannot be measured")
     empty = pd.DataFrame(columns=["walls", "cpu_s", "clock"])
     rows = []
     for w, sc in systems.items():
-        T = float(sc["set_time"])
+        T = float(sc["set_length"])
         if not T > 0:
             raise ValueError(f"system {w}: set length {T} is not positive")
         jobs = sample[sample.walls == w]
@@ -201,7 +201,7 @@ def cost_frame(sample: pd.DataFrame, systems: dict, coarse_grain=None, fill=None
         cg = cg[cg.walls == w]
         fl = (fill if fill is not None else empty)
         eq = (equilibrate if equilibrate is not None else empty)
-        rows.append({"walls": w, "runs": int(sc["runs"]), "sets": int(sc["sets"]), "set_time": T,
+        rows.append({"walls": w, "runs": int(sc["runs"]), "sets": int(sc["sets"]), "set_length": T,
                      "frames": int(sc["frames"]), "sample_jobs": len(jobs), "sample_cpu_s": jobs.cpu_s.sum(),
                      "clock": _clock_text({"sample": list(jobs.clock), "coarse_grain": list(cg.clock),
                                            "fill": list(fl[fl.walls == w].clock),
@@ -218,7 +218,7 @@ def dag_cpu_hours(k, cost: pd.DataFrame) -> float:
     if not np.isfinite(k):
         return float(k)
     fixed = (cost.fill_cpu_s + cost.equilibrate_cpu_s).sum()
-    per_k = (cost.runs * cost.sets * (cost.set_time * cost.cpu_s_per_time_unit + cost.coarse_grain_cpu_s_per_set)).sum()
+    per_k = (cost.runs * cost.sets * (cost.set_length * cost.cpu_s_per_time_unit + cost.coarse_grain_cpu_s_per_set)).sum()
     return float(fixed + k * per_k) / 3600.0
 
 
@@ -237,7 +237,7 @@ def runs_cpu_hours(k, runs, cost: pd.DataFrame) -> float:
     runs a test reads costs."""
     if not np.isfinite(k):
         return float(k)
-    per = {r.walls: r.sets * (r.set_time * r.cpu_s_per_time_unit + r.coarse_grain_cpu_s_per_set)
+    per = {r.walls: r.sets * (r.set_length * r.cpu_s_per_time_unit + r.coarse_grain_cpu_s_per_set)
            for r in cost.itertuples()}
     return float(k * sum(per.get(r.split("/")[0], 0.0) for r in runs)) / 3600.0
 
@@ -248,7 +248,7 @@ def power_frame(tests: pd.DataFrame, cost: pd.DataFrame, power: float) -> pd.Dat
     then, the runs it reads and the CPU hours: the config's whole DAG, and those runs' sets alone."""
     check_tests(tests)
     power = check_power(power)
-    T = dict(zip(cost.walls, cost.set_time))
+    T = dict(zip(cost.walls, cost.set_length))
     F = dict(zip(cost.walls, cost.frames))
     rows = []
     for _, r in tests.iterrows():
@@ -258,8 +258,8 @@ def power_frame(tests: pd.DataFrame, cost: pd.DataFrame, power: float) -> pd.Dat
         t_now, f_now = max(T[w] for w in systems), max(F[w] for w in systems)
         rows.append({"claim": int(r["claim"]), "test": int(r["test"]), "label": r["label"],
                      "outcome": r["outcome"], "expected": expected, "k": k, "k_low": k_low, "k_high": k_high,
-                     "power": power, "set_time_now": t_now,
-                     "set_time_needed": k * t_now if np.isfinite(k) else k,
+                     "power": power, "set_length_now": t_now,
+                     "set_length_needed": k * t_now if np.isfinite(k) else k,
                      "frames_now": f_now, "frames_needed": math.ceil(k * f_now) if np.isfinite(k) else k,
                      "runs": "; ".join(runs), "cpu_hours": dag_cpu_hours(k, cost),
                      "cpu_hours_runs": runs_cpu_hours(k, runs, cost), "method": method, "note": note})
@@ -312,14 +312,14 @@ def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=MACHI
             notes.append("fails now: resolved at the present set length by test " + ", ".join(f"#{t}" for t in no.test))
         if len(nothing):
             notes += [f"#{r.test}: {r.note}" for r in deciding.itertuples() if r.note]
-        t_now = float(g.set_time_now.max())
+        t_now = float(g.set_length_now.max())
         f_now = int(g.frames_now.max())
         cpu = dag_cpu_hours(k, cost)
         rows.append({"claim": int(c), "verdict_now": verdict, "resolved_now": now != UNRESOLVED,
                      "expected_verdict": expected, "k": k, "k_low": k_low, "k_high": k_high, "k_all_tests": k_all,
                      "deciding_tests": ", ".join(f"#{t}" for t in deciding.test),
-                     "power": float(g.power.iloc[0]), "set_time_now": t_now,
-                     "set_time_needed": k * t_now if np.isfinite(k) else k,
+                     "power": float(g.power.iloc[0]), "set_length_now": t_now,
+                     "set_length_needed": k * t_now if np.isfinite(k) else k,
                      "frames_now": f_now, "frames_needed": math.ceil(k * f_now) if np.isfinite(k) else k,
                      "cpu_hours": cpu, "wall_hours": cpu / cores, "note": "; ".join(notes)})
     return pd.DataFrame(rows, columns=CLAIM_COLUMNS)
@@ -347,7 +347,7 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
         raise ValueError("the power tables are empty: nothing to report")
     claims = claims.assign(note=claims.note.fillna(""), deciding_tests=claims.deciding_tests.fillna(""))
     power = float(claims.power.iloc[0])
-    T, F = float(cost.set_time.max()), int(cost.frames.max())
+    T, F = float(cost.set_length.max()), int(cost.frames.max())
     sets = int(cost.sets.max())
     rows = ["| claim | verdict now | expected with longer sets | deciding tests | k = T_needed / T_now | "
             "k over the truths within one error | set length needed: time units (frames) | CPU h, whole config | "
@@ -356,14 +356,14 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
     for r in claims.itertuples():
         rows.append(f"| {r.claim} | {r.verdict_now} | {r.expected_verdict} | {r.deciding_tests or '—'} | {_num(r.k)} | "
                     f"{_num(r.k_low)} – {_num(r.k_high)} | "
-                    f"{_num(r.set_time_needed)} ({_num(r.frames_needed, '{:.0f}')}) | {_num(r.cpu_hours, '{:.3g}')} | "
+                    f"{_num(r.set_length_needed)} ({_num(r.frames_needed, '{:.0f}')}) | {_num(r.cpu_hours, '{:.3g}')} | "
                     f"{_hours(r.wall_hours)} |")
     open_ = claims[~claims.resolved_now.astype(bool)]
     if open_.empty:
         sentence = f"Every claim is resolved at the present set length (T = {T:g} time units, {sets} sets)."
     else:
         need = "; ".join(
-            f"claim {r.claim} sets of {_num(r.set_time_needed)} time units (k = {_num(r.k)}, "
+            f"claim {r.claim} sets of {_num(r.set_length_needed)} time units (k = {_num(r.k)}, "
             f"{_hours(r.wall_hours)} on {cores} cores)" if np.isfinite(r.k) else
             f"claim {r.claim} {'no finite set length' if r.k == math.inf else 'cannot be sized'} ({r.note or r.expected_verdict})"
             for r in open_.itertuples())

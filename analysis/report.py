@@ -80,7 +80,7 @@ def obstacle_text(ob):
 
 
 
-def set_time(scene):
+def set_length(scene):
     """The length of one sample set in time units: frames x frame_interval x dt."""
     smp = scene["sample"]
     return smp["frames"] * smp["frame_interval"] * float(scene["integration"]["dt"])
@@ -108,7 +108,7 @@ def setup_table(cfg, sets):
         ["fill", f"until kinetic energy per grain < {sc['fill']['kinetic_energy_per_grain']:g} (at most {sc['fill']['max_time']:g})"],
         ["equilibrate", equilibrate],
         ["sampling", f"{cfg['sampling']['sets']} sets × {smp['frames']} frames, every {smp['frame_interval']} steps "
-                     f"= {set_time(sc):g} time units per set"],
+                     f"= {set_length(sc):g} time units per set"],
         ["coarse graining", f"{cg['kernel']} kernel, width w = {cg['width']:g}, bins every {cg['spacing']:g} "
                             f"over |x| <= {cg['x_range']:g} R"],
         ["error bars", SEM_NOTE],

@@ -99,7 +99,7 @@ def test_relaxed_knob_wins_at_10_percent_and_is_ruled_out_at_3():
     # T = 10 * 0.02^2 / (0.10^2 - 0.05^2) = 0.533, up to whole sets of 0.1: 6 sets, 0.6
     t = 0.6
     assert r.feasible and r.settings == "k_n=100000"
-    assert r.sampling_time == pytest.approx(t) and r.sets == 6 and r.set_length == pytest.approx(0.1)
+    assert r.sampled_time == pytest.approx(t) and r.sets == 6 and r.set_length == pytest.approx(0.1)
     assert r.cpu_s == pytest.approx(50 + 5 * t)                 # half of 100 fixed + half of 10 per time unit
     assert r.fixed_cpu_s == pytest.approx(50) and r.sampling_cpu_s == pytest.approx(5 * t)
     assert r.reference_cpu_s == pytest.approx(100 + 10 * 0.4)   # the reference settings: T = 0.4, 4 sets
@@ -109,13 +109,13 @@ def test_relaxed_knob_wins_at_10_percent_and_is_ruled_out_at_3():
 
     r = row(d, 0.03)                                            # 5 % > 3 %: the knob is unusable
     t = 4.5                                                      # 10 (0.02 / 0.03)^2 = 4.44: 45 sets of 0.1
-    assert r.feasible and r.settings == "reference" and r.sampling_time == pytest.approx(t) and r.sets == 45
+    assert r.feasible and r.settings == "reference" and r.sampled_time == pytest.approx(t) and r.sets == 45
     assert r.cpu_s == pytest.approx(100 + 10 * t) == pytest.approx(r.reference_cpu_s)
     assert r.bias == 0 and r.total_error == pytest.approx(0.02 * math.sqrt(10 / 4.5))
     assert "k_n=100000 (Q bias <= 5 %)" in r.unusable
 
     r = row(d, 0.01, BOTH)
-    assert r.settings == "reference" and r.sampling_time == pytest.approx(40.0) and r.cpu_s == pytest.approx(500)
+    assert r.settings == "reference" and r.sampled_time == pytest.approx(40.0) and r.cpu_s == pytest.approx(500)
 
 
 def test_a_cheaper_rate_loses_where_its_bias_needs_more_sampling():
@@ -147,17 +147,17 @@ def test_both_quantities_take_the_longer_time_and_the_larger_bias():
     ref = Reference(sigma={"Q": 0.02, "v_c": 0.04}, t_ref=10.0, set_length=0.1, fill_s=60, equilibrate_s=40, sample_s=100)
     k = knob("w", {"Q": 0.01, "v_c": 0.08}, factor=1.0, value="2.0")
     d = decide(ref, [k], [0.10])
-    assert row(d, 0.10, "Q").sampling_time == pytest.approx(0.4) and row(d, 0.10, "Q").sets == 4
-    assert row(d, 0.10, "v_c").sampling_time == pytest.approx(1.6)
+    assert row(d, 0.10, "Q").sampled_time == pytest.approx(0.4) and row(d, 0.10, "Q").sets == 4
+    assert row(d, 0.10, "v_c").sampled_time == pytest.approx(1.6)
     r = row(d, 0.10, BOTH)
-    assert r.settings == "reference" and r.sampling_time == pytest.approx(1.6)   # w adds bias at no saving
+    assert r.settings == "reference" and r.sampled_time == pytest.approx(1.6)   # w adds bias at no saving
     assert r.total_error == pytest.approx(0.10) and r.stat_error == pytest.approx(0.10)
 
 
 def test_the_floor_of_two_sets():
     ref = reference(set_length=1.0)
     r = row(decide(ref, [], [0.10]), 0.10)
-    assert r.sampling_time == pytest.approx(2.0) and r.sets == 2
+    assert r.sampled_time == pytest.approx(2.0) and r.sets == 2
     assert r.total_error == pytest.approx(0.02 * math.sqrt(10 / 2)) and r.total_error < 0.10
 
 
@@ -168,10 +168,10 @@ def test_whole_sets_of_the_settings_own_length():
     long_sets = KnobValue("k_n", "100000.0", {"Q": 0.0, "v_c": 0.0}, 0.5, 0.5, 0.5, set_length_factor=3.0)
     assert Setting((long_sets,)).set_length(ref) == pytest.approx(3.0)
     r = row(decide(ref, [long_sets], [0.10]), 0.10)             # T = 0.4 alone: the floor, 2 sets of 3
-    assert r.settings == "k_n=100000" and r.sets == 2 and r.sampling_time == pytest.approx(6.0)
+    assert r.settings == "k_n=100000" and r.sets == 2 and r.sampled_time == pytest.approx(6.0)
     assert r.set_length == pytest.approx(3.0) and r.cpu_s == pytest.approx(50 + 5 * 6.0)
     r = row(decide(ref, [long_sets], [0.01]), 0.01)             # T = 40: 14 sets of 3 = 42 (0.5 x 420 + 50)
-    assert r.settings == "k_n=100000" and r.sets == 14 and r.sampling_time == pytest.approx(42.0)
+    assert r.settings == "k_n=100000" and r.sets == 14 and r.sampled_time == pytest.approx(42.0)
     assert r.reference_cpu_s == pytest.approx(100 + 10 * 40.0)  # the reference: 40 sets of 1
 
 
@@ -208,13 +208,13 @@ def study_table():
     """A synthetic accuracy-cost.csv: the reference (10 sets, T_ref = 10) and two knob values."""
     rows = [
         {"knob": "reference", "value": "", "n_sets": 10, "fill_cpu_s": 60.0, "equilibrate_cpu_s": 40.0,
-         "sample_cpu_s": 100.0, "sampling_time": 10.0, "Q": 50.0, "Q_sem": 1.0, "v_c": 2.0, "v_c_sem": 0.04,
+         "sample_cpu_s": 100.0, "sampled_time": 10.0, "Q": 50.0, "Q_sem": 1.0, "v_c": 2.0, "v_c_sem": 0.04,
          "Q_rel_dev": 0.0, "Q_rel_dev_err": 0.02, "v_c_rel_dev": 0.0, "v_c_rel_dev_err": 0.02},
         {"knob": "k_n", "value": "100000.0", "n_sets": 10, "fill_cpu_s": 30.0, "equilibrate_cpu_s": 20.0,
-         "sample_cpu_s": 50.0, "sampling_time": 10.0, "Q": 52.0, "Q_sem": 1.0, "v_c": 2.0, "v_c_sem": 0.04,
+         "sample_cpu_s": 50.0, "sampled_time": 10.0, "Q": 52.0, "Q_sem": 1.0, "v_c": 2.0, "v_c_sem": 0.04,
          "Q_rel_dev": 0.03, "Q_rel_dev_err": 0.02, "v_c_rel_dev": -0.01, "v_c_rel_dev_err": 0.02},
         {"knob": "frames", "value": "0.5", "n_sets": 10, "fill_cpu_s": 60.0, "equilibrate_cpu_s": 40.0,
-         "sample_cpu_s": 50.0, "sampling_time": 5.0, "Q": 50.0, "Q_sem": 1.4, "v_c": 2.0, "v_c_sem": 0.06,
+         "sample_cpu_s": 50.0, "sampled_time": 5.0, "Q": 50.0, "Q_sem": 1.4, "v_c": 2.0, "v_c_sem": 0.06,
          "Q_rel_dev": 0.0, "Q_rel_dev_err": 0.035, "v_c_rel_dev": 0.0, "v_c_rel_dev_err": 0.04},
     ]
     return pd.DataFrame(rows)
@@ -238,8 +238,8 @@ def test_reference_and_options_from_the_table():
 def test_empty_or_malformed_input_gives_a_clear_error():
     with pytest.raises(ValueError, match="empty"):
         reference_and_options(pd.DataFrame(), n_sigma=2.0)
-    with pytest.raises(ValueError, match="missing column.*sampling_time"):
-        reference_and_options(study_table().drop(columns="sampling_time"), n_sigma=2.0)
+    with pytest.raises(ValueError, match="missing column.*sampled_time"):
+        reference_and_options(study_table().drop(columns="sampled_time"), n_sigma=2.0)
     with pytest.raises(ValueError, match="0 reference rows"):
         reference_and_options(study_table().iloc[1:], n_sigma=2.0)
     one_set = study_table()

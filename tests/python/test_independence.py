@@ -244,7 +244,7 @@ def test_independence_columns_are_documented():
 
 def test_short_sets_alone_are_reported_but_not_correlated():
     """tau_int = 4.5 frames (AR(1), phi = 0.8), 20 sets of 50 frames: n_eff = 5.6 < 10 (short_sets), but
-    the implied correlation of set means is about tau_int / (2 T_set) = 0.045 < RHO_EXPECTED_MAX: not
+    the implied correlation of set means is about tau_int / (2 set_length) = 0.045 < RHO_EXPECTED_MAX: not
     correlated, factor 1; the report says the sets are short and that this is no reason to widen."""
     series, sets = synthetic_tables(np.random.default_rng(31), sets=20, frames=50, phi=0.8)
     t = independence_table(series, sets)

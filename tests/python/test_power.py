@@ -82,7 +82,7 @@ def synthetic_tests(noise=0.03):
 
 
 def tiny_cost():
-    systems = {w: {"set_time": 2.0, "frames": 40, "runs": 6, "sets": 10} for w in ("smooth", "rough")}
+    systems = {w: {"set_length": 2.0, "frames": 40, "runs": 6, "sets": 10} for w in ("smooth", "rough")}
     sample = pd.DataFrame({"walls": ["smooth", "rough"], "cpu_s": [100.0, 120.0], "clock": ["cpu_time"] * 2})
     return pw.cost_frame(sample, systems)
 
@@ -98,10 +98,10 @@ def test_power_frame_on_a_claims_evaluation():
     assert (finite.k_low <= finite.k + 1e-12).all() and (finite.k <= finite.k_high + 1e-12).all()
     assert (table.loc[table.outcome == "unresolved", "k"] > 1).all()
     row = table[table.label == "Q: smooth h_o=5 - rough h_o=5 > 0"].iloc[0]
-    assert row.runs == "smooth/5; rough/5" and row.set_time_now == 2.0
+    assert row.runs == "smooth/5; rough/5" and row.set_length_now == 2.0
     # the sets of the runs a test reads alone: k x sets x (set length x CPU s per time unit + coarse graining)
     c = cost.set_index("walls")
-    per_run = {w: c.loc[w, "sets"] * (c.loc[w, "set_time"] * c.loc[w, "cpu_s_per_time_unit"]
+    per_run = {w: c.loc[w, "sets"] * (c.loc[w, "set_length"] * c.loc[w, "cpu_s_per_time_unit"]
                                       + c.loc[w, "coarse_grain_cpu_s_per_set"]) for w in c.index}
     assert row.cpu_hours_runs == pytest.approx(row.k * (per_run["smooth"] + per_run["rough"]) / 3600, rel=1e-9)
     cfr = pw.claim_frame(table, cost, verdicts=dict(zip(summary.claim, summary.verdict)))
@@ -126,12 +126,12 @@ def test_claim_frame_fails_now_and_picks_the_first_no():
         dict(claim=2, test=1, outcome="yes", expected="yes", k=0.1),
         dict(claim=2, test=2, outcome="unresolved", expected="yes", k=2.5),
     ]
-    table = pd.DataFrame([{**r, "power": 0.8, "set_time_now": 1.0, "frames_now": 50, "note": ""} for r in rows])
+    table = pd.DataFrame([{**r, "power": 0.8, "set_length_now": 1.0, "frames_now": 50, "note": ""} for r in rows])
     cfr = pw.claim_frame(table, tiny_cost()).set_index("claim")
     assert cfr.loc[1, "expected_verdict"] == "fails" and cfr.loc[1, "k"] == 0.3 and cfr.loc[1, "k_all_tests"] == 9.0
     assert bool(cfr.loc[1, "resolved_now"]) and "fails now" in cfr.loc[1, "note"] and cfr.loc[1, "deciding_tests"] == "#1"
     assert cfr.loc[2, "expected_verdict"] == "holds" and cfr.loc[2, "k"] == 2.5 and cfr.loc[2, "frames_needed"] == 125
-    assert cfr.loc[2, "set_time_needed"] == 2.5
+    assert cfr.loc[2, "set_length_needed"] == 2.5
 
 
 # -- cost ---------------------------------------------------------------------------------------
@@ -159,8 +159,8 @@ def test_cost_arithmetic_on_a_tiny_benchmark_table(tmp_path):
     assert list(frame.cpu_time.fillna(-1)) == [10.0, 8.0, 0.0, -1, 12.0]     # as recorded
     assert list(frame.clock) == ["cpu_time", "cpu_time", "s", "s", "cpu_time"]
     assert list(frame.h_o_label) == ["none", "none", "3", "3", "none"] and list(frame.set) == [0, 1, 0, 1, 0]
-    systems = {"smooth": {"set_time": 0.5, "frames": 25, "runs": 2, "sets": 2},
-               "rough": {"set_time": 0.5, "frames": 25, "runs": 2, "sets": 2}}
+    systems = {"smooth": {"set_length": 0.5, "frames": 25, "runs": 2, "sets": 2},
+               "rough": {"set_length": 0.5, "frames": 25, "runs": 2, "sets": 2}}
     cost = pw.cost_frame(frame, systems, coarse_grain=pw.benchmark_frame(cg),
                          fill=pw.benchmark_frame(fill, pw.FILL_PATH), equilibrate=pw.benchmark_frame(eq, pw.RUN_PATH))
     s, r = cost.set_index("walls").loc["smooth"], cost.set_index("walls").loc["rough"]
@@ -201,8 +201,8 @@ def test_bad_input_gives_a_clear_error(tmp_path):
         pw.cost_frame(pd.DataFrame(columns=["walls", "cpu_s", "clock"]), {"smooth": {}})
     with pytest.raises(ValueError, match="system rough: no sample benchmark file"):
         pw.cost_frame(pd.DataFrame({"walls": ["smooth"], "cpu_s": [1.0], "clock": ["cpu_time"]}),
-                      {"smooth": {"set_time": 1, "frames": 1, "runs": 1, "sets": 1},
-                       "rough": {"set_time": 1, "frames": 1, "runs": 1, "sets": 1}})
+                      {"smooth": {"set_length": 1, "frames": 1, "runs": 1, "sets": 1},
+                       "rough": {"set_length": 1, "frames": 1, "runs": 1, "sets": 1}})
 
 
 def test_docs_name_every_column_of_the_power_tables():

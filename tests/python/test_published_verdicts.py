@@ -13,6 +13,8 @@ from analysis.tables import read
 
 REPO = Path(__file__).resolve().parents[2]
 TABLES = REPO / "docs" / "reproduction" / "tables"
+# Columns renamed since the publication (issue 22: one name for the set length), until it is made again
+RENAMED = {"T_set": "set_length"}
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +47,7 @@ def test_independence_recomputed_from_the_series():
     """The error bars' widening factors the claims read come back from the per-frame series."""
     from analysis.independence import independence_table
 
-    published = read(TABLES / "independence.csv")
+    published = read(TABLES / "independence.csv").rename(columns=RENAMED)
     again = independence_table(read(TABLES / "series.csv"), read(TABLES / "sets.csv"))
     assert list(again.columns) == list(published.columns) and len(again) == len(published)
     assert list(again["inflation"]) == pytest.approx(list(published["inflation"]), rel=1e-9)

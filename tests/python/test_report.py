@@ -128,4 +128,4 @@ def test_accuracy_section_marks_a_resolved_bias(tmp_path):
 
 
 def test_set_time_is_frames_times_interval_times_dt():
-    assert report.set_time({"sample": {"frames": 200, "frame_interval": 50}, "integration": {"dt": 1e-4}}) == pytest.approx(1.0)
+    assert report.set_length({"sample": {"frames": 200, "frame_interval": 50}, "integration": {"dt": 1e-4}}) == pytest.approx(1.0)

@@ -75,7 +75,7 @@ def test_docs_name_every_column_of_the_validation_table():
 def test_docs_name_the_accuracy_cost_columns():
     # accuracy_cost.py builds its rows inline (needs a whole run to call): its columns, as it writes them
     cols = {"knob", "value", "cpu_s", "cpu_rel", "n_sets", "fill_cpu_s", "equilibrate_cpu_s", "sample_cpu_s",
-            "sampling_time"}
+            "sampled_time"}
     cols |= {f"{q}{s}" for q in ("Q", "v_c", "phi_c") for s in ("", "_sem", "_rel_dev", "_rel_dev_err")}
     assert documented_columns()["accuracy-cost.csv"] == cols
 

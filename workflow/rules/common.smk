@@ -208,7 +208,7 @@ def sample_design(walls):
     (frames x frame_interval x dt of its scene), frames per set, runs and sets."""
     sc = build_scene(config, walls, "none")
     smp = sc["sample"]
-    return {"set_time": float(smp["frames"]) * float(smp["frame_interval"]) * float(sc["integration"]["dt"]),
+    return {"set_length": float(smp["frames"]) * float(smp["frame_interval"]) * float(sc["integration"]["dt"]),
             "frames": int(smp["frames"]), "runs": len(H_O_ALL), "sets": len(SETS)}
 
 

@@ -6,7 +6,7 @@
   power_cost.csv    one row per system: CPU s per time unit of a sample set (from the sample jobs'
                     benchmark files), coarse graining per set, fill and equilibrate CPU s
 input: tests (claims_tests.csv), claims (claims.csv), the benchmark files of the sample, coarse_grain,
-fill and equilibrate jobs; params: power, systems ({walls: set_time, frames, runs, sets}),
+fill and equilibrate jobs; params: power, systems ({walls: set_length, frames, runs, sets}),
 threads (a solver
 job's threads: the cap of the CPU-time correction, analysis/costs.py)."""
 from analysis.power import (FILL_PATH, RUN_PATH, SAMPLE_PATH, benchmark_frame, claim_frame, cost_frame,
@@ -27,5 +27,5 @@ claims.to_csv(snakemake.output.claims, index=False)
 cost.to_csv(snakemake.output.cost, index=False)
 with open(snakemake.log[0], "w") as log:
     log.write(cost.to_string(index=False) + "\n\n")
-    log.write(claims[["claim", "verdict_now", "expected_verdict", "k", "set_time_needed", "cpu_hours",
+    log.write(claims[["claim", "verdict_now", "expected_verdict", "k", "set_length_needed", "cpu_hours",
                       "wall_hours"]].to_string(index=False) + "\n")
