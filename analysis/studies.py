@@ -27,9 +27,9 @@ def main_runs(config):
 
 
 def main_checks(config, scene_pattern):
-    """The main DAG's scenes for the solver's check; scene_pattern: their path, with {walls} and {h_o}."""
+    """The main DAG's scenes for the solver's check; scene_pattern: their path, with {system} and {h_o}."""
     labels = [h_o_label(h) for h in config["h_o"]]
-    return [SceneCheck(scene_pattern.format(walls=w, h_o=h), build_scene(config, w, h), w,
+    return [SceneCheck(scene_pattern.format(system=w, h_o=h), build_scene(config, w, h), w,
                        "h_o" if h == "none" else f"h_o[{labels.index(h)}]", overrides=system_overrides(config, w))
             for w, h in main_runs(config)]
 
@@ -62,12 +62,12 @@ VALIDATION_KEYS = {"grains.count": "validation.count_fraction (of systems.{walls
 
 def validation_checks(config, scene_pattern):
     """The cross-validation's scenes for the solver's check: the fill scene (h_o=none) of each system
-    it runs, then its runs, each once; scene_pattern: their path, with {walls} and {h_o}."""
+    it runs, then its runs, each once; scene_pattern: their path, with {system} and {h_o}."""
     runs = validation_runs(config)
     checks = []
     for w, h in dict.fromkeys([(w, "none") for w, _ in runs] + runs):
         h_key = next((f"validation.runs[{j}][1]" for j, r in enumerate(runs) if r == (w, h)), "validation.runs")
-        checks.append(SceneCheck(scene_pattern.format(walls=w, h_o=h), validation_scene(config, w, h), w, h_key,
+        checks.append(SceneCheck(scene_pattern.format(system=w, h_o=h), validation_scene(config, w, h), w, h_key,
                                  {k: v.format(walls=w) for k, v in VALIDATION_KEYS.items()},
                                  system_overrides(config, w)))
     return checks

@@ -41,7 +41,7 @@ def test_validation_scene_is_the_main_scene_reduced(config):
 
 def test_validation_checks_fill_scenes_first_then_each_run_once(config):
     config["validation"]["runs"] = [["smooth", "none"], ["rough", 3], ["rough", 3.0]]
-    checks = studies.validation_checks(config, "V/scenes/walls={walls}/h_o={h_o}.yaml")
+    checks = studies.validation_checks(config, "V/scenes/walls={system}/h_o={h_o}.yaml")
     assert [c.label for c in checks] == ["V/scenes/walls=smooth/h_o=none.yaml", "V/scenes/walls=rough/h_o=none.yaml",
                                          "V/scenes/walls=rough/h_o=3.yaml"]
     assert config_key(checks[1], "grains.count") == "validation.count_fraction (of systems.rough.count)"
@@ -50,7 +50,7 @@ def test_validation_checks_fill_scenes_first_then_each_run_once(config):
 
 
 def test_main_checks_name_the_h_o_that_placed_each_obstacle(config):
-    checks = studies.main_checks(config, "S/walls={walls}/h_o={h_o}.yaml")
+    checks = studies.main_checks(config, "S/walls={system}/h_o={h_o}.yaml")
     assert len(checks) == len(config["systems"]) * (1 + len(config["h_o"]))
     by_label = {c.label: c for c in checks}
     h = config["h_o"][-1]

@@ -20,7 +20,7 @@ rule coarse_grain:
         **analysis_resources(FRAMES),
     shell:
         "$SILO_PYTHON {input.code[0]} {input.frames} {output.profile} {output.scalars} --series {output.series}"
-        " --walls {wildcards.walls}"
+        " --walls {wildcards.system}"
         " --h-o {wildcards.h_o} --set {wildcards.k} {params.cg} > {log} 2>&1"
 
 

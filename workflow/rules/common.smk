@@ -38,27 +38,27 @@ LOGS = f"logs/{RUN}"
 BENCH = f"benchmarks/{RUN}"
 SOLVER = f"{REPO}/build/bin/silo"
 
-WALLS = list(config["systems"])               # the systems, in the config's order (names checked by the schema)
+SYSTEMS = list(config["systems"])               # the systems, in the config's order (names checked by the schema)
 H_O = [h_o_label(h) for h in config["h_o"]]
 H_O_ALL = ["none"] + H_O                       # the no-obstacle reference is always run
 SETS = list(range(config["sampling"]["sets"]))
-RUNS = list(itertools.product(WALLS, H_O_ALL))
+RUNS = list(itertools.product(SYSTEMS, H_O_ALL))
 SNAPSHOT_RUNS = [(s["walls"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
 # The systems that play the claims' smooth and rough roles (claims.roles; None: no system plays it)
 CLAIM_ROLES = resolve_roles(config, USER_ROLES)
 
 wildcard_constraints:
-    walls="|".join(re.escape(w) for w in WALLS),
+    system="|".join(re.escape(w) for w in SYSTEMS),
     h_o=f"none|{H_O_LABEL_PATTERN}",
     k="[0-9]+",
     knob="dt|k_n|fill",
     value=r"[0-9.eE+-]+",
 
 # Where everything lies (docs/pipeline.md). Wildcards name the physics.
-RUN_DIR = "walls={walls}/h_o={h_o}"
-SCENE = f"{RES}/scenes/walls={{walls}}/h_o={{h_o}}.yaml"
-FILL_SCENE = f"{RES}/scenes/walls={{walls}}/h_o=none.yaml"
-FILL_STATE = f"{RES}/states/walls={{walls}}/fill.h5"
+RUN_DIR = "walls={system}/h_o={h_o}"
+SCENE = f"{RES}/scenes/walls={{system}}/h_o={{h_o}}.yaml"
+FILL_SCENE = f"{RES}/scenes/walls={{system}}/h_o=none.yaml"
+FILL_STATE = f"{RES}/states/walls={{system}}/fill.h5"
 EQUIL_STATE = f"{RES}/states/{RUN_DIR}/equilibrate.h5"
 SET_STATE = f"{RES}/states/{RUN_DIR}/set={{k}}.h5"
 SET_FRAMES = f"{RES}/frames/{RUN_DIR}/set={{k}}.h5"
@@ -77,7 +77,7 @@ except ValueError as e:
 FIGURE_NAMES = list(FIGURE_REGISTRY)
 BENCHMARK = {   # one file per job, read back by the report's cost table
     "build_solver": f"{BENCH}/build_solver.tsv",
-    "fill": f"{BENCH}/fill/walls={{walls}}.tsv",
+    "fill": f"{BENCH}/fill/walls={{system}}.tsv",
     "equilibrate": f"{BENCH}/equilibrate/{RUN_DIR}.tsv",
     "sample": f"{BENCH}/sample/{RUN_DIR}/set={{k}}.tsv",
     "snapshot": f"{BENCH}/snapshot/{RUN_DIR}.tsv",
@@ -139,19 +139,19 @@ ACC_VARIANTS = studies.accuracy_variants(config)
 ACC_DIR = studies.ACCURACY_DIR
 
 
-def system_overrides(walls):
-    """The `scene:` overrides of system `walls` (a refusal of a key they set names systems.<walls>.scene.<key>)."""
-    return studies.system_overrides(config, walls)
+def system_overrides(system):
+    """The `scene:` overrides of `system` (a refusal of a key they set names systems.<system>.scene.<key>)."""
+    return studies.system_overrides(config, system)
 
 
 def run_scene(wildcards, h_o=None):
     """The scene of one run of the main DAG (h_o="none": its fill)."""
-    return build_scene(config, wildcards.walls, h_o or wildcards.h_o)
+    return build_scene(config, wildcards.system, h_o or wildcards.h_o)
 
 
 def validation_scene(wildcards, h_o=None):
     """A run of the cross-validation (analysis/studies.py): the main scene, a lower fill, its own sampling."""
-    return studies.validation_scene(config, wildcards.walls, h_o or wildcards.h_o)
+    return studies.validation_scene(config, wildcards.system, h_o or wildcards.h_o)
 
 
 def acc_scene(wildcards, h_o=None):
@@ -196,17 +196,17 @@ def code(*paths):
 
 def per_set(pattern):
     """pattern expanded over every run and sample set."""
-    return [pattern.format(walls=w, h_o=h, k=k) for w, h in RUNS for k in SETS]
+    return [pattern.format(system=w, h_o=h, k=k) for w, h in RUNS for k in SETS]
 
 
 def per_run(pattern):
-    return [pattern.format(walls=w, h_o=h) for w, h in RUNS]
+    return [pattern.format(system=w, h_o=h) for w, h in RUNS]
 
 
-def sample_design(walls):
+def sample_design(system):
     """A system's sampling, for the power analysis (statistics.smk): the set length in time units
     (frames x frame_interval x dt of its scene), frames per set, runs and sets."""
-    sc = build_scene(config, walls, "none")
+    sc = build_scene(config, system, "none")
     smp = sc["sample"]
     return {"set_length": float(smp["frames"]) * float(smp["frame_interval"]) * float(sc["integration"]["dt"]),
             "frames": int(smp["frames"]), "runs": len(H_O_ALL), "sets": len(SETS)}
@@ -216,10 +216,10 @@ def stage_benchmarks():
     """The benchmark file of every job the report prices, by stage. The build is priced only when
     this pipeline ran it (see report_md): requiring its benchmark would force a rebuild."""
     return {
-        "fill": [BENCHMARK["fill"].format(walls=w) for w in WALLS],
+        "fill": [BENCHMARK["fill"].format(system=w) for w in SYSTEMS],
         "equilibrate": per_run(BENCHMARK["equilibrate"]),
         "sample": per_set(BENCHMARK["sample"]),
-        "snapshot": [BENCHMARK["snapshot"].format(walls=w, h_o=h) for w, h in SNAPSHOT_RUNS],
+        "snapshot": [BENCHMARK["snapshot"].format(system=w, h_o=h) for w, h in SNAPSHOT_RUNS],
         "coarse_grain": per_set(BENCHMARK["coarse_grain"]),
         "combine_sets": [BENCHMARK["combine_sets"]],
         "figures": [BENCHMARK["figure"].format(fig=f) for f in FIGURE_NAMES],
@@ -264,7 +264,7 @@ def published_inputs():
 
 def all_targets(wildcards):
     figures = [f"{FIGURES}/{f}.{ext}" for f in FIGURE_NAMES for ext in ("png", "pdf")]
-    vtu = [VTU_DIR.format(walls=w, h_o=h) for w, h in SNAPSHOT_RUNS]
+    vtu = [VTU_DIR.format(system=w, h_o=h) for w, h in SNAPSHOT_RUNS]
     publish = [f"{PUBLISH_DIR}/{rel}" for rel in published()] if PUBLISH_DIR else []
     steadiness = [f"{FIGURES}/steadiness.png", f"{FIGURES}/steadiness.pdf", f"{TABLES}/steadiness.csv"]
     return figures + vtu + steadiness + [f"{TABLES}/claims.csv", f"{TABLES}/power.csv", f"{TABLES}/independence.csv",
@@ -285,10 +285,10 @@ def acc_reference():
     the benchmark files of fill, equilibrate and each set."""
     w, h = ACC_REF
     return {
-        "sets": [SET_FRAMES.format(walls=w, h_o=h, k=k) for k in SETS],
-        "states": [FILL_STATE.format(walls=w), EQUIL_STATE.format(walls=w, h_o=h)],
-        "bench": [BENCHMARK["fill"].format(walls=w), BENCHMARK["equilibrate"].format(walls=w, h_o=h)]
-        + [BENCHMARK["sample"].format(walls=w, h_o=h, k=k) for k in SETS],
+        "sets": [SET_FRAMES.format(system=w, h_o=h, k=k) for k in SETS],
+        "states": [FILL_STATE.format(system=w), EQUIL_STATE.format(system=w, h_o=h)],
+        "bench": [BENCHMARK["fill"].format(system=w), BENCHMARK["equilibrate"].format(system=w, h_o=h)]
+        + [BENCHMARK["sample"].format(system=w, h_o=h, k=k) for k in SETS],
     }
 
 

@@ -3,7 +3,7 @@
 # change of its script redoes it alone (a change of the shared style, all of them).
 
 # What a figure can read, by the names of the registry's `reads:`
-FIGURE_SOURCES = {"snapshot": SNAPSHOT.format(walls=SNAPSHOT_RUNS[0][0], h_o=SNAPSHOT_RUNS[0][1]),
+FIGURE_SOURCES = {"snapshot": SNAPSHOT.format(system=SNAPSHOT_RUNS[0][0], h_o=SNAPSHOT_RUNS[0][1]),
                   **{t: f"{TABLES}/{t}.csv" for t in PUBLISHED_TABLES if t != "costs"}}
 refusing(figures.check_reads, FIGURE_REGISTRY, FIGURE_SOURCES)
 
@@ -37,14 +37,14 @@ for _fig, _entry in FIGURE_REGISTRY.items():
 rule steadiness:
     input:
         equilibrated=per_run(EQUIL_STATE),
-        sets=[SET_FRAMES.format(walls=w, h_o=h, k=k) for w, h in RUNS for k in SETS],   # run by run
+        sets=[SET_FRAMES.format(system=w, h_o=h, k=k) for w, h in RUNS for k in SETS],   # run by run
         script=code("workflow/scripts/steadiness.py")[0],
         code=code("analysis/steadiness.py", "analysis/h5md.py", "analysis/plotstyle.py"),
     output:
         png=report(f"{FIGURES}/steadiness.png", caption="../report/steadiness.rst", category="Figures"),
         pdf=f"{FIGURES}/steadiness.pdf",
         csv=f"{TABLES}/steadiness.csv",
-        per_run=per_run(f"{FIGURES}/steadiness/{{walls}}_h_o={{h_o}}.png"),
+        per_run=per_run(f"{FIGURES}/steadiness/{{system}}_h_o={{h_o}}.png"),
     log:
         f"{LOGS}/steadiness.log",
     benchmark:

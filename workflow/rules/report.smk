@@ -65,7 +65,7 @@ rule report_md:
         calibration_code=code("analysis/calibration.py"),
         # its bumps' numbers: those the solver laid, in the first sample set of the first system at the
         # config's first h_o (H_O holds only the obstacle placements; none: no set, the line says so)
-        obstacle_set=[SET_FRAMES.format(walls=WALLS[0], h_o=H_O[0], k=SETS[0])] if H_O else [],
+        obstacle_set=[SET_FRAMES.format(system=SYSTEMS[0], h_o=H_O[0], k=SETS[0])] if H_O else [],
         profiles_sets=f"{TABLES}/profiles_sets.csv",
         profiles=f"{TABLES}/profiles.csv",
         symmetry_code=code("analysis/symmetry.py", "analysis/h5md.py"),

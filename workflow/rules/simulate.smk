@@ -79,7 +79,7 @@ rule fill:
     output:
         state=FILL_STATE,
     log:
-        f"{LOGS}/fill/walls={{walls}}.log",
+        f"{LOGS}/fill/walls={{system}}.log",
     benchmark:
         BENCHMARK["fill"]
     threads: config["solver"]["threads"]

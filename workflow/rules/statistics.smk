@@ -8,7 +8,7 @@ rule power:
         claims=f"{TABLES}/claims.csv",
         sample=per_set(BENCHMARK["sample"]),
         coarse_grain=per_set(BENCHMARK["coarse_grain"]),
-        fill=[BENCHMARK["fill"].format(walls=w) for w in WALLS],
+        fill=[BENCHMARK["fill"].format(system=w) for w in SYSTEMS],
         equilibrate=per_run(BENCHMARK["equilibrate"]),
         code=code("analysis/power.py", "analysis/costs.py"),
     output:
@@ -21,7 +21,7 @@ rule power:
         f"{BENCH}/power.tsv"
     params:
         power=config["claims"]["power"],
-        systems={w: sample_design(w) for w in WALLS},
+        systems={w: sample_design(w) for w in SYSTEMS},
         threads=config["solver"]["threads"],    # a solver job's: the cap of the CPU-time correction
     resources:
         **ANALYSIS_RESOURCES,

@@ -15,7 +15,7 @@ localrules: validation_scene, validation_table
 
 if study_on("validation"):   # its runs name systems of the config (the default names smooth and rough)
     refusing(check_validation, config, VAL_CFG)
-VAL_RUN_DIR = "walls={walls}/h_o={h_o}"
+VAL_RUN_DIR = "walls={system}/h_o={h_o}"
 
 # The scenes this file builds, for the solver's check before any job (SCENE_CHECKS, common.smk):
 # the runs and the fill scene (h_o=none) of each system in them.
@@ -35,14 +35,14 @@ use rule scene as validation_scene with:
 use rule fill as validation_fill with:
     input:
         **SOLVER_INPUT,
-        scene=f"{VAL}/scenes/walls={{walls}}/h_o=none.yaml",
+        scene=f"{VAL}/scenes/walls={{system}}/h_o=none.yaml",
         checked=SCENE_CHECK_INPUT,
     output:
-        state=f"{VAL}/states/walls={{walls}}/fill.h5",
+        state=f"{VAL}/states/walls={{system}}/fill.h5",
     log:
-        f"{LOGS}/validation/fill/walls={{walls}}.log",
+        f"{LOGS}/validation/fill/walls={{system}}.log",
     benchmark:
-        f"{BENCH}/validation/fill/walls={{walls}}.tsv"
+        f"{BENCH}/validation/fill/walls={{system}}.tsv"
     resources:
         **solver_resources("fill", fill_of(validation_scene)),
 
@@ -51,7 +51,7 @@ use rule equilibrate as validation_equilibrate with:
     input:
         **SOLVER_INPUT,
         scene=f"{VAL}/scenes/{VAL_RUN_DIR}.yaml",
-        state=f"{VAL}/states/walls={{walls}}/fill.h5",
+        state=f"{VAL}/states/walls={{system}}/fill.h5",
     output:
         state=f"{VAL}/states/{VAL_RUN_DIR}/equilibrate.h5",
     log:
@@ -101,7 +101,7 @@ rule validation_lammps:
     params:
         sets=len(VAL_SETS),
         ranks=int(VAL_CFG["lammps_ranks"]),
-        out=lambda wc: f"{VAL}/lammps/walls={wc.walls}/h_o={wc.h_o}/set={{}}.h5",  # {} = set index
+        out=lambda wc: f"{VAL}/lammps/walls={wc.system}/h_o={wc.h_o}/set={{}}.h5",  # {} = set index
     threads: int(VAL_CFG["lammps_ranks"])
     resources:
         mem_mb=int(RES_CFG["analysis_mem_mb"]),
