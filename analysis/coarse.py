@@ -5,13 +5,14 @@ over x and y is 1, and it is divided by t so that its integral over the volume i
 frames of a set:
 
     solid fraction  phi(x_c) = sum_frames sum_i V_i W(x_i - x_c, y_i) / F
-    velocity        v_y(x_c) = sum W m_i v_y,i / sum W m_i          (mass-weighted)
+    velocity        v_y(x_c) = sum W m_i v_y,i / sum W m_i          (mass-weighted; NaN: an empty bin)
     mass flux       j_y(x_c) = sum W m_i v_y,i / F
 
 For the Heaviside kernel W = 1 / (w^2 t) inside the box |x - x_c| < w/2, |y| < w/2, which is the notes'
 reading of the paper: volumes of the grains whose centres are in the box over the box volume, and the
 mass-weighted mean velocity of those grains. Every step is vectorised over grains: a chunk of frames is
-flattened and weighted against all bins at once.
+flattened and weighted against all bins at once. The reader (analysis/h5md.py) refuses a set with a
+non-finite value in a slot that holds a grain, so a NaN here only ever means an empty bin.
 
 The set's value is the frame average of the per-frame values (FrameSeries, the central bin frame by
 frame, for the independence check of analysis/independence.py), defined so that it is exact:
@@ -32,7 +33,7 @@ from typing import Iterable
 
 import numpy as np
 
-from .h5md import ExitChunk, SampleSet, grain_mass
+from .h5md import ExitChunk, SampleSet, SampleSetError, grain_mass
 
 KERNELS = ("heaviside", "gaussian")
 
@@ -191,11 +192,11 @@ def central_series(series: FrameSeries, s: SampleSet) -> dict:
     frame_average) are the set's Q, v_c and phi_c."""
     mass = np.asarray(s.observables["outflow_mass"], dtype=float)
     if len(mass) != len(series.phi) or len(s.times) != len(series.phi):
-        raise ValueError(f"{s.path}: {len(series.phi)} frames of exit-region grains but {len(mass)} of "
+        raise SampleSetError(f"{s.path}: {len(series.phi)} frames of exit-region grains but {len(mass)} of "
                          "observables/outflow_mass: the file is not one the solver wrote")
     dt = np.diff(s.times, prepend=s.start_time)
     if not np.all(dt > 0):
-        raise ValueError(f"{s.path}: frame times do not increase from the set's start_time {s.start_time}")
+        raise SampleSetError(f"{s.path}: frame times do not increase from the set's start_time {s.start_time}")
     return {"frame": np.arange(len(mass)), "time": s.times, "outflow_mass": mass,
             "Q": np.diff(mass, prepend=s.start_outflow_mass) / dt,
             "v_c": series.v_y, "phi_c": series.phi, "weight_c": series.weight}

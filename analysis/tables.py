@@ -22,12 +22,30 @@ def h_o_column(labels) -> np.ndarray:
     return np.array([np.nan if h == "none" else float(h) for h in labels])
 
 
+def incomplete_sets(sets: pd.DataFrame) -> list[str]:
+    """One line per set that lacks a scalar (SCALARS not finite: v_c of a set whose central bin no
+    grain entered), naming the run, the set and the columns: what combine_runs leaves out."""
+    missing = ~np.isfinite(sets[SCALARS].to_numpy(dtype=float))
+    return [f"walls={r.walls} h_o={r.h_o_label}: set {r.set} left out of the run's means (no "
+            f"{', '.join(c for c, m in zip(SCALARS, row) if m)}: "
+            f"{'no grain in the central bin' if row[SCALARS.index('v_c')] else 'not finite'})"
+            for r, row in zip(sets.itertuples(), missing) if row.any()]
+
+
 def combine_runs(sets: pd.DataFrame) -> pd.DataFrame:
     """One row per run from the per-set scalars: <col>, <col>_sem, n_sets, the ratios with propagated
     errors, and the drift of Q over the sets (least-squares slope per set). What the errors are
-    (stats.SEM_NOTE) is said once, in docs/tables.md and REPORT.md, not on every row."""
+    (stats.SEM_NOTE) is said once, in docs/tables.md and REPORT.md, not on every row.
+
+    A set without a scalar value (incomplete_sets) is left out of every column of its run, as the
+    claims' estimates leave it out (analysis/inference.py), so that n_sets is the number of sets
+    every mean and error of the row is over; a run with no complete set keeps its row, n_sets 0. The
+    drift Q_slope is over every set (each has its counted Q; the slope needs the sets evenly spaced)."""
     sets = sets.sort_values(RUN_KEYS + ["set"])
-    runs = combine_sets(sets, RUN_KEYS, SCALARS)
+    order = sets[RUN_KEYS].drop_duplicates()
+    complete = sets[np.isfinite(sets[SCALARS].to_numpy(dtype=float)).all(axis=1)]
+    runs = order.merge(combine_sets(complete, RUN_KEYS, SCALARS), on=RUN_KEYS, how="left")
+    runs["n_sets"] = runs["n_sets"].fillna(0).astype(int)
     runs.insert(2, "h_o", h_o_column(runs["h_o_label"]))
     reference = runs[runs.h_o_label == "none"].set_index("walls")
     missing = set(runs.walls) - set(reference.index)

@@ -6,6 +6,10 @@ Run from the shell rather than through Snakemake's `script:` so that a job impor
 h5py: the DAG has one such job per set, and Snakemake's script preamble and pandas would triple its
 cost. Usage: coarse_grain.py FRAMES PROFILE.csv SCALARS.csv [--series SERIES.csv] --walls W --h-o H
 --set K --kernel ...
+
+A set the checked reader refuses (analysis/h5md.py, SampleSetError: not HDF5, truncated, a non-finite
+value in a slot that holds a grain, steps that disagree) ends the job with that one line on stderr and
+exit status 1, before any output is written.
 """
 import argparse
 import csv
@@ -18,6 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, 
 import numpy as np  # noqa: E402
 
 from analysis.coarse import Kernel, central_series, coarse_grain_set  # noqa: E402
+from analysis.h5md import SampleSetError  # noqa: E402
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("frames")
@@ -34,8 +39,14 @@ ap.add_argument("--x-range", type=float, required=True)
 ap.add_argument("--gaussian-cutoff", type=float, required=True)
 a = ap.parse_args()
 
-kernel = Kernel(a.kernel, a.width, a.gaussian_cutoff)
-profile, scalars, s = coarse_grain_set(a.frames, kernel, a.spacing, a.x_range)
+try:   # everything computed (and checked) before the first output is opened
+    kernel = Kernel(a.kernel, a.width, a.gaussian_cutoff)
+    profile, scalars, s = coarse_grain_set(a.frames, kernel, a.spacing, a.x_range)
+    series = central_series(profile.series, s) if a.series else None
+except SampleSetError as e:
+    sys.exit(f"coarse_grain.py: {e}")
+except ValueError as e:   # a kernel the set's exit region cannot hold (config_check refuses it before)
+    sys.exit(f"coarse_grain.py: {a.frames}: {e}")
 keys = {"walls": a.walls, "h_o_label": a.h_o, "h_o": "" if a.h_o == "none" else a.h_o, "set": a.set}
 radius = float(s.parameters["aperture"]) / 2.0
 
@@ -55,8 +66,8 @@ write(a.profile, {**keys, "x": profile.x, "x_over_R": profile.x / radius, "phi":
 scalars["phi_mean"] = float(np.mean(profile.phi))  # aperture-averaged solid fraction (claim 6)
 scalars["solver_version"] = s.parameters.get("solver_version", "")
 write(a.scalars, {**keys, **scalars})
-if a.series:
-    write(a.series, {**keys, **central_series(profile.series, s)})
+if series is not None:
+    write(a.series, {**keys, **series})
 print(f"{a.frames}: {s.frames} frames, kernel {kernel.name} w={kernel.width:g}, Q={scalars['Q']:.6g} "
       f"(from profile {scalars['Q_profile']:.6g}), v_c={scalars['v_c']:.4g}, phi_c={scalars['phi_c']:.4g}"
       + ("" if math.isfinite(scalars["v_c"]) else " (no grain in the central bin)"))

@@ -1,11 +1,17 @@
-"""Combine the sample sets of every run into tidy tables: mean and standard error of the mean."""
+"""Combine the sample sets of every run into tidy tables: mean and standard error of the mean. A set
+left out of its run's means (no v_c: no grain in the central bin) is named on stderr; n_sets counts
+the sets each run's means are over (analysis/tables.py:combine_runs)."""
+import sys
+
 import pandas as pd
 
-from analysis.tables import RUN_KEYS, combine_profiles, combine_runs, read
+from analysis.tables import RUN_KEYS, combine_profiles, combine_runs, incomplete_sets, read
 
 sets = pd.concat(map(read, snakemake.input.scalars), ignore_index=True).sort_values(RUN_KEYS + ["set"])
 profiles_sets = pd.concat(map(read, snakemake.input.profiles), ignore_index=True)
 
+for line in incomplete_sets(sets):
+    print(f"combine_sets: {line}", file=sys.stderr)
 sets.to_csv(snakemake.output.sets, index=False)
 profiles_sets.to_csv(snakemake.output.profiles_sets, index=False)
 combine_runs(sets).to_csv(snakemake.output.runs, index=False)

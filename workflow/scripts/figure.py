@@ -6,6 +6,12 @@ is evaluated again when the job runs, by then with the loop's last value), while
 stays in its own file, whose change redoes that figure alone."""
 import contextlib
 import runpy
+import sys
 
-with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-    runpy.run_path(snakemake.input.code[0], init_globals={"snakemake": snakemake}, run_name="__main__")
+from analysis.h5md import SampleSetError
+
+try:
+    with open(snakemake.log[0], "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        runpy.run_path(snakemake.input.code[0], init_globals={"snakemake": snakemake}, run_name="__main__")
+except SampleSetError as e:   # a refused sample set: one line, not a traceback (docs/reliability.md)
+    sys.exit(str(e))
