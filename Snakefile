@@ -34,6 +34,6 @@ rule all:
 # Every scene the DAG builds, checked by the solver (silo check) before any job, when it is built;
 # otherwise the check_scenes rule does it before the first simulation (workflow/rules/simulate.smk).
 refusing(check_scenes_now)
-# The solver's sources by content (workflow/scripts/solver_key.py): rewritten only when they change,
+# The solver's sources by content (analysis/solver_key.py): rewritten only when they change,
 # so that the solver is rebuilt and the simulations run again in this invocation.
 refresh_solver_key()

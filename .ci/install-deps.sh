@@ -6,7 +6,7 @@ packages=(
   libeigen3-dev libhdf5-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev hdf5-tools
   snakemake
   python3-numpy python3-pandas python3-h5py python3-matplotlib python3-meshio python3-scipy python3-pytest
-  python3-jsonschema python3-yaml python3-mdanalysis
+  python3-jsonschema python3-yaml python3-jinja2 python3-mdanalysis
   nlohmann-json3-dev libcli11-dev help2man
   lammps openmpi-bin
   pandoc

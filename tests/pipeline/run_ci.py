@@ -131,7 +131,7 @@ def ci_copy(dest):
 
 
 def load_solver_key():
-    spec = importlib.util.spec_from_file_location("solver_key", REPO / "workflow/scripts/solver_key.py")
+    spec = importlib.util.spec_from_file_location("solver_key", REPO / "analysis/solver_key.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -1,5 +1,5 @@
 """Stale results (docs/pipeline.md, "What reruns when something changes"): the solver's sources are keyed by
-content (workflow/scripts/solver_key.py), and a changed source rebuilds the solver AND redoes what ran it,
+content (analysis/solver_key.py), and a changed source rebuilds the solver AND redoes what ran it,
 in one invocation of Snakemake 7.21. The real DAG is checked by dry runs in tests/pipeline/run_ci.py; here
 the same construction (key -> build_solver -> binary + stamp; a simulation on ancient(binary) + stamp)
 runs for real on a stand-in "solver" (a shell script copied from its source), in a few seconds."""
@@ -11,13 +11,13 @@ import time
 
 from conftest import REPO
 
-_spec = importlib.util.spec_from_file_location("solver_key", REPO / "workflow/scripts/solver_key.py")
+_spec = importlib.util.spec_from_file_location("solver_key", REPO / "analysis/solver_key.py")
 solver_key = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(solver_key)
 
 SNAKEFILE = f"""
 import importlib.util
-_spec = importlib.util.spec_from_file_location("solver_key", {str(REPO / "workflow/scripts/solver_key.py")!r})
+_spec = importlib.util.spec_from_file_location("solver_key", {str(REPO / "analysis/solver_key.py")!r})
 solver_key = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(solver_key)
 

@@ -1,6 +1,5 @@
 # Paths, run lists, the scenes of every study, the cost model behind `resources:`, and every helper
 # function the rule files use (they define none). REPO and the validated config come before it.
-import importlib.util
 import itertools
 import math
 import re
@@ -11,7 +10,7 @@ from snakemake.common import Mode
 
 from analysis.config_check import (H_O_LABEL_PATTERN, author_env, check_accuracy_cost,
                                    check_scenes, check_validation, resolve_roles)
-from analysis import figures, studies
+from analysis import figures, solver_key, studies
 from analysis.claims import STATEMENTS
 from analysis.coarse import bin_centres
 from analysis.scene import build_scene, dump_scene, h_o_label
@@ -87,7 +86,7 @@ BENCHMARK = {   # one file per job, read back by the report's cost table
 }
 
 # ------------------------------------------------------------------------------ the solver and its key
-# The solver's sources by content (workflow/scripts/solver_key.py): SOLVER_KEY is rewritten at parse
+# The solver's sources by content (analysis/solver_key.py): SOLVER_KEY is rewritten at parse
 # time only when a source changed, and is the input of build_solver, which copies it next to the
 # binary (SOLVER_STAMP: what the binary was built from). Every job that runs the solver takes the
 # stamp as an input: a rebuild after a source change redoes them in the same invocation, while a
@@ -99,9 +98,6 @@ BENCHMARK = {   # one file per job, read back by the report's cost table
 SOLVER_KEY = f"{RES}/solver.sha256"
 SOLVER_STAMP = f"{SOLVER}.sha256"
 SOLVER_INPUT = {"solver": ancient(SOLVER), "solver_stamp": SOLVER_STAMP}
-_spec = importlib.util.spec_from_file_location("solver_key", f"{REPO}/workflow/scripts/solver_key.py")
-solver_key = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(solver_key)
 
 
 def refresh_solver_key():

@@ -1,4 +1,3 @@
-#!/usr/bin/python3
 """The content key of the solver's sources: `results/<run>/solver.sha256`.
 
 Snakemake 7.21 reruns a job when an input is newer than its outputs and its content differs from the
@@ -12,7 +11,7 @@ rewrites it at parse time only when that text changes, so
 - a key made for the first time (a new results folder) gets the mtime of the newest source, not now,
   so that a binary built after the last source change is not rebuilt for a new run or working folder.
 
-    /usr/bin/python3 workflow/scripts/solver_key.py [REPO]    # prints the key text
+    /usr/bin/python3 -m analysis.solver_key [REPO]    # prints the key text
 """
 import hashlib
 import os
