@@ -15,6 +15,7 @@ from analysis import paper
 REPO = Path(__file__).resolve().parents[1]
 REGISTRY = REPO / "workflow" / "report" / "figures.yaml"
 FIELDS = ("script", "caption", "reads", "paper")
+OPTIONAL = ("modules",)   # analysis/ modules the script draws with, beyond plotstyle (a change redoes it)
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,7 @@ class Figure:
     caption: str         # relative to the repository
     reads: tuple         # names of what it plots (figures.smk FIGURE_SOURCES)
     paper: dict | None   # analysis/paper.py's entry; None: the paper has no such figure
+    modules: tuple = ()  # relative to the repository
 
 
 def load(path=REGISTRY, claim_numbers=None, repo=None) -> dict:
@@ -41,20 +43,24 @@ def load(path=REGISTRY, claim_numbers=None, repo=None) -> dict:
         at = f"{path.name}: {name}"
         if not isinstance(entry, dict):
             raise ValueError(f"{at}: expected a mapping with {', '.join(FIELDS)}, got {entry!r}")
-        paper._exact_keys(entry, FIELDS, at)
-        for key in ("script", "caption"):
-            if not isinstance(entry[key], str) or not (repo / entry[key]).is_file():
-                raise ValueError(f"{at}.{key}: {entry[key]!r} is not a file of the repository")
+        paper._exact_keys({k: v for k, v in entry.items() if k not in OPTIONAL}, FIELDS, at)
+        modules = entry.get("modules", [])
+        if not isinstance(modules, list):
+            raise ValueError(f"{at}.modules: expected a list of files, got {modules!r}")
+        for key, value in [("script", entry["script"]), ("caption", entry["caption"])] + [("modules", m) for m in modules]:
+            if not isinstance(value, str) or not (repo / value).is_file():
+                raise ValueError(f"{at}.{key}: {value!r} is not a file of the repository")
         reads = entry["reads"]
         if not isinstance(reads, list) or not reads or not all(isinstance(r, str) for r in reads):
             raise ValueError(f"{at}.reads: expected a non-empty list of names, got {reads!r}")
         if entry["paper"] is not None and not isinstance(entry["paper"], dict):
             raise ValueError(f"{at}.paper: expected the paper's entry (shows, numbers, claims) or null, "
                              f"got {entry['paper']!r}")
-        figures[name] = Figure(str(name), entry["script"], entry["caption"], tuple(reads), entry["paper"])
+        figures[name] = Figure(str(name), entry["script"], entry["caption"], tuple(reads), entry["paper"],
+                               tuple(modules))
     in_paper = {n: f.paper for n, f in figures.items() if f.paper is not None}
     checked = paper.validate(in_paper, list(in_paper), claim_numbers, source=path.name)
-    return {n: Figure(f.name, f.script, f.caption, f.reads, checked.get(n)) for n, f in figures.items()}
+    return {n: Figure(f.name, f.script, f.caption, f.reads, checked.get(n), f.modules) for n, f in figures.items()}
 
 
 def check_reads(registry, sources):

@@ -23,6 +23,7 @@ def test_the_registry_declares_the_papers_figures_with_their_files():
         assert f.caption == f"workflow/report/{name}.rst" and (REPO / f.caption).is_file()
         assert f.paper is not None and f.reads
     assert reg["fig1"].reads == ("snapshot",) and reg["fig3"].reads == ("profiles",)
+    assert reg["fig1"].modules == ("analysis/front_view.py",) and reg["fig2"].modules == ()
 
 
 def write(tmp_path, data):
@@ -44,6 +45,7 @@ GOOD = {"script": "s.py", "caption": "c.rst", "reads": ["runs"], "paper": None}
     (lambda e: e.update(paper="yes"), "figures.yaml: figX.paper: expected the paper's entry (shows, numbers, claims) or null"),
     (lambda e: e.update(paper={"shows": "x"}), "figures.yaml: figX lacks `numbers`"),
     (lambda e: e.update(colour="red"), "figures.yaml: figX: unknown key(s) colour"),
+    (lambda e: e.update(modules=["analysis/nowhere.py"]), "figures.yaml: figX.modules: 'analysis/nowhere.py' is not a file"),
 ])
 def test_a_bad_entry_is_refused_naming_the_figure_and_key(tmp_path, change, message):
     entry = dict(GOOD)

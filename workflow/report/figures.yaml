@@ -4,6 +4,7 @@
 #   caption: its caption (reStructuredText, a Jinja template with the config, as Snakemake's report renders it)
 #   reads:   what it plots, by name: snapshot (the first snapshot run's file) or a table of tables/
 #            (runs, profiles, sets, profiles_sets, ...: workflow/rules/figures.smk FIGURE_SOURCES)
+#   modules: (optional) the analysis/ modules its script draws with, beyond analysis/plotstyle.py
 #   paper:   what the paper's own figure shows, next to ours in REPORT.md ("**The paper:** ..."), or
 #            null for a figure the paper does not have. Our fig1..fig5 are the paper's Figs. 1-5
 #            (reproduction-notes.md, "Figures to assemble"). An entry has
@@ -21,6 +22,7 @@ fig1:
   script: workflow/scripts/fig1.py
   caption: workflow/report/fig1.rst
   reads: [snapshot]
+  modules: [analysis/front_view.py]
   paper:
     shows: >-
       A front view of the quasi-two-dimensional silo during the flow, the cylindrical obstacle centred

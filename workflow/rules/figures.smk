@@ -14,7 +14,7 @@ for _fig, _entry in FIGURE_REGISTRY.items():
             f"figure_{_fig}"
         input:
             **{name: FIGURE_SOURCES[name] for name in _entry.reads},
-            code=code(_entry.script, "analysis/plotstyle.py"),
+            code=code(_entry.script, "analysis/plotstyle.py", *_entry.modules),
         output:
             png=report(f"{FIGURES}/{_fig}.png", caption=f"../../{_entry.caption}", category="Figures"),
             pdf=f"{FIGURES}/{_fig}.pdf",
