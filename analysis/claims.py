@@ -626,6 +626,37 @@ def to_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
                          for c in claims])
 
 
+def roles_line(roles: dict, systems: dict) -> str:
+    """The sentence before the claims' table: which system played each role (claims.roles), what a
+    role no system plays leaves unresolved, and the systems not in the claims."""
+    def played_by(role):
+        name = roles.get(role)
+        if name is None:
+            needing = [str(n) for n, r in CLAIM_ROLES.items() if role in r]
+            return (f"the {role} role: no system of the config (`claims.roles.{role}`), so claims "
+                    f"{', '.join(needing)} are not resolved")
+        s = systems.get(name) or {}
+        label = f", {s['label']}" if s.get("label") else ""
+        return (f"the {role} role: system `{name}` ({s.get('count', '?')} grains{label}, front/rear friction "
+                f"{s.get('front', float('nan')):g} / {s.get('rear', float('nan')):g})")
+
+    others = [n for n in systems if n not in roles.values()]
+    return ("Roles of the systems in the claims (config `claims.roles`): "
+            + "; ".join(played_by(r) for r in ROLES) + "."
+            + (f" Not in the claims: {', '.join(f'`{n}`' for n in others)}." if others else ""))
+
+
+def markdown(claims: list[Claim], settings: Settings, roles: dict, systems: dict) -> str:
+    """claims.md, the claims' table of REPORT.md: the roles' sentence, then one row a claim (statement,
+    criterion, each test's estimate and interval, the verdict)."""
+    lines = [roles_line(roles, systems), "",
+             "| # | claim | criterion | numbers (each test: its estimate [interval at its Holm level]) | verdict |",
+             "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {r.claim} | {_cell(r.statement)} | {_cell(r.criterion)} | {_cell(r.numbers)} | **{r.verdict}** |"
+              for r in to_frame(claims, settings).itertuples()]
+    return "\n".join(lines) + "\n"
+
+
 SUMMARY_COLUMNS = ["claim", "statement", "criterion", "roles", "verdict", "tests", "tests_yes", "tests_no",
                    "tests_unresolved", "reason"]
 
