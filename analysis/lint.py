@@ -1,11 +1,10 @@
-#!/usr/bin/python3
 """`snakemake --lint` (Snakemake 7.21's linter) against the findings docs/pipeline.md justifies: exit 1 on
 any finding that is not in that list, and on any listed finding that no longer occurs (the list is
 kept exact). The justified findings are the rows of the table between the markers
 `<!-- lint: justified -->` and `<!-- lint: end -->`: `| rule names in backticks | finding | why |`,
 the finding as one of the short names in FINDINGS below.
 
-    /usr/bin/python3 workflow/scripts/lint_check.py [--configfile FILE]
+    /usr/bin/python3 -m analysis.lint [--configfile FILE]      (from the repository's root)
 
 Runs in a temporary working folder (the Snakefile writes results/<run>/solver.sha256 when it is read).
 7.21's `--lint json` cannot serialise its own findings, so the text output is parsed.
@@ -17,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 DOC = REPO / "docs" / "pipeline.md"
 BEGIN, END = "<!-- lint: justified -->", "<!-- lint: end -->"
 FINDINGS = {"conda": "Specify a conda environment or container for each rule."}
