@@ -91,8 +91,9 @@ const CommandSpec command_specs[] = {
     {"check", "validate a scene; print t_c, e_n, steps per collision, the effects",
      "Validates the scene (keys, ranges, whether the grains fit) and prints the collision time and\n"
      "restitution of every kind of contact (grain-grain, each surface, the obstacle; the contact law's own),\n"
-     "the steps per stiffest collision, the effects the scene switches on and the obstacle's bumps. With\n"
-     "--format json: one JSON object (scene, law, contacts, stiffest), which the pipeline's scripts read.",
+     "the steps per stiffest collision, the effects the scene switches on, the obstacle's bumps and the\n"
+     "memory the fill and a sample set need (refused, with the estimate, where the machine has less). With\n"
+     "--format json: one JSON object (scene, law, contacts, stiffest, memory), which the pipeline's scripts read.",
      {"scene"},
      {"format"}},
     {"info", "print a JSON summary of a state file",
@@ -300,6 +301,11 @@ void print_check(const Scene& s) {
   if (s.obstacle)
     std::printf("  obstacle: %s, %zu bumps of d = %g, centre at y = %g\n", shape_name(s.obstacle->shape).c_str(),
                 sim.obstacle_grains().size(), s.obstacle->bump_diameter, s.obstacle->centre_y());
+  const MemoryEstimate m = memory_estimate(s);
+  std::string where;
+  const double have = available_memory(&where);
+  std::printf("  memory: the fill needs about %s, a sample set about %s (%s available: %s)\n", format_bytes(m.fill).c_str(),
+              format_bytes(m.sample).c_str(), format_bytes(have).c_str(), where.c_str());
 }
 
 // The same as one JSON object: the one place scripts take a collision time or a restitution from.
@@ -333,6 +339,8 @@ std::string check_json(const Scene& s) {
   const Scene::Collision stiff = s.stiffest_collision();
   j["stiffest"] = {{"between", stiff.between}, {"diameter", s.grains.diameter_min}, {"t_c", stiff.t_c},
                    {"steps", stiff.t_c / s.integration.dt}, {"min_steps", s.integration.min_steps_per_collision}};
+  const MemoryEstimate m = memory_estimate(s);
+  j["memory"] = {{"fill_bytes", m.fill}, {"sample_bytes", m.sample}, {"available_bytes", available_memory()}};
   return j.dump(2);
 }
 

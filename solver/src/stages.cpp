@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <unistd.h>
 #include <optional>
 #include <sstream>
 
@@ -112,6 +114,21 @@ State load_for(const Scene& scene, const std::string& path, bool allow_obstacle_
   return st;
 }
 
+// Grains pass the obstacle beside it: a gap to a side wall narrower than the smallest grain lets
+// none through there, and with both sides so the silo is closed (the scene parses: tests of the
+// geometry's limits use such obstacles).
+void refuse_closed_sides(const Scene& sc) {
+  const ObstacleExtent e = obstacle_extent(*sc.obstacle);
+  const double left = e.x_min + 0.5 * sc.silo.width, right = 0.5 * sc.silo.width - e.x_max;
+  const double d = sc.grains.diameter_min;
+  if (left >= d && right >= d) return;
+  std::ostringstream m;
+  m << sc.source << ": obstacle.diameter: the obstacle leaves a gap of " << std::min(left, right) << " to the "
+    << (left < right ? "left" : "right") << " side wall, narrower than the smallest grain (grains.diameter_min = " << d
+    << "): no grain passes there" << (std::max(left, right) < d ? " nor on the other side (a closed silo)" : "");
+  throw InputError(m.str());
+}
+
 void refuse_obstacle_above(const Scene& sc, double surface, const char* what) {
   const double lowest = obstacle_extent(*sc.obstacle).y_min;
   if (lowest >= surface) {
@@ -124,6 +141,115 @@ void refuse_obstacle_above(const Scene& sc, double surface, const char* what) {
 
 }  // namespace
 
+namespace {
+// Bytes per grain and per listed pair of the solver's arrays (grains.hpp, neighbour.hpp, simulation.hpp),
+// counted from the code: a simulation's grain arrays (id, 5 vectors, 4 scalars), index, rebuild
+// reference, neighbour bookkeeping and the cell sort's scratch; a listed pair's indices, entries, shear,
+// force and torque lever, and at a rebuild the carried histories (PairHistory, the index, pending).
+constexpr double simulation_bytes_per_grain = 160 + 4 + 24 + 40;
+constexpr double history_bytes_per_surface = 24;
+constexpr double bytes_per_listed_pair = 8 + 16 + 3 * 24 + 3 * 40;
+// Pairs within R_i + R_j + skin per grain: settled fills list 2.2 (150 grains, seed 7) to 2.6; twice
+// the first leaves room for a denser packing.
+constexpr double listed_pairs_per_grain = 4;
+// A state in the file: grain datasets (id, diameter, 5 vectors), per-surface histories; the HDF5 image
+// is built in memory (core driver, grown in 1 MiB steps) and copied out once to be written.
+constexpr double state_file_bytes_per_grain = 16 + 5 * 24;
+constexpr double file_copies = 3;  // the core driver's buffer, its growth, the image handed to the writer
+// The program, its libraries, HDF5's and OpenMP's own: the resident size of a fill of one grain
+// (16.3 MiB measured with /usr/bin/time -v), rounded up.
+constexpr double base_bytes = 17.0 * 1024 * 1024;
+
+double grid_cells(const Scene& sc, double top) {
+  const double cutoff = sc.grains.diameter_max + sc.integration.skin;
+  return std::ceil(sc.silo.width / cutoff) * std::ceil((top - sc.recirculation.exit_y) / cutoff);
+}
+
+double simulation_bytes(const Scene& sc, double grains, double top) {
+  double surfaces = 0;
+  for (const SurfaceSpec& sp : sc.surfaces) surfaces += frictional(sp.law) ? 1 : 0;
+  return grains * (simulation_bytes_per_grain + surfaces * history_bytes_per_surface +
+                   listed_pairs_per_grain * bytes_per_listed_pair) +
+         12 * grid_cells(sc, top);  // cell starts and counts, the bumps' cells
+}
+
+double state_bytes(const Scene& sc, double grains) {
+  return file_copies * grains * (state_file_bytes_per_grain + 5 * 24 + listed_pairs_per_grain * 40) + sc.text.size();
+}
+}  // namespace
+
+MemoryEstimate memory_estimate(const Scene& sc) {
+  const double n = (double)sc.grains.count;
+  // The fill's box is taller than the flow's where the loose lattice stands above top_y: the lattice of
+  // n grains in rows of width / (1.02 d_max) sites, rows 1.02 d_max sqrt(3)/2 apart.
+  const double s = 1.02 * sc.grains.diameter_max;
+  const double lattice_top = std::ceil(n / std::max(1.0, std::floor(sc.silo.width / s))) * s * std::sqrt(3.0) / 2 + s;
+  const double fill_top = std::max(sc.recirculation.top_y, lattice_top);
+  // The fill: its simulation, the flow's (rebuilt to write the state), the grains copied out twice, the state.
+  const double grain_state = 6 * 24 + 8;
+  MemoryEstimate e;
+  e.fill = base_bytes + simulation_bytes(sc, n, fill_top) + simulation_bytes(sc, n, sc.recirculation.top_y) +
+           2 * n * grain_state + state_bytes(sc, n);
+  // A sample set: the state read (and its copy in the simulation), the frames' rows (each grain in the exit
+  // region, at most random close packing of it, per frame: a row, then the H5MD arrays and their file
+  // image), the full snapshots, and the state written.
+  const auto& sp = sc.sample;
+  const double region = (sc.silo.aperture + 2 * sp.exit_margin) * 2 * sp.exit_half_height * sc.silo.thickness;
+  const double per_frame = std::min(n, std::ceil(Scene::random_close_packing * region / sc.mean_grain_volume()));
+  const double frames = (double)sp.frames;
+  const double snapshots = sp.snapshot_every > 0 ? std::floor(frames / (double)sp.snapshot_every) : 0;
+  const double frame_rows = frames * per_frame * (64 + (1 + file_copies) * 64) + frames * 8 * 8 * (1 + file_copies);
+  const double snapshot_rows = snapshots * n * 48 * (1 + file_copies);
+  e.sample = base_bytes + simulation_bytes(sc, n, sc.recirculation.top_y) + n * grain_state + 2 * state_bytes(sc, n) +
+             frame_rows + snapshot_rows;
+  e.sample_key = snapshot_rows > frame_rows ? "sample.snapshot_every" : "sample.frames";
+  return e;
+}
+
+std::string format_bytes(double b) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  int u = 0;
+  while (b >= 1024 && u < 6) b /= 1024, ++u;
+  std::ostringstream m;
+  m.precision(b < 10 ? 2 : 3);
+  m << b << " " << units[u];
+  return m.str();
+}
+
+double available_memory(std::string* where) {
+  double best = INFINITY;
+  std::string from;
+  {
+    std::ifstream in("/proc/meminfo");
+    std::string key;
+    double kib;
+    std::string unit;
+    while (in >> key >> kib) {
+      std::getline(in, unit);
+      if (key == "MemAvailable:") best = kib * 1024, from = "MemAvailable in /proc/meminfo";
+    }
+  }
+  if (!std::isfinite(best)) {
+    const long pages = sysconf(_SC_AVPHYS_PAGES), size = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && size > 0) best = double(pages) * double(size), from = "free physical pages (sysconf)";
+  }
+  // A cgroup v2 limit (a batch job's, a container's) leaves its limit less its usage.
+  std::ifstream max("/sys/fs/cgroup/memory.max"), current("/sys/fs/cgroup/memory.current");
+  double limit = 0, used = 0;
+  if (max >> limit && current >> used && limit - used < best) best = limit - used, from = "the cgroup's memory.max less memory.current";
+  if (where) *where = from;
+  return best;
+}
+
+void check_memory(const Scene& sc, const std::string& stage, const std::string& key, double bytes) {
+  std::string where;
+  const double have = available_memory(&where);
+  if (bytes > have)
+    throw InputError(sc.source + ": " + key + ": the " + stage + " needs about " + format_bytes(bytes) +
+                     " of memory (docs/reliability.md, \"Memory\"), this machine has " + format_bytes(have) +
+                     " available (" + where + "); lower " + key + " or run it where there is more memory");
+}
+
 void check_feasible(const Scene& sc) {
   sc.check_time_step();
   if (!(sc.gravity > 0))
@@ -134,7 +260,9 @@ void check_feasible(const Scene& sc) {
     double lattice_top = 0;
     lattice_sites(sc, 0.0, (size_t)sc.grains.count, lattice_top, nullptr);
     refuse_obstacle_above(sc, lattice_top, "the top of the fill's loose lattice");
+    refuse_closed_sides(sc);
   }
+  check_memory(sc, "fill", "grains.count", memory_estimate(sc).fill);
 }
 
 FillReport run_fill(const Scene& sc, const std::string& out) {
@@ -353,6 +481,8 @@ void log_timings(const char* stage, const Simulation& sim, long steps, double ou
 }  // namespace
 
 void run_sample(const Scene& sc, const std::string& state_in, const std::string& out, const std::string& frames_out) {
+  const MemoryEstimate need = memory_estimate(sc);
+  check_memory(sc, "sample set", need.sample_key, need.sample);
   State st = load_for(sc, state_in, false);
   if (st.stage == "fill") throw InputError(state_in + ": a fill state (outlet closed): run equilibrate first");
   Simulation sim = resume(sc, st, state_in);

@@ -16,8 +16,24 @@ struct FillReport {
 };
 
 // What `silo check` and the fill refuse beyond the scene's own keys: a time step too coarse for the
-// collision, no gravity, an obstacle above the top of the fill's loose lattice. Throws InputError.
+// collision, no gravity, an obstacle above the top of the fill's loose lattice, a fill that needs more
+// memory than the machine has. Throws InputError.
 void check_feasible(const Scene& scene);
+
+// The memory a stage needs at its peak, in bytes, from the scene alone (docs/reliability.md, "Memory"):
+// an upper estimate, measured against the resident size of real runs.
+struct MemoryEstimate {
+  double fill, sample;
+  const char* sample_key;  // the key that sets most of a sample set's: sample.frames or sample.snapshot_every
+};
+MemoryEstimate memory_estimate(const Scene& scene);
+// The memory this process can have now, in bytes: MemAvailable of /proc/meminfo, or less where a cgroup
+// limit leaves less; where: the source of the number. Infinite when neither can be read.
+double available_memory(std::string* where = nullptr);
+// Throws InputError naming `key`, with the estimate, when `bytes` exceed the available memory.
+void check_memory(const Scene& scene, const std::string& stage, const std::string& key, double bytes);
+// "1.5 GiB": a byte count for people.
+std::string format_bytes(double bytes);
 
 // The fill's loose lattice: `count` free sites (x, y) from height y_from up, clear of the obstacle, row by
 // row mirror-symmetric about x = 0 (the top row, partial, fills from the left); top: the lattice's top.

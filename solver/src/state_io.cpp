@@ -145,6 +145,36 @@ std::string attribute_checksum(hid_t f) {
 }
 
 namespace {
+// No two grains overlap by more than integration.max_overlap: the solver stops a run before that, so
+// such a state is not one it wrote, and two grains at one position would have no contact normal (the
+// run ended in a non-finite position). Pairs found by a sweep along x (the walls' axis), y periodic.
+void check_overlaps(const State& st, const std::string& path) {
+  const Scene& sc = st.scene;
+  const auto& x = st.grains.position;
+  const auto& d = st.grains.diameter;
+  std::vector<size_t> order(x.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return x[a].x() < x[b].x() || (x[a].x() == x[b].x() && a < b); });
+  const double period = sc.recirculation.height();
+  for (size_t a = 0; a < order.size(); ++a)
+    for (size_t b = a + 1; b < order.size() && x[order[b]].x() - x[order[a]].x() < sc.grains.diameter_max; ++b) {
+      const size_t i = std::min(order[a], order[b]), j = std::max(order[a], order[b]);
+      Vec3 r = x[i] - x[j];
+      r.y() -= period * std::round(r.y() / period);
+      const double distance = r.norm(), overlap = 0.5 * (d[i] + d[j]) - distance;
+      if (!(overlap > sc.integration.max_overlap)) continue;
+      std::ostringstream m;
+      m << path << ": grains/position: grains " << i << " and " << j;
+      if (distance == 0)
+        m << " are coincident (both at (" << x[i].x() << ", " << x[i].y() << ", " << x[i].z()
+          << ")): two grains cannot be at one position";
+      else
+        m << " overlap by " << overlap << ", more than integration.max_overlap = " << sc.integration.max_overlap
+          << " (the solver stops a run before that: not a state it wrote)";
+      throw InputError(m.str());
+    }
+}
+
 // The invariants of a state file (docs/output-format.md), checked on reading so that a tampered or
 // damaged file is refused, naming the dataset, instead of being run. Flipped bits in a dataset are
 // caught before this, by the Fletcher-32 checksum of every chunk (h5.cpp).
@@ -177,6 +207,7 @@ void validate(const State& st, const std::vector<int64_t>& ids, double time, con
     for (const auto& [name, v] : vectors)
       if (!(*v)[i].allFinite()) bad(name, "grain " + std::to_string(i) + " has a non-finite value");
   }
+  check_overlaps(st, path);
   const int64_t bumps = sc.obstacle ? (int64_t)make_obstacle(*sc.obstacle, sc.silo.thickness).size() : 0;
   for (size_t p = 0; p < st.pairs.size(); ++p) {
     const PairHistory& h = st.pairs[p];

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fixture.hpp"
+#include "obstacle.hpp"
 #include "h5.hpp"
 #include "stages.hpp"
 #include "state_io.hpp"
@@ -542,4 +543,100 @@ TEST_F(Faults, ChangingTheTimeStepBetweenStagesIsRefused) {
   } catch (const InputError& e) {
     EXPECT_TRUE(contains(e.what(), "integration.dt is 0.0001 in the state's scene, 5e-05 here")) << e.what();
   }
+}
+
+// --- causes in the messages (issue 21, item 5) -----------------------------------------------------
+
+TEST_F(Faults, CoincidentOrDeeplyOverlappingGrainsInAStateAreNamed) {
+  const std::string same = tampered<double>(eq_, "grains/position", [](std::vector<double>& v) {
+    for (int c = 0; c < 3; ++c) v[3 + c] = v[c];  // grain 1 where grain 0 is
+  });
+  const std::string m = refusal(same);
+  EXPECT_TRUE(contains(m, same + ": grains/position: grains 0 and 1 are coincident (both at (")) << m;
+  EXPECT_TRUE(contains(m, "two grains cannot be at one position")) << m;
+  const std::string deep = tampered<double>(eq_, "grains/position", [](std::vector<double>& v) {
+    v[3] = v[0] + 0.5, v[4] = v[1], v[5] = v[2];  // centres 0.5 apart: overlap about 0.5
+  });
+  EXPECT_TRUE(contains(refusal(deep), deep + ": grains/position: grains 0 and 1 overlap by ")) << refusal(deep);
+  EXPECT_TRUE(contains(refusal(deep), "more than integration.max_overlap = 0.05")) << refusal(deep);
+  // Through the binary: exit 2 before the run (it used to end as a non-finite position), no output.
+  const fs::path d = out_dir("coincident");
+  const Result r = sh(std::string(SILO_BINARY) + " run --scene " + scene_ + " --state " + same + " --steps 10 --out " +
+                      (d / "s.h5").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "silo: error: " + same + ": grains/position: grains 0 and 1 are coincident")) << r.output;
+  EXPECT_FALSE(contains(r.output, "non-finite")) << r.output;
+  EXPECT_TRUE(listing(d).empty());
+}
+
+TEST(ImpossibleScenes, AnObstacleClosingASideIsRefusedNamingTheKey) {
+  // W = 10: a circle of diameter 9.5 leaves 0.25 on each side, less than d_min = 0.9: a closed silo.
+  std::string m = scene_error(with(base_scene_text(), "count", "50") + obstacle_block(9.5, 3));
+  EXPECT_TRUE(contains(m, "bad.yaml: obstacle.diameter: the obstacle leaves a gap of 0.25 to the ")) << m;
+  EXPECT_TRUE(contains(m, "side wall, narrower than the smallest grain (grains.diameter_min = 0.9): no grain passes "
+                          "there nor on the other side (a closed silo)"))
+      << m;
+  // A gap of exactly d_min passes; 8.2 leaves 0.9.
+  EXPECT_EQ(scene_error(with(base_scene_text(), "count", "50") + obstacle_block(8.2, 3)), "");
+  // One side only: a bar turned so that its right end comes within 0.5 of the wall, its left end 1.4 away.
+  const std::string bar = "obstacle:\n  shape: bar\n  diameter: 9\n  height: 0.6\n  rotation: 0\n  h_o: 3\n"
+                          "  h_o_reference: lowest_point\n  bump_diameter: 0.3\n  mu: 0.4\n";
+  Scene sc = Scene::from_yaml(with(base_scene_text(), "count", "50") + bar, "bar.yaml");
+  const ObstacleExtent e = obstacle_extent(*sc.obstacle);
+  ASSERT_NEAR(e.x_max, 4.5, 1e-9);  // the bar's envelope: its length / 2
+  m = scene_error(with(base_scene_text(), "count", "50") + bar);
+  EXPECT_TRUE(contains(m, "obstacle.diameter: the obstacle leaves a gap of 0.5 to the right side wall")
+              || contains(m, "obstacle.diameter: the obstacle leaves a gap of 0.5 to the left side wall")) << m;
+  // silo check refuses it too, through the binary.
+  const fs::path d = fs::temp_directory_path() / ("silo-closed-" + std::to_string(getpid()) + ".yaml");
+  std::ofstream(d) << with(base_scene_text(), "count", "50") + obstacle_block(9.5, 3);
+  const Result r = sh(std::string(SILO_BINARY) + " check --scene " + d.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "silo: error: " + d.string() + ": obstacle.diameter: the obstacle leaves a gap of")) << r.output;
+  fs::remove(d);
+}
+
+TEST(ImpossibleScenes, AFillNeedingMoreMemoryThanTheMachineHasIsRefusedWithTheEstimate) {
+  // 2e10 grains fit at random close packing below top_y = 2e9 (W = 10), and need tens of TiB: refused
+  // by silo check and by the fill before anything is allocated (it used to end in std::bad_alloc).
+  const std::string text = with(with(base_scene_text(), "count", "20000000000"), "top_y", "2.0e+9");
+  const Scene sc = Scene::from_yaml(text, "big.yaml");
+  const MemoryEstimate e = memory_estimate(sc);
+  EXPECT_GT(e.fill, 2e10 * 1000);  // at least 1 kB a grain (measured about 1.0 kB at 18 560 grains)
+  const fs::path dir = fs::temp_directory_path() / ("silo-big-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "big.yaml") << text;
+  for (const std::string& cmd : {" check --scene " + (dir / "big.yaml").string(),
+                                " fill --scene " + (dir / "big.yaml").string() + " --out " + (dir / "fill.h5").string()}) {
+    const Result r = sh(std::string(SILO_BINARY) + cmd);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_TRUE(contains(r.output, "silo: error: " + (dir / "big.yaml").string() + ": grains.count: the fill needs about ")) << r.output;
+    EXPECT_TRUE(contains(r.output, " TiB of memory (docs/reliability.md, \"Memory\"), this machine has ")) << r.output;
+    EXPECT_TRUE(contains(r.output, "; lower grains.count or run it where there is more memory")) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_FALSE(contains(r.output, "bad_alloc")) << r.output;
+  }
+  EXPECT_EQ(listing(dir), std::vector<std::string>{"big.yaml"});
+  fs::remove_all(dir);
+}
+
+TEST_F(Faults, TheMemoryEstimateBoundsTheMeasuredPeak) {
+  // The fill's resident peak (GNU time's maximum RSS) against silo check's estimate, for 400 grains:
+  // the estimate is an upper one, and not wildly so (within a factor of 3).
+  if (!fs::exists("/usr/bin/time")) GTEST_SKIP() << "no /usr/bin/time";
+  const fs::path d = out_dir("memory");
+  const std::string scene = (d / "scene.yaml").string();
+  std::ofstream(scene) << with(with(with(base_scene_text(), "count", "400"), "kinetic_energy_per_grain", "1.0e-3"), "top_y", "60");
+  const Result check = sh(std::string(SILO_BINARY) + " check --format json --scene " + scene + " 2>/dev/null");
+  ASSERT_EQ(check.status, 0) << check.output;
+  const double estimate = nlohmann::json::parse(check.output).at("memory").at("fill_bytes").get<double>();
+  const Result r = sh("/usr/bin/time -f 'peak_kib=%M' " + std::string(SILO_BINARY) + " fill --scene " + scene + " --out " +
+                      (d / "fill.h5").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const size_t at = r.output.rfind("peak_kib=");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const double peak = 1024 * std::stod(r.output.substr(at + 9));
+  std::printf("[measured] fill of 400 grains: peak resident %.1f MiB, estimate %.1f MiB\n", peak / 1048576, estimate / 1048576);
+  EXPECT_LE(peak, estimate);
+  EXPECT_GE(3 * peak, estimate);
 }
