@@ -9,7 +9,7 @@ packages=(
   python3-jsonschema python3-yaml python3-jinja2 python3-mdanalysis
   nlohmann-json3-dev libcli11-dev help2man
   lammps openmpi-bin
-  pandoc
+  pandoc chromium
 )
 missing=()
 for p in "${packages[@]}"; do

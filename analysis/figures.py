@@ -14,13 +14,14 @@ from analysis import paper
 
 REPO = Path(__file__).resolve().parents[1]
 REGISTRY = REPO / "workflow" / "report" / "figures.yaml"
-FIELDS = ("script", "caption", "reads", "paper")
+FIELDS = ("title", "script", "caption", "reads", "paper")
 OPTIONAL = ("modules",)   # analysis/ modules the script draws with, beyond plotstyle (a change redoes it)
 
 
 @dataclass(frozen=True)
 class Figure:
     name: str
+    title: str           # what it shows, in a line (REPORT.md's alt text: the HTML's caption)
     script: str          # relative to the repository
     caption: str         # relative to the repository
     reads: tuple         # names of what it plots (figures.smk FIGURE_SOURCES)
@@ -56,11 +57,14 @@ def load(path=REGISTRY, claim_numbers=None, repo=None) -> dict:
         if entry["paper"] is not None and not isinstance(entry["paper"], dict):
             raise ValueError(f"{at}.paper: expected the paper's entry (shows, numbers, claims) or null, "
                              f"got {entry['paper']!r}")
-        figures[name] = Figure(str(name), entry["script"], entry["caption"], tuple(reads), entry["paper"],
-                               tuple(modules))
+        if not isinstance(entry["title"], str) or not entry["title"].strip():
+            raise ValueError(f"{at}.title: expected a line saying what the figure shows, got {entry['title']!r}")
+        figures[name] = Figure(str(name), " ".join(entry["title"].split()), entry["script"], entry["caption"],
+                               tuple(reads), entry["paper"], tuple(modules))
     in_paper = {n: f.paper for n, f in figures.items() if f.paper is not None}
     checked = paper.validate(in_paper, list(in_paper), claim_numbers, source=path.name)
-    return {n: Figure(f.name, f.script, f.caption, f.reads, checked.get(n), f.modules) for n, f in figures.items()}
+    return {n: Figure(f.name, f.title, f.script, f.caption, f.reads, checked.get(n), f.modules)
+            for n, f in figures.items()}
 
 
 def check_reads(registry, sources):

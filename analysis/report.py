@@ -8,6 +8,10 @@ report rule's input names (workflow/rules/report.smk: runs, sets, costs, claims,
 and an optional section is in the page when its input is there. Each section is a function of its
 tables, tested on synthetic ones (tests/python/test_report.py)."""
 import os
+import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -213,7 +217,7 @@ def accuracy_section(csv_path, png_path, ns, reference, systems, out_dir):
             "fill and equilibrate plus the share of its sampling they use. The jobs shared the machine with "
             "others: read the CPU seconds to about ±30 %.\n\n"
             + table(["knob", "value", "CPU s", "CPU / ref", "Q", "v_c", "phi_c"], rows)
-            + f"\n\n{para}\n\n![accuracy-cost]({os.path.relpath(png_path, out_dir)})\n\n"
+            + f"\n\n{para}\n\n![What accuracy costs: each setting against the reference, error and CPU seconds]({os.path.relpath(png_path, out_dir)})\n\n"
             f"Table: `{os.path.relpath(csv_path, out_dir)}`.\n")
 
 
@@ -229,7 +233,7 @@ def decision_section(csv_path, png_path, n_sigma, out_dir):
             f"|deviation| + {n_sigma:g} x its error (claims.n_sigma), the bounds of combined "
             "knobs added; total error = sqrt(bias^2 + sem^2) (docs/performance.md, \"What accuracy costs\").\n\n"
             + table(DECISION_HEADER, decision_rows(d))
-            + f"\n\n{advice(d)}\n\n![accuracy-decision]({os.path.relpath(png_path, out_dir)})\n\n"
+            + f"\n\n{advice(d)}\n\n![The cheapest settings for each target uncertainty]({os.path.relpath(png_path, out_dir)})\n\n"
             f"Table: `{os.path.relpath(csv_path, out_dir)}`.\n")
 
 
@@ -247,7 +251,8 @@ def figures_section(pngs, captions, registry, cfg, out_dir):
         text = env.from_string(Path(caption).read_text()).render(snakemake=SimpleNamespace(config=cfg))
         text = " ".join(text.split())
         rel = os.path.relpath(png, out_dir)
-        figs.append(f"### {name.replace('fig', 'Fig. ')}\n\n![{name}]({rel})\n\n{text} "
+        heading = name.replace("fig", "Fig. ")
+        figs.append(f"### {heading}\n\n![{heading}: {declared[name].title}]({rel})\n\n{text} "
                     f"(also as [PDF]({rel[:-4]}.pdf))\n\n{paper.render(declared[name].paper)}")
     return "\n".join(figs)
 
@@ -392,3 +397,70 @@ def write(out, inputs, cfg, roles, validation, accuracy):
     """render() into `out` (REPORT.md), its links relative to out's folder."""
     out = Path(out)
     out.write_text(render(inputs, cfg, roles, validation, accuracy, out.parent))
+
+
+# -- REPORT.html: the same page in one file, for a browser, offline ------------------------------
+# a link to a file beside REPORT.md (not an image, not a URL, not an anchor)
+RELATIVE_LINK = re.compile(r"(?<!!)\[([^\]]+)\]\((?![a-zA-Z][a-zA-Z0-9+.-]*:|#)([^)\s]+)\)")
+# pandoc's page is a 36em column of 20px text: wider here, for the tables
+HTML_STYLE = ("<style>body { max-width: 60em; font-size: 16px } table { border-collapse: collapse }"
+              " th, td { border-bottom: 1px solid #ccc; padding: 0.1em 0.6em }</style>")
+OFFLINE_NOTE = ("*This page holds its figures; the files it names in `code` (tables, the figures' PDFs) lie "
+                "beside REPORT.md in the results folder.*\n\n")
+
+
+def offline_markdown(text):
+    """REPORT.md for REPORT.html, a page that travels alone: pandoc embeds its images, but a link to a file
+    beside the report (a figure's PDF, a table) breaks once the page is moved or mailed, so each becomes
+    the file's name in code ("PDF: `figures/fig1.pdf`"), under a line that says where those files lie."""
+    def plain(m):
+        label, path = m.group(1), m.group(2)
+        return f"`{path}`" if label.strip("`") == path else f"{label}: `{path}`"
+    body = RELATIVE_LINK.sub(plain, text)
+    head, sep, rest = body.partition("\n\n")   # after the title line
+    return f"{head}{sep}{OFFLINE_NOTE}{rest}" if sep else OFFLINE_NOTE + body
+
+
+def pandoc_embed_options():
+    """Debian 12's pandoc 2.17 embeds with --self-contained; from 2.19 on, --embed-resources --standalone."""
+    help_text = subprocess.run(["pandoc", "--help"], capture_output=True, text=True, check=True).stdout
+    return ["--embed-resources", "--standalone"] if "--embed-resources" in help_text else ["--self-contained"]
+
+
+def write_html(md, out, title):
+    """REPORT.html from REPORT.md (`md`): offline_markdown() through pandoc with every image embedded as
+    data, so that the page works moved, mailed and without a network. A missing pandoc: a RuntimeError
+    that says how to install it; a failed pandoc: its message, and no page left."""
+    md, out = Path(md), Path(out)
+    if shutil.which("pandoc") is None:
+        raise RuntimeError("pandoc is missing: bash .ci/install-deps.sh")
+    r = subprocess.run(["pandoc", "--from=markdown", "--to=html5", *pandoc_embed_options(),
+                        f"--resource-path={md.parent}", "--metadata", f"pagetitle={title}",
+                        "--variable", f"header-includes={HTML_STYLE}", f"--output={out}"],
+                       input=offline_markdown(md.read_text()), capture_output=True, text=True)
+    if r.returncode != 0:
+        out.unlink(missing_ok=True)
+        raise RuntimeError(f"{md}: pandoc failed (exit {r.returncode}): {r.stderr.strip()}")
+    return r.stderr
+
+
+def main(argv=None):
+    """python3 -m analysis.report --html REPORT.md REPORT.html [--title T] (the report_html rule)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description="REPORT.html from REPORT.md: one file, its figures inside")
+    ap.add_argument("--html", nargs=2, metavar=("REPORT_MD", "REPORT_HTML"), required=True)
+    ap.add_argument("--title", default="Reproduction report")
+    a = ap.parse_args(argv)
+    try:
+        warnings = write_html(*a.html, a.title)
+    except RuntimeError as e:
+        print(f"report_html: {e}", file=sys.stderr)
+        return 1
+    if warnings:
+        print(warnings, file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -380,7 +380,7 @@ def markdown(tab: pd.DataFrame, figure, report_dir, csv=None, n_sigma=2.0) -> st
     lines = [
         "## Steadiness",
         "",
-        f"![steadiness]({rel})",
+        f"![Steadiness: the outflow of every run from the opening through its sample sets]({rel})",
         "",
         f"Each run's cumulative outflow mass (top of each pair) and the flow rate Q in windows of {w_text} time units "
         "(bottom) from the outlet's opening through the equilibration (shaded, discarded) and every sample set "

@@ -130,6 +130,27 @@ def ci_copy(dest):
     (dest / "build" / "bin" / "silo.sha256").write_text(key.key_text(dest))
 
 
+def check_in_browser(page, check):
+    """REPORT.html as headless chromium renders it, moved away from its folder (tests/python/browser.py):
+    every figure loaded and not blank, captioned by what it shows (the registry's titles), and nothing
+    requested outside the page."""
+    sys.path.insert(0, str(REPO / "tests" / "python"))
+    from browser import render
+
+    with tempfile.TemporaryDirectory(prefix="silo-mailed-") as tmp:
+        mailed = Path(tmp) / "REPORT.html"
+        shutil.copy(page, mailed)
+        seen = render(mailed)
+    images = seen["images"]
+    check(len(images) >= len(FIGURES) and all(i["complete"] and i["width"] > 0 and i["flat"] is False for i in images),
+          f"{page}: in chromium, a figure is missing or blank: {images}")
+    titles = [f"Fig. {name[3:]}: {f.title}" for name, f in figure_registry().items()]
+    check(all(t in seen["captions"] for t in titles), f"{page}: captions {seen['captions']}, expected {titles}")
+    check(seen["requests"] == [], f"{page}: requests outside the page: {seen['requests']}")
+    check('href="figures/' not in page.read_text() and 'href="tables/' not in page.read_text(),
+          f"{page}: links to files beside the report")
+
+
 def load_solver_key():
     spec = importlib.util.spec_from_file_location("solver_key", REPO / "analysis/solver_key.py")
     module = importlib.util.module_from_spec(spec)
@@ -450,6 +471,7 @@ def main():
                   f"{page}: figures not embedded ({[i[:40] for i in images]})")
             check("Front view" in text and "<table" in text, f"{page}: no captions or tables")
             check(not re.search(r'<(?:script|link)[^>]*(?:src|href)="https?:', text), f"{page}: loads remote resources")
+            check_in_browser(page, check)
 
         for fig in FIGURES:
             for ext, sig in SIGNATURES.items():

@@ -35,7 +35,7 @@ def write(tmp_path, data):
     return path
 
 
-GOOD = {"script": "s.py", "caption": "c.rst", "reads": ["runs"], "paper": None}
+GOOD = {"title": "Q once more", "script": "s.py", "caption": "c.rst", "reads": ["runs"], "paper": None}
 
 
 @pytest.mark.parametrize("change, message", [
@@ -45,6 +45,7 @@ GOOD = {"script": "s.py", "caption": "c.rst", "reads": ["runs"], "paper": None}
     (lambda e: e.update(paper="yes"), "figures.yaml: figX.paper: expected the paper's entry (shows, numbers, claims) or null"),
     (lambda e: e.update(paper={"shows": "x"}), "figures.yaml: figX lacks `numbers`"),
     (lambda e: e.update(colour="red"), "figures.yaml: figX: unknown key(s) colour"),
+    (lambda e: e.update(title=" "), "figures.yaml: figX.title: expected a line saying what the figure shows"),
     (lambda e: e.update(modules=["analysis/nowhere.py"]), "figures.yaml: figX.modules: 'analysis/nowhere.py' is not a file"),
 ])
 def test_a_bad_entry_is_refused_naming_the_figure_and_key(tmp_path, change, message):
@@ -59,7 +60,7 @@ def test_reads_must_be_what_the_dag_can_hand_a_figure(tmp_path):
     with pytest.raises(ConfigError, match=r"figX\.reads: weather is not something a figure can read "
                                           r"\(expected one of snapshot, runs\)"):
         figures.check_reads(reg, {"snapshot": "s.h5", "runs": "runs.csv"})
-    figures.check_reads({"figY": reg["figX"].__class__("figY", "s.py", "c.rst", ("runs",), None)}, {"runs": "r"})
+    figures.check_reads({"figY": reg["figX"].__class__("figY", "Y", "s.py", "c.rst", ("runs",), None)}, {"runs": "r"})
 
 
 def test_a_figure_the_paper_lacks_says_so_in_the_report(tmp_path):
@@ -87,7 +88,7 @@ def test_adding_a_figure_takes_three_files(tmp_path):
     (repo / "workflow/scripts/fig6.py").write_text((REPO / "workflow/scripts/fig5.py").read_text())
     (repo / "workflow/report/fig6.rst").write_text("Q against h_o once more.\n")
     with open(repo / "workflow/report/figures.yaml", "a") as fh:
-        fh.write("\nfig6:\n  script: workflow/scripts/fig6.py\n  caption: workflow/report/fig6.rst\n"
+        fh.write("\nfig6:\n  title: Q against h_o once more\n  script: workflow/scripts/fig6.py\n  caption: workflow/report/fig6.rst\n"
                  "  reads: [runs]\n  paper: null\n")
     r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-c1", "--configfile", "config/ci.yaml",
                         "--directory", str(tmp_path / "run")], cwd=repo, capture_output=True, text=True)

@@ -124,7 +124,7 @@ def test_accuracy_section_marks_a_resolved_bias(tmp_path):
     assert "Within the error bars of these runs (no deviation beyond 2 combined standard errors): dt = 0.0002 (CPU x0.50)." in md
     assert "k_n = 20000 (CPU x0.50): Q, v_c, phi_c move" in md
     assert "walls = `smooth` (smooth walls), h_o = 5" in md
-    assert "![accuracy-cost](accuracy-cost/accuracy-cost.png)" in md
+    assert "](accuracy-cost/accuracy-cost.png)" in md
 
 
 def test_set_time_is_frames_times_interval_times_dt():

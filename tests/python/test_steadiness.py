@@ -164,7 +164,7 @@ def test_a_transient_that_outlasts_the_equilibration_is_flagged():
     assert list(tab.columns) == st.COLUMNS
     assert list(tab["transient_ended_before_sets"]) == [False, True]
     md = st.markdown(tab, "/r/figures/steadiness.png", "/r", csv="/r/tables/steadiness.csv")
-    assert "![steadiness](figures/steadiness.png)" in md
+    assert "](figures/steadiness.png)" in md
     assert "**it outlasted the equilibration in 1 of 2 runs**" in md and "`smooth` h_o = 3" in md
     ok = st.markdown(tab.iloc[[1]], "/r/figures/steadiness.png", "/r")
     assert "it ended before sampling in every run" in ok

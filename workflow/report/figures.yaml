@@ -1,5 +1,6 @@
 # The report's figures, each declared once; the figure rules, REPORT.md, the published copy and the
 # pipeline's test all read this list (analysis/figures.py loads and checks it). A figure:
+#   title:   what it shows, in a line (its alt text and caption's head in REPORT.md and REPORT.html)
 #   script:  its script (workflow/scripts/<name>.py: the `snakemake` object, writes output.png and .pdf)
 #   caption: its caption (reStructuredText, a Jinja template with the config, as Snakemake's report renders it)
 #   reads:   what it plots, by name: snapshot (the first snapshot run's file) or a table of tables/
@@ -19,6 +20,7 @@
 # values of Q, v_y, phi, v_c or phi_c, only the trends and the placements below.
 
 fig1:
+  title: Front view of the flowing silo, grains coloured by speed
   script: workflow/scripts/fig1.py
   caption: workflow/report/fig1.rst
   reads: [snapshot]
@@ -55,6 +57,7 @@ fig1:
     claims: []
 
 fig2:
+  title: Flow rate Q and Q/Q_n against the obstacle's height h_o
   script: workflow/scripts/fig2.py
   caption: workflow/report/fig2.rst
   reads: [runs]
@@ -80,6 +83,7 @@ fig2:
     claims: [1, 2, 3, 4]
 
 fig3:
+  title: Exit velocity profiles v_y(x) across the aperture
   script: workflow/scripts/fig3.py
   caption: workflow/report/fig3.rst
   reads: [profiles]
@@ -97,6 +101,7 @@ fig3:
     claims: [5]
 
 fig4:
+  title: Exit solid-fraction profiles phi(x) across the aperture
   script: workflow/scripts/fig4.py
   caption: workflow/report/fig4.rst
   reads: [profiles]
@@ -118,6 +123,7 @@ fig4:
     claims: [6]
 
 fig5:
+  title: Central exit velocity and solid fraction against h_o, as ratios to no obstacle
   script: workflow/scripts/fig5.py
   caption: workflow/report/fig5.rst
   reads: [runs]

@@ -97,32 +97,25 @@ rule report_md:
         "../scripts/logged.py"
 
 
-# REPORT.md as one HTML file with its figures embedded (pandoc, Debian's package: `--self-contained`
-# in Debian 12's pandoc 2.17, `--embed-resources --standalone` from 2.19 on): it works offline, moved
-# anywhere. `snakemake --report` makes Snakemake's own report, which downloads its scripts.
+# REPORT.md as one HTML file with its figures embedded (pandoc, Debian's package; analysis/report.py
+# write_html): it works offline, moved or mailed; the links to files beside REPORT.md become their names.
+# `snakemake --report` makes Snakemake's own report, which downloads its scripts.
 rule report_html:
     input:
         unpack(report_sections),
         md=f"{RES}/REPORT.md",
         figures=[f"{FIGURES}/{f}.png" for f in FIGURE_NAMES],
+        code=code("analysis/report.py"),
     output:
         f"{RES}/REPORT.html",
     log:
         f"{LOGS}/report_html.log",
     params:
         title=f"Reproduction report: run {RUN}",
-        # pandoc's page is a 36em column of 20px text: wider here, for the tables
-        style="<style>body { max-width: 60em; font-size: 16px } table { border-collapse: collapse }"
-        " th, td { border-bottom: 1px solid #ccc; padding: 0.1em 0.6em }</style>",
     resources:
         **ANALYSIS_RESOURCES,
     shell:
-        "(command -v pandoc > /dev/null || {{ echo 'pandoc is missing: bash .ci/install-deps.sh' >&2; exit 1; }}; "
-        "if pandoc --help | grep -q -- --embed-resources; then embed='--embed-resources --standalone';"
-        " else embed=--self-contained; fi; "
-        "pandoc --from=markdown --to=html5 $embed --resource-path=$(dirname {input.md})"
-        " --metadata pagetitle='{params.title}' --variable header-includes='{params.style}'"
-        " --output={output} {input.md}) > {log} 2>&1"
+        "$SILO_PYTHON -m analysis.report --html {input.md} {output} --title '{params.title}' > {log} 2>&1"
 
 
 rule export_vtu:
