@@ -3,7 +3,11 @@
 The Snakefile calls these right after `validate(...)`; each refusal is a `ConfigError` whose text is
 one line naming the config key, e.g. `config h_o[1]: expected a finite number, got nan`.
 
-- `load_yaml`: a YAML syntax error as `FILE, line L, column C: ...`.
+- `load_yaml`: a YAML syntax error as `FILE, line L, column C: ...`; `load_config_file`: that, and an
+  empty file or one that is no mapping of keys.
+- `check_schema`: the schema (workflow/schemas/config.schema.yaml) with its defaults filled in, as
+  Snakemake's validate(set_default=True) does, a violation as one line naming the key path and what
+  is expected, e.g. `config/x.yaml: sampling.sets: expected an integer >= 2, got 'ten'`.
 - `check_changed_keys`: a key whose meaning changed (scene format 2, issue 8: `scene.walls`), refused
   before the schema sees it, naming the key and what to write instead.
 - `check_config`: every number finite (jsonschema lets NaN through every bound), h_o path labels
@@ -19,7 +23,8 @@ one line naming the config key, e.g. `config h_o[1]: expected a finite number, g
 - `author_env`: the environment (H5MD_AUTHOR, H5MD_EMAIL) of the config's `author:`.
 
 `python3 -m analysis.config_check FILE...` runs the checks that need neither the DAG nor the solver
-(YAML syntax, changed keys, finite numbers, labels, coarse graining) on config files, one line per refusal.
+(YAML syntax, changed keys, the schema, finite numbers, labels, coarse graining) on config files, one
+line per refusal.
 """
 from __future__ import annotations
 
@@ -57,6 +62,9 @@ class ConfigError(ValueError):
     """A refused config; str() is the one line to print."""
 
 
+SCHEMA = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "config.schema.yaml"
+
+
 # ---------------------------------------------------------------------------------------------- YAML
 
 def load_yaml(path):
@@ -76,6 +84,118 @@ def load_yaml(path):
         raise ConfigError(f"{path}{where}: not valid YAML: {what}{context}") from None
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+
+
+def load_config_file(path):
+    """load_yaml, and a mapping of keys: an empty file (None) or a list refused in one line."""
+    cfg = load_yaml(path)
+    if cfg is None:
+        raise ConfigError(f"{path}: the config file is empty, expected a mapping of keys (config/ci.yaml is one)")
+    if not isinstance(cfg, dict):
+        raise ConfigError(f"{path}: expected a mapping of keys at the top level, got a {type(cfg).__name__}")
+    return cfg
+
+
+# ------------------------------------------------------------------------------------------- schema
+
+_TYPE_NAMES = {"integer": "an integer", "number": "a number", "string": "a string", "boolean": "true or false",
+               "array": "a list", "object": "a mapping", "null": "null"}
+
+
+def _short(value, limit=60) -> str:
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _num(v) -> str:
+    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
+
+
+def describe(schema, resolver=None, depth=0) -> str:
+    """What a (sub)schema accepts, in words: 'an integer >= 2', 'one of 'heaviside', 'gaussian''."""
+    if depth > 8 or not isinstance(schema, dict):
+        return "a value the schema accepts"
+    if "$ref" in schema and resolver is not None:
+        _, target = resolver.resolve(schema["$ref"])
+        return describe(target, resolver, depth + 1)
+    if "const" in schema:
+        return repr(schema["const"])
+    if "enum" in schema:
+        return "one of " + ", ".join(map(repr, schema["enum"]))
+    alternatives = schema.get("anyOf") or schema.get("oneOf")
+    if alternatives:
+        return " or ".join(describe(a, resolver, depth + 1) for a in alternatives)
+    kinds = schema.get("type")
+    kinds = kinds if isinstance(kinds, list) else [kinds] if kinds else []
+    text = " or ".join(_TYPE_NAMES.get(k, k) for k in kinds) or "a value"
+    bounds = [f"{op} {_num(schema[k])}" for k, op in (("minimum", ">="), ("exclusiveMinimum", ">"),
+                                                     ("maximum", "<="), ("exclusiveMaximum", "<"))
+              if k in schema]
+    if bounds:
+        text += " " + " and ".join(bounds)
+    if schema.get("minLength"):
+        text = f"{text} of at least {schema['minLength']} character{'s' * (schema['minLength'] > 1)}"
+    if "pattern" in schema:
+        text += f" matching {schema['pattern']}"
+    if "minItems" in schema or "maxItems" in schema:
+        lo, hi = schema.get("minItems"), schema.get("maxItems")
+        items = lambda n: f"{n} item{'s' * (n != 1)}"   # noqa: E731
+        text += (f" of {items(lo)}" if lo == hi else f" of at least {items(lo)}" if hi is None
+                 else f" of at most {items(hi)}" if lo is None else f" of {lo} to {items(hi)}")
+    return text
+
+
+def schema_refusal(error, source="config", resolver=None) -> str:
+    """One line from a jsonschema ValidationError: the file, the key path, what is expected, what is there."""
+    where = ""
+    for k in error.absolute_path:
+        where = _key(where, k)
+    key = lambda name: _key(where, name)   # noqa: E731  (a key below the failing mapping)
+    kind, schema, instance = error.validator, error.schema, error.instance
+    if kind == "required":
+        missing = [k for k in error.validator_value if not (isinstance(instance, dict) and k in instance)]
+        return f"{source}: {key(missing[0] if missing else '?')}: missing (a required key)"
+    if kind == "additionalProperties" and isinstance(instance, dict):
+        known = set(schema.get("properties", {}))
+        patterns = list(schema.get("patternProperties", {}))
+        extra = [k for k in instance if k not in known and not any(re.search(p, str(k)) for p in patterns)]
+        allowed = f" (expected one of: {', '.join(sorted(known))})" if known else ""
+        return f"{source}: {key(extra[0] if extra else '?')}: unknown key{allowed}"
+    if kind == "propertyNames":
+        return f"{source}: {where or '(top level)'}: {instance!r} is not a usable name: expected " \
+               f"{describe(error.validator_value, resolver)}"
+    if kind == "uniqueItems":
+        return f"{source}: {where}: expected no repeated items, got {_short(instance)}"
+    if kind in ("type", "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "enum", "const",
+                "anyOf", "oneOf", "pattern", "minLength", "minItems", "maxItems", "minProperties"):
+        return f"{source}: {where or '(top level)'}: expected {describe(schema, resolver)}, got {_short(instance)}"
+    return f"{source}: {where or '(top level)'}: {' '.join(error.message.split())}"
+
+
+def check_schema(config, source="config", schema_path=SCHEMA, set_default=True):
+    """The config against the schema, filling in its defaults where set_default (the algorithm of
+    Snakemake 7.21's snakemake.utils.validate, so the filled config is the same); the first violation
+    (jsonschema's best match) as a ConfigError of one line (schema_refusal)."""
+    import jsonschema
+    from jsonschema import validators
+
+    schema_path = Path(schema_path)
+    schema = yaml.safe_load(schema_path.read_text())
+    resolver = jsonschema.RefResolver(schema_path.resolve().as_uri(), schema)
+    Validator = validators.validator_for(schema)
+    if set_default:
+        properties = Validator.VALIDATORS["properties"]
+
+        def set_defaults(validator, props, instance, sub):
+            for name, subschema in props.items():
+                if "default" in subschema and isinstance(instance, dict):
+                    instance.setdefault(name, subschema["default"])
+            yield from properties(validator, props, instance, sub)
+
+        Validator = validators.extend(Validator, {"properties": set_defaults})
+    error = jsonschema.exceptions.best_match(Validator(schema, resolver=resolver).iter_errors(config))
+    if error is not None:
+        raise ConfigError(schema_refusal(error, source, resolver))
 
 
 # ------------------------------------------------------------------------------------- changed keys
@@ -469,9 +589,23 @@ def solver_refusal(item, path, rc, stderr, solver="silo", more=""):
 
 # --------------------------------------------------------------------------------------------- CLI
 
+def check_file(path):
+    """The checks of main() on one file; ConfigError for the first refusal."""
+    cfg = load_config_file(path)
+    check_changed_keys(cfg)
+    given_roles = frozenset((cfg.get("claims") or {}).get("roles") or {}) \
+        if isinstance(cfg.get("claims"), dict) and isinstance(cfg["claims"].get("roles"), dict) else frozenset()
+    check_schema(cfg, str(path))
+    check_config(cfg, given_roles)
+    check_validation(cfg, cfg["validation"])
+    check_accuracy_cost(cfg, cfg["accuracy_cost"])
+    return cfg
+
+
 def main(argv=None):
-    """Check config files without Snakemake: YAML syntax, finite numbers, labels, coarse graining
-    (the schema and the solver's scene checks run with `snakemake -n --configfile FILE`)."""
+    """Check config files without Snakemake: YAML syntax, changed keys, the schema (with its defaults),
+    finite numbers, labels, coarse graining (the solver's scene checks run with `snakemake -n
+    --configfile FILE`). One line per refused file, exit status 1 if any."""
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help"):
         print(f"usage: python3 -m analysis.config_check CONFIG.yaml...\n{main.__doc__}")
@@ -479,17 +613,13 @@ def main(argv=None):
     bad = 0
     for path in argv:
         try:
-            cfg = load_yaml(path)
-            if not isinstance(cfg, dict):
-                raise ConfigError(f"{path}: expected a mapping of keys at the top level")
-            check_changed_keys(cfg)
-            check_config(cfg)
+            check_file(path)
         except ConfigError as e:
             print(f"{path}: {e}" if not str(e).startswith(path) else str(e), file=sys.stderr)
             bad += 1
-        except (KeyError, TypeError) as e:
-            print(f"{path}: does not follow the schema ({type(e).__name__}: {e}); run snakemake -n "
-                  f"--configfile {path}", file=sys.stderr)
+        except Exception as e:   # noqa: BLE001  a check that fails on what the schema let through: still one line
+            print(f"{path}: cannot be checked ({type(e).__name__}: {' '.join(str(e).split())}); a bug of "
+                  "analysis/config_check.py: please report it with the file", file=sys.stderr)
             bad += 1
     return 1 if bad else 0
 

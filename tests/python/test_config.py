@@ -137,15 +137,20 @@ def test_schema_rejects_bad_configs_naming_the_key(kind):
     assert "coarse_graining" in str(e.value)
 
 
+ONE_LINE = {"missing": "coarse_graining.width: missing (a required key)",
+            "negative": "coarse_graining.width: expected a number > 0, got -1.0",
+            "kernel": "coarse_graining.kernel: expected one of 'heaviside', 'gaussian', got 'box'"}
+
+
 @pytest.mark.parametrize("kind", ["missing", "negative", "kernel"])
 def test_snakemake_stops_before_any_job_naming_the_key(tmp_path, kind):
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(broken(kind)))
     r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(REPO / "Snakefile"), "--configfile",
                         str(bad), "-d", str(tmp_path / "work")], capture_output=True, text=True, timeout=120)
-    out = r.stdout + r.stderr
-    assert r.returncode != 0
-    assert "Error validating config file" in out and EXPECTED[kind] in out and "coarse_graining" in out
+    lines = [line for line in (r.stdout + r.stderr).splitlines() if line.strip() and "Creating specified" not in line]
+    assert r.returncode == 1
+    assert lines == [f"{bad}: {ONE_LINE[kind]}"]   # one line (analysis.config_check.check_schema)
     assert not (tmp_path / "work" / "results").exists()
 
 

@@ -3,7 +3,7 @@
 import os
 import sys
 
-from analysis.config_check import ConfigError, check_changed_keys, check_config, load_yaml
+from analysis.config_check import ConfigError, check_changed_keys, check_config, check_schema, load_config_file
 
 
 def refuse(message):
@@ -32,12 +32,15 @@ def refusing(check, *args):
 # (A --configfile is read by Snakemake itself before this file runs: docs/pipeline.md, "Refusals".)
 if not workflow.overwrite_configfiles:
     _default_config = os.path.join(REPO, "config", "config.yaml")
-    refusing(load_yaml, _default_config)   # a syntax error in one line, with its line and column
+    refusing(load_config_file, _default_config)   # a syntax error (line, column) or an empty file: one line
     workflow.configfile(_default_config)
+# The file(s) the config came from, for the schema's one-line refusals (a --config KEY=VALUE is over them).
+CONFIG_SOURCE = ", ".join(os.path.relpath(f, REPO) if os.path.abspath(f).startswith(REPO + os.sep) else f
+                          for f in workflow.overwrite_configfiles or [_default_config])
 
 # The optional sections the user's config gives itself: validation and accuracy_cost add their
 # scenes to the solver's check when given or in the default target (study_on in common.smk),
-# whereas validate() below fills every optional section in from the schema's defaults.
+# whereas check_schema() below fills every optional section in from the schema's defaults.
 USER_SECTIONS = frozenset(name for name in ("validation", "accuracy_cost") if name in config)
 # The claims' roles the user's config names itself: each must be one of its systems, while a default
 # role (the system of the role's name) that the config lacks leaves the claims that need it unresolved.
@@ -46,7 +49,9 @@ USER_ROLES = frozenset(_claims["roles"]) if isinstance(_claims, dict) and isinst
 # A key whose meaning changed (scene.walls -> scene.surfaces, issue 8): named, with what to write instead,
 # before the schema (which would only call it unexpected).
 refusing(check_changed_keys, config)
-validate(config, "../schemas/config.schema.yaml", set_default=True)
+# The schema, its defaults filled in (as snakemake.utils.validate does), a violation in one line naming
+# the key path and what is expected: `config/x.yaml: sampling.sets: expected an integer >= 2, got 'ten'`.
+refusing(check_schema, config, CONFIG_SOURCE)
 # What the schema cannot say (analysis/config_check.py): NaN and infinities, h_o path labels,
 # snapshot runs, systems' scene overrides, the claims' roles, the author, the coarse-graining kernel
 # against the exit region of every system. One line naming the key.
