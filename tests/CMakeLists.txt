@@ -20,6 +20,15 @@ silo_test(test_faults input)
 # The fault tests run the real binary (as a user would), under the same build flags.
 target_compile_definitions(test_faults PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_faults silo)
+# The same command line with a test-only hook (SILO_TEST_KILL_AT) that stops it inside a write: built
+# for the tests only, never the `silo` the pipeline runs (docs/reliability.md, "Faults injected on purpose").
+add_executable(silo_fault_injection ${PROJECT_SOURCE_DIR}/solver/app/main.cpp)
+target_include_directories(silo_fault_injection PRIVATE ${PROJECT_BINARY_DIR}/solver/generated)
+target_link_libraries(silo_fault_injection PRIVATE silo_core CLI11::CLI11)
+target_compile_definitions(silo_fault_injection PRIVATE SILO_FAULT_INJECTION)
+add_dependencies(silo_fault_injection silo_revision)
+target_compile_definitions(test_faults PRIVATE SILO_FAULT_BINARY="$<TARGET_FILE:silo_fault_injection>")
+add_dependencies(test_faults silo_fault_injection)
 
 # The analysis package (pytest, under Debian's interpreter, which has numpy, pandas, h5py, ...).
 add_test(NAME python_analysis COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/tests/python

@@ -344,9 +344,24 @@ std::string check_json(const Scene& s) {
   return j.dump(2);
 }
 
+#ifdef SILO_FAULT_INJECTION
+// The tests' build only (tests/CMakeLists.txt: silo_fault_injection): SILO_TEST_KILL_AT=POINT[:K] stops
+// the solver with SIGKILL at the K-th (default first) passage through a write's POINT (output.hpp).
+void kill_at_fault_point(const char* point) {
+  static long passed = 0;
+  const std::string want = std::getenv("SILO_TEST_KILL_AT");
+  const size_t colon = want.find(':');
+  const long k = colon == std::string::npos ? 1 : std::strtol(want.c_str() + colon + 1, nullptr, 10);
+  if (want.substr(0, colon) == point && ++passed == k) std::raise(SIGKILL);
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef SILO_FAULT_INJECTION
+  if (std::getenv("SILO_TEST_KILL_AT")) output::set_fault_hook(kill_at_fault_point);
+#endif
   // A file-size limit (ulimit -f) makes a write fail with EFBIG, reported like a full disk, instead
   // of killing the solver halfway through a file.
   std::signal(SIGXFSZ, SIG_IGN);

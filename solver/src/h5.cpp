@@ -1,5 +1,7 @@
 #include "h5.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -314,9 +316,13 @@ void AtomicFile::commit() {
 
 void commit_together(std::initializer_list<AtomicFile*> files) {
   for (AtomicFile* f : files) f->stage();
+  // The outputs they replace go first: a writer stopped between two renames then leaves the new
+  // first output without a second, never beside the second of an older run (docs/reliability.md).
+  for (AtomicFile* f : files) ::unlink(f->target().c_str());
   std::vector<AtomicFile*> done;
   try {
     for (AtomicFile* f : files) {
+      if (!done.empty()) output::fault_point("between-renames");
       f->publish();
       done.push_back(f);
     }

@@ -1,9 +1,11 @@
 #include "output.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -33,9 +35,23 @@ std::string folder_of(const std::string& path) {
   return parent.empty() ? std::string(".") : parent.string();
 }
 
-// A unique file in `folder` named after `base` (hidden, ending in .tmp); returns its descriptor.
+FaultHook fault_hook = nullptr;
+
+std::string host_name() {
+  char host[256] = {0};
+  if (::gethostname(host, sizeof host - 1) != 0 || !*host) return "host";
+  for (char* c = host; *c; ++c)
+    if (*c == '/' || *c == '.') *c = '_';
+  return host;
+}
+
+// The temporaries of `base` start so, then carry the writer's pid and host: ".f.h5.1234@node_1.".
+std::string temporary_prefix(const std::string& base) { return "." + base + "."; }
+
+// A unique file in `folder` named after `base` (hidden, ending in .tmp, with this process's pid and
+// host: remove_stale_temporaries knows whose it is); returns its descriptor.
 int make_unique(const std::string& folder, const std::string& base, std::string& name) {
-  std::string pattern = folder + "/." + base + ".XXXXXX.tmp";
+  std::string pattern = folder + "/" + temporary_prefix(base) + std::to_string(::getpid()) + "@" + host_name() + ".XXXXXX.tmp";
   std::vector<char> buf(pattern.begin(), pattern.end());
   buf.push_back('\0');
   const int fd = mkstemps(buf.data(), 4);
@@ -43,7 +59,28 @@ int make_unique(const std::string& folder, const std::string& base, std::string&
   return fd;
 }
 
+// A writer killed (kill -9, a lost node) leaves its hidden temporary. The next writer of the same
+// target removes those of this host whose process is gone; a live writer's (a concurrent one) stays.
+void remove_stale_temporaries(const std::string& folder, const std::string& base) {
+  const std::string prefix = temporary_prefix(base), host = "@" + host_name() + ".";
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || name.size() < 4 || name.compare(name.size() - 4, 4, ".tmp") != 0) continue;
+    size_t at = prefix.size(), digits = 0;
+    while (at + digits < name.size() && std::isdigit((unsigned char)name[at + digits])) ++digits;
+    if (digits == 0 || name.compare(at + digits, host.size(), host) != 0) continue;
+    const long pid = std::strtol(name.substr(at, digits).c_str(), nullptr, 10);
+    if (pid > 0 && ::kill((pid_t)pid, 0) != 0 && errno == ESRCH) ::unlink(entry.path().c_str());
+  }
+}
+
 }  // namespace
+
+void set_fault_hook(FaultHook hook) { fault_hook = hook; }
+void fault_point(const char* point) {
+  if (fault_hook) fault_hook(point);
+}
 
 std::string check_target(const std::string& path) {
   if (path.empty()) throw InputError("an output path is empty");
@@ -75,6 +112,7 @@ std::string check_target(const std::string& path) {
     throw InputError(folder + ": cannot create files in the output folder of " + path + " (" + reason(errno) + ")");
   ::close(fd);
   ::unlink(probe.c_str());
+  remove_stale_temporaries(folder, fs::path(target).filename().string());
   return target;
 }
 
@@ -112,13 +150,15 @@ StagedFile::StagedFile(std::string target, const void* data, size_t size) : targ
   if (::fchmod(fd, 0666 & ~mask) != 0) fail("cannot set the permissions of the temporary file");
   const char* p = static_cast<const char*>(data);
   for (size_t done = 0; done < size;) {
-    const ssize_t n = ::write(fd, p + done, size - done);
+    const size_t half = size / 2;
+    const ssize_t n = ::write(fd, p + done, done < half ? half - done : size - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       if (n == 0) errno = EIO;
       fail("cannot write the output");
     }
     done += (size_t)n;
+    if (done == half) fault_point("write");
   }
   if (::fsync(fd) != 0) fail("cannot flush the output to the disk");
   struct stat st;
@@ -131,6 +171,7 @@ StagedFile::StagedFile(std::string target, const void* data, size_t size) : targ
     tmp_.clear();
     throw RunError(target_ + ": cannot close the output (" + reason(err) + "); nothing was written");
   }
+  fault_point("staged");
 }
 
 StagedFile::~StagedFile() {

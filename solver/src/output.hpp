@@ -19,6 +19,14 @@ namespace silo::output {
 // Throws InputError naming the path and the reason.
 std::string check_target(const std::string& path);
 
+// Test-only (docs/reliability.md, "Faults injected on purpose"): called at the named points of a write,
+// "write" (the temporary half written), "staged" (complete, not yet renamed) and "between-renames" (a
+// command's first output renamed into place, the next not yet). No hook is set in `silo`; the tests'
+// build of the command line (silo_fault_injection) stops itself there.
+using FaultHook = void (*)(const char* point);
+void set_fault_hook(FaultHook hook);
+void fault_point(const char* point);
+
 // Refuses (InputError) two of the named paths that are the same file: an output that would overwrite
 // an input, or two outputs of one command that would overwrite each other. Pairs are (option, path).
 void check_distinct(const std::vector<std::pair<std::string, std::string>>& named_paths);

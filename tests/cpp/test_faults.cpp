@@ -4,6 +4,7 @@
 // exists. The command-line cases run the real binary (SILO_BINARY).
 #include <gtest/gtest.h>
 #include <sys/mount.h>
+#include <csignal>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <unistd.h>
@@ -14,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "fixture.hpp"
@@ -639,4 +641,108 @@ TEST_F(Faults, TheMemoryEstimateBoundsTheMeasuredPeak) {
   std::printf("[measured] fill of 400 grains: peak resident %.1f MiB, estimate %.1f MiB\n", peak / 1048576, estimate / 1048576);
   EXPECT_LE(peak, estimate);
   EXPECT_GE(3 * peak, estimate);
+}
+
+// --- faults injected on purpose (issue 21, item 7) -------------------------------------------------
+// SILO_FAULT_BINARY is the command line built with a test-only hook: SILO_TEST_KILL_AT=POINT[:K] makes
+// it raise SIGKILL on itself at the K-th passage through POINT of a write (output.hpp). `silo sample`
+// stages the frames (passage 1), then the state (2), then renames them, frames first.
+
+namespace {
+bool hidden_temporary(const std::string& name) {
+  return name.size() > 4 && name[0] == '.' && name.compare(name.size() - 4, 4, ".tmp") == 0;
+}
+std::vector<std::string> final_names(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const std::string& n : listing(dir))
+    if (!hidden_temporary(n)) out.push_back(n);
+  return out;
+}
+long temporaries(const fs::path& dir) {
+  const auto all = listing(dir);
+  return std::count_if(all.begin(), all.end(), hidden_temporary);
+}
+std::string bytes_of(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+// The steps of a sample set's frames.
+std::vector<int64_t> frame_steps(const fs::path& frames) {
+  return h5::read_ints(h5::open_file(frames.string()), "observables/outflow_count/step");
+}
+}  // namespace
+
+TEST_F(Faults, KilledInsideTheWriteWindowLeavesNoFinalNameAndTheOldSetWhole) {
+  const fs::path d = out_dir("kill-write");
+  const std::string out = (d / "s.h5").string(), frames = (d / "f.h5").string();
+  // An older set in place: the state and frames a first run wrote.
+  ASSERT_EQ(sh(sample_cmd(out, frames)).status, 0);
+  const std::string old_state = bytes_of(out), old_frames = bytes_of(frames);
+  // Then the same command again, each time killed at one point before any rename.
+  for (const char* point : {"write:1", "staged:1", "write:2", "staged:2"}) {
+    std::string cmd = sample_cmd(out, frames);
+    cmd.replace(0, std::string(SILO_BINARY).size(), SILO_FAULT_BINARY);
+    const Result r = sh("SILO_TEST_KILL_AT=" + std::string(point) + " " + cmd);
+    EXPECT_EQ(r.status, 128 + SIGKILL) << point << ": " << r.output;
+    // Only hidden temporaries are new: the final names are the older set's, byte for byte.
+    EXPECT_EQ(final_names(d), (std::vector<std::string>{"f.h5", "s.h5"})) << point;
+    EXPECT_EQ(bytes_of(out), old_state) << point;
+    EXPECT_EQ(bytes_of(frames), old_frames) << point;
+    EXPECT_GE(temporaries(d), 1) << point << ": the killed writer's temporary (nothing removes it at a kill -9)";
+  }
+  // The next run of the command finishes the set and removes the dead writers' temporaries.
+  ASSERT_EQ(sh(sample_cmd(out, frames)).status, 0);
+  EXPECT_EQ(listing(d), (std::vector<std::string>{"f.h5", "s.h5"}));
+  EXPECT_EQ(bytes_of(out), old_state) << "deterministic: the same set again";
+}
+
+TEST_F(Faults, KilledBetweenTheTwoRenamesLeavesTheNewFramesAloneNeverBesideAnOlderState) {
+  const fs::path d = out_dir("kill-renames");
+  const std::string out = (d / "s.h5").string(), frames = (d / "f.h5").string();
+  // Set 1 in place, then set 2 (from set 1's state) to the same names, killed between its renames.
+  ASSERT_EQ(sh(sample_cmd(out, frames)).status, 0);
+  const fs::path set1 = d / "set1-state.h5";
+  fs::copy_file(out, set1);
+  const std::vector<int64_t> steps1 = frame_steps(frames);
+  auto second = [&](const std::string& binary) {
+    return binary + " sample --scene " + scene_ + " --state " + set1.string() + " --out " + out + " --frames-out " + frames;
+  };
+  const Result r = sh("SILO_TEST_KILL_AT=between-renames " + second(SILO_FAULT_BINARY));
+  EXPECT_EQ(r.status, 128 + SIGKILL) << r.output;
+  // The new frames are in place, complete; the older state is gone, the new one only a temporary:
+  // never set 2's frames beside set 1's state.
+  EXPECT_EQ(final_names(d), (std::vector<std::string>{"f.h5", "set1-state.h5"}));
+  EXPECT_EQ(temporaries(d), 1);
+  const std::vector<int64_t> steps2 = frame_steps(frames);
+  ASSERT_EQ(steps2.size(), steps1.size());
+  EXPECT_EQ(steps2.front(), steps1.back() + (steps1[1] - steps1[0])) << "the frames are set 2's";
+  // Rerun (what the pipeline does for a job without all its outputs): the set lands whole.
+  const Result again = sh(second(SILO_BINARY));
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_EQ(listing(d), (std::vector<std::string>{"f.h5", "s.h5", "set1-state.h5"}));
+  EXPECT_EQ(read_state(out).step, steps2.back());
+  EXPECT_EQ(frame_steps(frames), steps2);
+}
+
+TEST_F(Faults, AKilledFillLeavesNoStateAndItsTemporaryIsRemovedByTheNextFill) {
+  const fs::path d = out_dir("kill-fill");
+  const std::string fill = (d / "fill.h5").string();
+  for (const char* point : {"write", "staged"}) {
+    const Result r = sh("SILO_TEST_KILL_AT=" + std::string(point) + " " + SILO_FAULT_BINARY + " fill --scene " + scene_ +
+                        " --out " + fill);
+    EXPECT_EQ(r.status, 128 + SIGKILL) << point << ": " << r.output;
+    EXPECT_TRUE(final_names(d).empty()) << point;
+    EXPECT_EQ(temporaries(d), 1) << point << " (the one of the kill before is removed by this fill)";
+  }
+  ASSERT_EQ(sh(std::string(SILO_BINARY) + " fill --scene " + scene_ + " --out " + fill).status, 0);
+  EXPECT_EQ(listing(d), std::vector<std::string>{"fill.h5"});
+}
+
+TEST_F(Faults, TheSolverOfThePipelineHasNoFaultHook) {
+  // `silo` itself has no hook: the variable changes nothing.
+  const fs::path d = out_dir("no-hook");
+  const Result r = sh("SILO_TEST_KILL_AT=write " + std::string(SILO_BINARY) + " fill --scene " + scene_ + " --out " +
+                      (d / "fill.h5").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(listing(d), std::vector<std::string>{"fill.h5"});
 }
