@@ -40,6 +40,13 @@ if(SILO_SANITIZE)
 endif()
 
 add_subdirectory(solver)
+
+# `cmake --install build --prefix PREFIX`: the solver and its man page (checked against the binary's
+# help by tests/python/test_cli.py); tests/python/test_install.py installs into a temporary prefix.
+include(GNUInstallDirs)
+install(TARGETS silo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES docs/silo.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+
 if(SILO_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -66,3 +66,37 @@ def test_license_agrees_with_the_metadata():
     assert text.startswith("MIT License")
     assert yaml.safe_load((REPO / "CITATION.cff").read_text())["license"] == "MIT"
     assert pyproject()["project"]["license"] == {"text": "MIT"}
+
+
+def test_the_package_has_its_own_readme_whose_example_runs(tmp_path):
+    """pyproject's readme is analysis/README.md (not the pipeline's), and its example runs as written on a
+    synthetic set (tests/python/synth.py) put where the example reads it."""
+    assert pyproject()["project"]["readme"] == "analysis/README.md"
+    text = (REPO / "analysis" / "README.md").read_text()
+    for module in re.findall(r"`(analysis\.[a-z_.]+)`", text):
+        __import__(module.split(" ")[0])          # every module the README names exists
+    example = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    import numpy as np
+    from synth import lattice, write_set
+
+    pos, dia = lattice(0.5, 0.4, x_half=5.0, y_half=2.0, z=0.6)
+    path = tmp_path / "results/ci/frames/walls=smooth/h_o=3/set=0.h5"
+    path.parent.mkdir(parents=True)
+    vel = np.tile((0.0, -1.0, 0.0), (len(dia), 1))
+    write_set(path, [(pos, vel, dia)] * 3, np.arange(1, 4) * 1000, 0.1 * np.arange(1, 4), np.array([0.5, 1.0, 1.5]))
+    import contextlib
+    import io
+    import os
+
+    out, cwd = io.StringIO(), os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        with contextlib.redirect_stdout(out):
+            exec(compile(example, "analysis/README.md", "exec"), {})
+    finally:
+        os.chdir(cwd)
+    lines = out.getvalue().split("\n")
+    from synth import PARAMS
+    assert float(lines[0].split()[0]) == PARAMS["aperture"] and float(lines[0].split()[1]) > 0   # D, Q
+    q, v_c, phi_c = map(float, lines[1].split())
+    assert v_c == -1.0 and 0 < phi_c < 1
