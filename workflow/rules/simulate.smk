@@ -8,7 +8,8 @@ localrules: build_solver, scene, check_scenes
 # Builds build/bin/silo when it is missing or its sources' key changed (SOLVER_KEY, common.smk), and
 # copies the key next to it (SOLVER_STAMP): the simulations depend on that copy. Its input is the
 # key, not the sources: a touch or a checkout that changes no content rebuilds nothing. The source
-# and build folders are the binary's grandparent and parent (build/bin/silo).
+# and build folders are the binary's grandparent and parent (build/bin/silo). Only the solver is built:
+# the tests and benchmarks are tests/run.sh's (they doubled a first run's build time).
 rule build_solver:
     input:
         solver_key=SOLVER_KEY,
@@ -28,7 +29,8 @@ rule build_solver:
         **BUILD_RESOURCES,
     shell:
         "(cmake -S {params.source} -B {params.build} -DCMAKE_BUILD_TYPE={params.build_type}"
-        " && cmake --build {params.build} -j{threads} && cp {input.solver_key} {output.stamp}) > {log} 2>&1"
+        " && cmake --build {params.build} -j{threads} --target silo && cp {input.solver_key} {output.stamp})"
+        " > {log} 2>&1"
 
 
 # The scene is a parameter of its rule, so a config change redoes exactly the scenes it alters (and
