@@ -22,6 +22,7 @@ Modules:
   steadiness  each run's outflow record from the opening through every set, Q in windows, the transient (MSER)
   plotstyle  shared figure style
   vtu        export of full snapshots to VTU + PVD (ParaView)
+  mdanalysis  a sample set's snapshots as an MDAnalysis Universe, in one call
 
 Only Debian's numpy, pandas, h5py, matplotlib and meshio are used.
 """

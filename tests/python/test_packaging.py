@@ -10,7 +10,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[2]
 # import name -> distribution name, where they differ
-DISTRIBUTION = {"yaml": "pyyaml"}
+DISTRIBUTION = {"yaml": "pyyaml", "MDAnalysis": "mdanalysis"}   # import name -> distribution (lower case)
 
 
 def pyproject():
@@ -46,7 +46,8 @@ def test_pyproject_dependencies_cover_what_the_analysis_package_imports():
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 imported.add(node.module.split(".")[0])
     third_party = {DISTRIBUTION.get(m, m) for m in imported - set(sys.stdlib_module_names) - {"analysis", "__future__"}}
-    assert third_party <= requirement_names(pyproject()["project"]["dependencies"]), third_party
+    optional = set().union(*(requirement_names(v) for v in pyproject()["project"]["optional-dependencies"].values()))
+    assert third_party <= requirement_names(pyproject()["project"]["dependencies"]) | optional, third_party
 
 
 def test_citation_file_names_the_software_and_the_paper():
