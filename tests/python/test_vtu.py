@@ -20,13 +20,43 @@ def test_snapshots_export_to_one_vtu_per_frame_and_a_pvd(tmp_path):
     write_set(tmp_path / "snap.h5", frames, [1, 2, 3], [0.1, 0.2, 0.3], [0, 0, 0],
               snapshots=(pos, vel, dia, [1, 2, 3], [0.1, 0.2, 0.3]), obstacle=obstacle)
     export_set(tmp_path / "snap.h5", tmp_path / "vtu")
-    entries = ET.parse(tmp_path / "vtu" / "run.pvd").getroot().findall(".//DataSet")
+    every = ET.parse(tmp_path / "vtu" / "run.pvd").getroot().findall(".//DataSet")
+    entries = [e for e in every if e.get("part") == "0"]
     assert [float(e.get("timestep")) for e in entries] == [0.1, 0.2, 0.3]
     for i, e in enumerate(entries):
         m = meshio.read(tmp_path / "vtu" / e.get("file"))
         np.testing.assert_allclose(m.points, pos[i])                  # the grains move frame to frame
         np.testing.assert_allclose(m.point_data["speed"], np.linalg.norm(vel[i], axis=1))
+        np.testing.assert_allclose(m.point_data["radius"], dia / 2)
+    # the obstacle (part 1) and the silo (part 2) at every time step of the same series
+    for part, name in (("1", "obstacle.vtu"), ("2", "silo.vtu")):
+        assert [(float(e.get("timestep")), e.get("file")) for e in every if e.get("part") == part] == \
+            [(0.1, name), (0.2, name), (0.3, name)]
     assert len(meshio.read(tmp_path / "vtu" / "obstacle.vtu").points) == 20
+
+
+def test_the_silo_surfaces_leave_the_aperture_open(tmp_path):
+    """silo.vtu: the side walls at x = -+W/2, the base at y = 0 on either side of |x| < D/2 (nothing of it
+    inside the aperture), the front and rear walls at z = 0 and t, each quad tagged with its surface."""
+    from analysis.vtu import SILO_SURFACES, silo_mesh
+    from synth import PARAMS
+
+    m = silo_mesh(PARAMS)
+    quads = m.cells_dict["quad"]
+    surface = m.cell_data["surface"][0]
+    assert [SILO_SURFACES[i] for i in surface] == ["left", "right", "base", "base", "front", "rear"]
+    W, D, t = PARAMS["width"], PARAMS["aperture"], PARAMS["thickness"]
+    for q, s in zip(quads, surface):
+        pts = m.points[q]
+        name = SILO_SURFACES[s]
+        if name in ("left", "right"):
+            assert np.all(pts[:, 0] == (-W / 2 if name == "left" else W / 2))
+        elif name == "base":
+            assert np.all(pts[:, 1] == 0) and (np.all(pts[:, 0] <= -D / 2) or np.all(pts[:, 0] >= D / 2))
+        else:
+            assert np.all(pts[:, 2] == (0 if name == "front" else t))
+    base = m.points[quads[surface == SILO_SURFACES.index("base")]].reshape(-1, 3)
+    assert sorted(set(base[:, 0])) == [-W / 2, -D / 2, D / 2, W / 2]
 
 
 def test_obstacle_outline_is_the_bumps_envelope(tmp_path):
