@@ -49,8 +49,10 @@ install(FILES docs/silo.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 
 if(SILO_TESTS)
   enable_testing()
-  add_subdirectory(tests)
+  # outside the default target, so that `cmake --build build` (the pipeline's build_solver) builds only
+  # the solver; tests/run.sh builds build/tests and build/bench as well
+  add_subdirectory(tests EXCLUDE_FROM_ALL)
 endif()
 if(SILO_BENCHMARKS)
-  add_subdirectory(bench)
+  add_subdirectory(bench EXCLUDE_FROM_ALL)
 endif()

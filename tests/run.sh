@@ -5,6 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSILO_WERROR=ON
-cmake --build build -j2
+cmake --build build -j2              # the solver: CMake's default target
+cmake --build build/tests -j2        # the tests and the fault-injection binary (outside the default target)
+if [ -d build/bench ]; then cmake --build build/bench -j2; fi   # the micro-benchmarks (build/bin/bench_effects)
 # Sequential: each solver test may use both cores itself.
 ctest --test-dir build --output-on-failure "$@"

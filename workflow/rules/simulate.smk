@@ -8,8 +8,9 @@ localrules: build_solver, scene, check_scenes
 # Builds build/bin/silo when it is missing or its sources' key changed (SOLVER_KEY, common.smk), and
 # copies the key next to it (SOLVER_STAMP): the simulations depend on that copy. Its input is the
 # key, not the sources: a touch or a checkout that changes no content rebuilds nothing. The source
-# and build folders are the binary's grandparent and parent (build/bin/silo). Only the solver is built:
-# the tests and benchmarks are tests/run.sh's (they doubled a first run's build time).
+# and build folders are the binary's grandparent and parent (build/bin/silo). Only the solver is built
+# (the tests and benchmarks are outside CMake's default target: tests/run.sh builds them); the command
+# itself stays as it was, since a changed command would redo every simulation of a results folder.
 rule build_solver:
     input:
         solver_key=SOLVER_KEY,
@@ -29,8 +30,7 @@ rule build_solver:
         **BUILD_RESOURCES,
     shell:
         "(cmake -S {params.source} -B {params.build} -DCMAKE_BUILD_TYPE={params.build_type}"
-        " && cmake --build {params.build} -j{threads} --target silo && cp {input.solver_key} {output.stamp})"
-        " > {log} 2>&1"
+        " && cmake --build {params.build} -j{threads} && cp {input.solver_key} {output.stamp}) > {log} 2>&1"
 
 
 # The scene is a parameter of its rule, so a config change redoes exactly the scenes it alters (and
@@ -155,3 +155,30 @@ rule snapshot:
         solver_shell("sample", "--scene {input.scene} --state {input.state} --out {output.state}"
                      " --frames-out {output.frames} --frames {params.frames}"
                      " --frame-interval {params.interval} --snapshot-every 1")
+
+
+# Any stretch of a run as full snapshots, for ParaView (report.smk exports it): sample sets first..last
+# again, in one solver call from the state set `first` began from, so the same trajectory bit for bit
+# (docs/reliability.md: a stopped and continued run gives the same bits), with a full snapshot every
+# `every`-th frame. Nothing is kept but the VTU export: the frames and state are temporary.
+#   snakemake -c2 results/<run>/vtu-sets/walls=smooth/h_o=5/sets=3-4_every=10/run.pvd
+rule stretch_snapshots:
+    input:
+        **SOLVER_INPUT,
+        scene=SCENE,
+        state=stretch_start,
+    output:
+        frames=temp(f"{RES}/snapshots/{STRETCH}.h5"),
+        state=temp(f"{RES}/snapshots/{STRETCH}.state.h5"),
+    log:
+        f"{LOGS}/stretch_snapshots/{STRETCH}.log",
+    benchmark:
+        f"{BENCH}/stretch_snapshots/{STRETCH}.tsv"
+    params:
+        frames=stretch_frames,
+    threads: config["solver"]["threads"]
+    resources:
+        **solver_resources("sample", run_scene),
+    shell:
+        solver_shell("sample", "--scene {input.scene} --state {input.state} --out {output.state}"
+                     " --frames-out {output.frames} --frames {params.frames} --snapshot-every {wildcards.every}")
