@@ -130,6 +130,35 @@ def ci_copy(dest):
     (dest / "build" / "bin" / "silo.sha256").write_text(key.key_text(dest))
 
 
+def check_stretch(check, copy, work, run, res, cfg):
+    """Sets 1-2 of the first snapshot run exported for ParaView (rules stretch_snapshots, export_stretch):
+    run again from the state set 1 began from, its exit-region frames and outflow counter are those of
+    sets 1 and 2 bit for bit, and the PVD has a full snapshot every 5th frame."""
+    import h5py
+
+    s = cfg["snapshot"]["runs"][0]
+    run_dir = f"walls={s['walls']}/h_o={s['h_o']}"
+    target = res / "vtu-sets" / run_dir / "sets=1-2_every=5"
+    rc = snakemake(copy, run, "-c2", "--notemp", str(target.relative_to(run)), log=work / "stretch.log")
+    if not check(rc == 0 and (target / "run.pvd").exists(), f"the stretch export failed; see {work / 'stretch.log'}"):
+        return
+    with h5py.File(res / "snapshots" / f"{run_dir}/sets=1-2_every=5.h5") as st:
+        pos, mass = st["particles/exit/position/value"][:], st["observables/outflow_mass/value"][:]
+        snapshots = st["particles/all/position/value"].shape[0]
+    start = 0
+    for k in (1, 2):
+        with h5py.File(res / "frames" / run_dir / f"set={k}.h5") as f:
+            p, m = f["particles/exit/position/value"][:], f["observables/outflow_mass/value"][:]
+        n = len(m)
+        check(np.array_equal(mass[start:start + n], m) and
+              np.array_equal(np.nan_to_num(pos[start:start + n, :p.shape[1]], nan=-1e9), np.nan_to_num(p, nan=-1e9)),
+              f"the stretch's frames {start}..{start + n - 1} are not set {k}'s bit for bit")
+        start += n
+    parts = [e.get("part") for e in ET.parse(target / "run.pvd").getroot().iter("DataSet")]
+    check(parts.count("0") == snapshots == start // 5 and parts.count("2") == snapshots,
+          f"{target / 'run.pvd'}: {parts.count('0')} grain frames, {snapshots} snapshots, {start} frames")
+
+
 def check_in_browser(page, check):
     """REPORT.html as headless chromium renders it, moved away from its folder (tests/python/browser.py):
     every figure loaded and not blank, captioned by what it shows (the registry's titles), and nothing
@@ -311,7 +340,8 @@ def check_third_system(check, copy, work, run, cfg, cores):
     res, res3 = run / "results" / cfg["run"], run3 / "results" / cfg["run"]
     log = work / "snakemake-third.log"
     t0 = time.time()
-    rc = snakemake(copy, run3, f"-c{cores}", log=log, config=path)
+    # another config under the same run: its replacement asked for (docs/pipeline.md, "One run, one config")
+    rc = snakemake(copy, run3, f"-c{cores}", "--config", "replace=true", log=log, config=path)
     print(f"pipeline: third system: snakemake exited {rc} after {time.time() - t0:.0f} s")
     if not check(rc == 0, f"third system: snakemake failed (exit {rc}); see {log}"):
         print(log.read_text()[-6000:])
@@ -517,6 +547,7 @@ def main():
                 files = [e.get("file") for e in ET.parse(pvd).getroot().iter("DataSet")]
                 check(files and all((pvd.parent / f).exists() for f in files), f"{pvd} names missing files")
 
+        check_stretch(check, copy, work, run, res, cfg)
         if not check.failures:
             check_third_system(check, copy, work, run, cfg, args.cores)
         if not check.failures:

@@ -50,6 +50,9 @@ wildcard_constraints:
     system="|".join(re.escape(w) for w in SYSTEMS),
     h_o=f"none|{H_O_LABEL_PATTERN}",
     k="[0-9]+",
+    first="[0-9]+",
+    last="[0-9]+",
+    every="[1-9][0-9]*",
     knob="dt|k_n|fill",
     value=r"[0-9.eE+-]+",
 
@@ -66,6 +69,10 @@ SET_SCALARS = f"{RES}/cg/{RUN_DIR}/set={{k}}.scalars.csv"
 SET_SERIES = f"{RES}/cg/{RUN_DIR}/set={{k}}.series.csv"   # the central bin frame by frame (independence)
 SNAPSHOT = f"{RES}/snapshots/{RUN_DIR}.h5"
 VTU_DIR = f"{RES}/vtu/{RUN_DIR}"
+# Any stretch of a run for ParaView: sample sets first..last again from the state set `first` began from
+# (bitwise the same trajectory), every `every`-th frame a full snapshot (simulate.smk, report.smk)
+STRETCH = f"{RUN_DIR}/sets={{first}}-{{last}}_every={{every}}"
+STRETCH_VTU_DIR = f"{RES}/vtu-sets/{STRETCH}"
 TABLES = f"{RES}/tables"
 FIGURES = f"{RES}/figures"
 # The report's figures, each declared once (workflow/report/figures.yaml, analysis/figures.py)
@@ -188,6 +195,20 @@ def code(*paths):
     script called from `shell:` or named through a placeholder. Small files: a touch or a checkout
     with the same content reruns nothing (their content is recorded)."""
     return [f"{REPO}/{p}" for p in paths]
+
+
+def stretch_start(wildcards):
+    """The state sample set `first` of a stretch began from; first..last must be sets of the run."""
+    first, last = int(wildcards.first), int(wildcards.last)
+    if not 0 <= first <= last < len(SETS):
+        raise WorkflowError(f"sets={first}-{last}: expected 0 <= first <= last < {len(SETS)} (sampling.sets)")
+    run = {"system": wildcards.system, "h_o": wildcards.h_o}
+    return EQUIL_STATE.format(**run) if first == 0 else SET_STATE.format(**run, k=first - 1)
+
+
+def stretch_frames(wildcards):
+    """Frames of a stretch: the sets' frames together (the scene's sample.frames each)."""
+    return (int(wildcards.last) - int(wildcards.first) + 1) * int(run_scene(wildcards)["sample"]["frames"])
 
 
 def per_set(pattern):

@@ -130,3 +130,14 @@ rule export_vtu:
         **ANALYSIS_RESOURCES,
     script:
         "../scripts/export_vtu.py"
+
+
+# A stretch of sample sets for ParaView (rule stretch_snapshots): the same export.
+use rule export_vtu as export_stretch with:
+    input:
+        snapshot=f"{RES}/snapshots/{STRETCH}.h5",
+        code=code("analysis/vtu.py"),
+    output:
+        directory(STRETCH_VTU_DIR),
+    log:
+        f"{LOGS}/export_vtu/{STRETCH}.log",
