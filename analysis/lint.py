@@ -10,6 +10,7 @@ Runs in a temporary working folder (the Snakefile writes results/<run>/solver.sh
 7.21's `--lint json` cannot serialise its own findings, so the text output is parsed.
 """
 import argparse
+import fnmatch
 import re
 import subprocess
 import sys
@@ -58,18 +59,28 @@ def findings(extra_args=()):
     return found
 
 
+def compare(found, allowed):
+    """(new, gone): the findings no row justifies, and the rows that justify none. A row's rule name may be
+    a pattern (`figure_*`: every figure's rule, so that a new figure of the registry needs no new row)."""
+    def covers(row, item):
+        return row[1] == item[1] and fnmatch.fnmatchcase(item[0], row[0])
+    new = sorted(f for f in found if not any(covers(a, f) for a in allowed))
+    gone = sorted(a for a in allowed if not any(covers(a, f) for f in found))
+    return new, gone
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--configfile", help="lint with this config (default: config/config.yaml)")
     args = ap.parse_args()
     allowed = justified()
     found = findings(["--configfile", args.configfile] if args.configfile else [])
-    new, gone = sorted(found - allowed), sorted(allowed - found)
+    new, gone = compare(found, allowed)
     for item, title in new:
         print(f"lint: new finding, fix it or justify it in docs/pipeline.md: {item}: {title}")
     for item, title in gone:
         print(f"lint: justified in docs/pipeline.md but no longer found (remove the row): {item}: {title}")
-    print(f"lint: {len(found)} findings, {len(found & allowed)} justified, {len(new)} new, {len(gone)} gone")
+    print(f"lint: {len(found)} findings, {len(found) - len(new)} justified, {len(new)} new, {len(gone)} gone")
     return 1 if new or gone else 0
 
 
