@@ -3,7 +3,10 @@
 import os
 import sys
 
+from snakemake.common import Mode
+
 from analysis.config_check import ConfigError, check_changed_keys, check_config, check_schema, load_config_file
+from analysis.results_binding import check_bound, replace_flag, write_bound
 
 
 def refuse(message):
@@ -38,6 +41,10 @@ if not workflow.overwrite_configfiles:
 CONFIG_SOURCE = ", ".join(os.path.relpath(f, REPO) if os.path.abspath(f).startswith(REPO + os.sep) else f
                           for f in workflow.overwrite_configfiles or [_default_config])
 
+# `--config replace=true`: replace the results a different config made under the same run: (below);
+# taken out before the schema, and never part of the run's config.
+REPLACE_RESULTS = refusing(replace_flag, config.pop("replace", False))
+
 # The optional sections the user's config gives itself: validation and accuracy_cost add their
 # scenes to the solver's check when given or in the default target (study_on in common.smk),
 # whereas check_schema() below fills every optional section in from the schema's defaults.
@@ -56,3 +63,21 @@ refusing(check_schema, config, CONFIG_SOURCE)
 # snapshot runs, systems' scene overrides, the claims' roles, the author, the coarse-graining kernel
 # against the exit region of every system. One line naming the key.
 refusing(check_config, config, USER_ROLES)
+
+# One run, one config (analysis/results_binding.py, docs/pipeline.md): a config whose keys that change
+# results differ from those results/<run>/config.yaml records is refused before any job, also in a dry
+# run, naming the keys, unless --config replace=true. Checked by the main Snakemake only (not a job's
+# own, nor --lint, which reads the rules alone).
+if workflow.mode == Mode.default and "--lint" not in sys.argv:
+    BINDING = refusing(check_bound, f"results/{config['run']}", config, REPLACE_RESULTS)
+
+
+onstart:
+    # Jobs are about to run (no dry run, --report, --list...): the results, logs and benchmarks folders
+    # must take a file (a read-only or full one refused here, before any job, so none is left
+    # incomplete), then the config is recorded. Snakemake holds its lock here: release it first.
+    try:
+        write_bound(RES, config, (LOGS, BENCH))
+    except ConfigError as e:
+        workflow.persistence.unlock()
+        refuse(e)
