@@ -337,3 +337,23 @@ def test_the_coarse_grain_rule_through_snakemake(tmp_path, corrupt):
                    f"(step 4000), slot {slot} (grain {slot}) is [0.0, nan, 0.0], expected finite values in every "
                    "slot that holds a grain"]
     assert made == []
+
+
+@pytest.mark.parametrize("runner", ["logged.py", "figure.py"])
+def test_the_script_runners_print_a_refused_set_as_one_line(tmp_path, good, runner):
+    """The generic runners of `script:` rules (steadiness and the report through logged.py, the figures
+    through figure.py) end on a SampleSetError with its line and exit status 1, not a traceback."""
+    poke(good, "observables/outflow_mass/value", 2, math.inf)
+    script = tmp_path / "reads_a_set.py"
+    script.write_text(f"from analysis.h5md import SampleSet\nSampleSet({str(good)!r})\n")
+    driver = tmp_path / "driver.py"
+    driver.write_text(
+        "import runpy, sys\nfrom types import SimpleNamespace\n"
+        f"s = SimpleNamespace(log=[{str(tmp_path / 'job.log')!r}], input=SimpleNamespace(script={str(script)!r}, "
+        f"code=[{str(script)!r}]))\n"
+        f"runpy.run_path({str(REPO / 'workflow/scripts' / runner)!r}, init_globals={{'snakemake': s}}, "
+        "run_name='__main__')\n")
+    r = subprocess.run([sys.executable, str(driver)], capture_output=True, text=True, timeout=120,
+                       env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    assert r.returncode == 1
+    assert r.stderr.splitlines() == [f"{good}: observables/outflow_mass/value: row 2 is inf, expected a finite mass"]
