@@ -318,6 +318,7 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
     Section f = top.sub("fill");
     s.fill.kinetic_energy_per_grain = f.positive("kinetic_energy_per_grain");
     s.fill.max_time = f.positive("max_time");
+    if (f.has("max_grain_speed")) s.fill.max_grain_speed = f.positive("max_grain_speed");
     f.finish();
   }
   {

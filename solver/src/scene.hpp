@@ -76,6 +76,10 @@ struct IntegrationSpec {
 struct FillSpec {
   double kinetic_energy_per_grain = 1e-6;
   double max_time = 200;
+  // At rest also when the energy has stopped falling (over plateau_time) with the translation at rest:
+  // translational energy per grain below kinetic_energy_per_grain, no grain faster than this (optional).
+  double max_grain_speed = 0.1;
+  static constexpr double plateau_time = 5;
 };
 
 enum class SteadyCriterion { steady_flow, fixed_time };

@@ -331,6 +331,32 @@ void Simulation::step(long n) {
   }
 }
 
+double Simulation::translational_energy() const {
+  double e = 0;
+  for (size_t id = 0; id < g_.size(); ++id) {
+    const uint32_t k = index_of_id_[id];
+    e += 0.5 * g_.mass[k] * g_.vel.get(k).squaredNorm();
+  }
+  return e;
+}
+
+double Simulation::max_speed() const {
+  double v2 = 0;
+  for (size_t k = 0; k < g_.size(); ++k) v2 = std::max(v2, g_.vel.get(k).squaredNorm());
+  return std::sqrt(v2);
+}
+
+int64_t Simulation::most_energetic_grain() const {
+  int64_t best = 0;
+  double most = -1;
+  for (size_t id = 0; id < g_.size(); ++id) {
+    const uint32_t k = index_of_id_[id];
+    const double e = 0.5 * g_.mass[k] * g_.vel.get(k).squaredNorm() + 0.5 * g_.omega.get(k).squaredNorm() / g_.inv_inertia[k];
+    if (e > most) most = e, best = (int64_t)id;
+  }
+  return best;
+}
+
 double Simulation::kinetic_energy() const {
   // Summed in id order, so it does not depend on the memory layout.
   double e = 0;

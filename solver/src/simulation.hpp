@@ -92,6 +92,11 @@ class Simulation {
 
   // Global observables of the last force evaluation / current state (order-independent).
   double kinetic_energy() const;
+  // Its translational part alone (no spin), and the speed of the fastest grain.
+  double translational_energy() const;
+  double max_speed() const;
+  // The grain (id) that carries the most kinetic energy, spin included.
+  int64_t most_energetic_grain() const;
   long contact_count() const { return contacts_; }
   double max_overlap() const { return max_overlap_; }
   long neighbour_rebuilds() const { return rebuilds_; }

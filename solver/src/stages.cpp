@@ -96,6 +96,43 @@ double highest_top(const Simulation::GrainState& g) {
   return m;
 }
 
+std::string number_text(double v) {
+  std::ostringstream m;
+  m << v;
+  return m.str();
+}
+
+// Whether the lowest energy of the last `window` checks is within 10 % of the lowest of the `window`
+// before (it has stopped falling; a settling packing loses orders of magnitude in that time).
+bool stopped_falling(const std::vector<double>& e, size_t window) {
+  if (e.size() < 2 * window) return false;
+  const auto end = e.end(), mid = end - (long)window, begin = mid - (long)window;
+  return *std::min_element(mid, end) >= 0.9 * *std::min_element(begin, mid);
+}
+
+// What carries the kinetic energy of a fill, for the rest criterion and its messages.
+struct FillRest {
+  bool translation_at_rest;
+  const char* key;  // the bound the translation does not meet
+  std::string cause;
+};
+FillRest fill_rest(const Simulation& sim, const Scene& sc) {
+  const double n = (double)sim.grain_count(), total = sim.kinetic_energy();
+  const double trans = sim.translational_energy(), vmax = sim.max_speed();
+  const int64_t id = sim.most_energetic_grain();
+  const uint32_t k = sim.index_of(id);
+  const Grains& g = sim.grains();
+  const double m = g.mass[k], e = 0.5 * m * g.vel.get(k).squaredNorm() + 0.5 * g.omega.get(k).squaredNorm() / g.inv_inertia[k];
+  std::ostringstream c;
+  c.precision(3);
+  c << 100 * (total > 0 ? (total - trans) / total : 0) << " % of it spin, translational energy per grain " << trans / n
+    << " (fill.kinetic_energy_per_grain " << sc.fill.kinetic_energy_per_grain << "), fastest grain " << vmax
+    << " (fill.max_grain_speed " << sc.fill.max_grain_speed << "); grain " << id << " at (" << g.pos.x(k) << ", "
+    << g.pos.y(k) << ", " << g.pos.z(k) << ") carries " << 100 * (total > 0 ? e / total : 0) << " % of the energy";
+  const bool slow = trans / n < sc.fill.kinetic_energy_per_grain;
+  return {slow && vmax < sc.fill.max_grain_speed, slow ? "fill.max_grain_speed" : "fill.kinetic_energy_per_grain", c.str()};
+}
+
 void check_below_top(const Scene& sc, const Simulation::GrainState& g, const std::string& what) {
   const double h = highest_top(g), limit = sc.recirculation.top_y - sc.grains.diameter_max;
   if (h > limit) {
@@ -293,20 +330,44 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
 
   const double dt = sc.integration.dt, threshold = sc.fill.kinetic_energy_per_grain;
   const long chunk = steps_for(0.05, dt), max_steps = steps_for(sc.fill.max_time, dt);
+  const size_t window = (size_t)std::max(1L, std::lround(FillSpec::plateau_time / (chunk * dt)));
   Progress progress("fill", max_steps, sc.progress_seconds, true);
   double peak = 0;
+  size_t peak_at = 0;
   int quiet = 0;
   long done = 0;
+  std::vector<double> energies;  // per grain, at every check
+  std::string why;
   while (true) {
     sim.step(chunk);
     done += chunk;
     const double e = sim.kinetic_energy() / n;
-    peak = std::max(peak, e);
+    if (e > peak) peak = e, peak_at = energies.size();
+    energies.push_back(e);
     // At rest: the packing has moved (its kinetic energy rose well above the threshold) and then
     // stayed below the threshold for two checks in a row.
     quiet = (peak > 10 * threshold && e < threshold) ? quiet + 1 : 0;
     progress.update(done, sim);
-    if (quiet >= 2) break;
+    if (quiet >= 2) {
+      why = "kinetic energy per grain " + number_text(e) + " < fill.kinetic_energy_per_grain";
+      break;
+    }
+    // A packing whose energy has stopped falling: at rest if the energy left is spin (Eqs. 1-2 put no
+    // torque on a spin about a contact normal, which keeps it), refused early with its cause if not.
+    if (peak > 10 * threshold && stopped_falling(energies, window)) {
+      const FillRest rest = fill_rest(sim, sc);
+      if (rest.translation_at_rest) {
+        why = "its energy stopped falling at " + number_text(e) + " per grain, " + rest.cause;
+        break;
+      }
+      if (energies.size() > peak_at + 4 * window && stopped_falling(energies, 2 * window)) {
+        std::ostringstream m;
+        m << sc.source << ": " << rest.key << ": the packing's kinetic energy has stopped falling at " << e
+          << " per grain (> " << threshold << ") for " << 2 * FillSpec::plateau_time << " time units by t = " << sim.time()
+          << ", and its translation is not at rest: " << rest.cause << "; the fill would run to fill.max_time";
+        throw RunError(m.str());
+      }
+    }
     if (done >= max_steps) {
       std::ostringstream m;
       m << sc.source << ": fill.max_time: the packing is not at rest after " << sim.time()
@@ -314,6 +375,7 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
       throw RunError(m.str());
     }
   }
+  log("[fill] at rest by t = " + number_text(sim.time()) + ": " + why);
   progress.update(done, sim, true);
   FillReport r;
   const auto state = sim.grains_by_id();

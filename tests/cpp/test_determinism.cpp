@@ -33,9 +33,9 @@ std::string flowing_scene(const TempDir& dir) {
   t = with(t, "top_y", "25");
   t = with(t, "front", "0.4");  // frictional front wall: wall histories too
   t = with(t, "frames", "20");
-  // Seed 7 (the fixture's) with the centred fill lattice leaves the kinetic energy constant at 7.6e-5 per
-  // grain from t ~ 80 on, so that fill never comes to rest (not yet diagnosed; a grain spinning about its
-  // contact normal, which Eqs. (1)-(2) do not resist, would do it); seeds 8 and 9 rest after 13 and 24.
+  // Seed 8: it rests by its total energy (t = 12.85). Seed 7 (the fixture's) keeps 7.6e-5 per grain of
+  // spin (one grain between two others, spinning about their contact normals, which Eqs. (1)-(2) do not
+  // resist) and rests by its translation instead (test_fill.cpp).
   t = with(t, "seed", "8");
   t += obstacle_block(3.0, 2.0);
   const std::string path = dir / "scene.yaml";

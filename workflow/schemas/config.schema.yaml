@@ -292,6 +292,7 @@ properties:
         properties:
           kinetic_energy_per_grain: {$ref: "#/definitions/positive"}
           max_time: {$ref: "#/definitions/positive"}
+          max_grain_speed: {$ref: "#/definitions/positive"}   # optional (docs/scene.md)
       equilibrate:
         type: object
         additionalProperties: false
