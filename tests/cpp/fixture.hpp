@@ -10,7 +10,9 @@
 
 namespace silo::test {
 
-// A small closed-box scene (no obstacle unless added): W = 10, t = 1.2, D = 4, periodic box -7..30.
+// A small closed-box scene (no obstacle unless added): W = 10, t = 1.2, D = 4, periodic box -7..30, in
+// the current scene format (surfaces:, docs/scene.md): smooth front and rear walls, rough side walls
+// and base, each with the grains' law.
 inline std::string base_scene_text() {
   return R"(name: test
 grains:
@@ -26,11 +28,12 @@ silo:
 recirculation:
   exit_y: -7
   top_y: 30
-walls:
-  front: 0.0
-  rear: 0.0
-  side: 0.4
-  base: 0.4
+surfaces:
+  front: {mu: 0.0}
+  rear: {mu: 0.0}
+  left: {mu: 0.4}
+  right: {mu: 0.4}
+  base: {mu: 0.4}
 contact:
   k_n: 1.0e6
   gamma_n: 200
@@ -79,6 +82,28 @@ inline std::string with(std::string text, const std::string& key, const std::str
     pos = eol + 1;
   }
   throw std::runtime_error("fixture: no key " + key);
+}
+
+// Replace surface `name`'s keys (the braces of its "  name: {mu: 0.4}" line), e.g. "mu: 0.4, k_n: 4.0e6".
+inline std::string with_surface(const std::string& text, const std::string& name, const std::string& keys) {
+  const std::string line = "\n  " + name + ": {";
+  const size_t at = text.find(line, text.find("\nsurfaces:\n"));
+  if (at == std::string::npos) throw std::runtime_error("fixture: no surface " + name);
+  const size_t open = at + line.size(), close = text.find('}', open);
+  return text.substr(0, open) + keys + text.substr(close);
+}
+// A surface's friction coefficient.
+inline std::string with_mu(const std::string& text, const std::string& surface, const std::string& mu) {
+  return with_surface(text, surface, "mu: " + mu);
+}
+inline bool is_surface_name(const std::string& name) {
+  for (const char* s : surface_names)
+    if (name == s) return true;
+  return false;
+}
+// One edit of a scene text: a surface's name sets its mu, any other key its value.
+inline std::string edited(const std::string& text, const std::string& key, const std::string& value) {
+  return is_surface_name(key) ? with_mu(text, key, value) : with(text, key, value);
 }
 
 inline std::string obstacle_block(double diameter, double h_o, double mu = 0.4) {

@@ -31,7 +31,7 @@ std::string flowing_scene(const TempDir& dir) {
   std::string t = base_scene_text();
   t = with(t, "count", "150");
   t = with(t, "top_y", "25");
-  t = with(t, "front", "0.4");  // frictional front wall: wall histories too
+  t = with_mu(t, "front", "0.4");  // frictional front wall: wall histories too
   t = with(t, "frames", "20");
   // Seed 8: it rests by its total energy (t = 12.85). Seed 7 (the fixture's) keeps 7.6e-5 per grain of
   // spin (one grain between two others, spinning about their contact normals, which Eqs. (1)-(2) do not

@@ -28,7 +28,7 @@ std::string seed7_scene() {
   std::string t = base_scene_text();
   t = with(t, "count", "150");
   t = with(t, "top_y", "25");
-  t = with(t, "front", "0.4");
+  t = with_mu(t, "front", "0.4");
   return t + obstacle_block(3.0, 2.0);
 }
 

@@ -37,7 +37,7 @@ double en_of(double m_e) { return std::exp(-0.5 * gn * tc_of(m_e)); }
 // The base scene with a few edits, parsed.
 Scene make_scene(std::initializer_list<std::pair<const char*, std::string>> edits, const std::string& extra = "") {
   std::string t = base_scene_text();
-  for (auto& [k, v] : edits) t = with(t, k, v);
+  for (auto& [k, v] : edits) t = edited(t, k, v);
   return scene_from(t + extra);
 }
 
@@ -125,7 +125,7 @@ TEST(Collision, HeadOnUnequalGrains) { head_on_pair(0.9, 1.1); }
 
 // A grain hitting a wall head-on: the effective mass is the grain's own mass.
 void head_on_wall(const std::string& w, double d, const std::string& wall_mu) {
-  const std::string key = w == "right" ? "side" : w;  // the fixture's walls: section (side: both side walls)
+  const std::string key = w;
   Simulation sim(make_scene({{"gravity", "0"}, {"dt", "1.0e-6"}, {key.c_str(), wall_mu}}));
   sim.set_outlet_open(true);  // the base beside the aperture is a plane either way
   const double R = 0.5 * d, gap = 5e-4;

@@ -42,7 +42,7 @@ double mass_of(double d) { return M_PI / 6 * d * d * d; }
 
 Scene make_scene(std::initializer_list<std::pair<const char*, std::string>> edits, const std::string& extra = "") {
   std::string t = base_scene_text();
-  for (auto& [k, v] : edits) t = with(t, k, v);
+  for (auto& [k, v] : edits) t = edited(t, k, v);
   return scene_from(t + extra);
 }
 
@@ -544,8 +544,8 @@ TEST(Packing, TallCrystalColumnDoesNotCreep) {
 // through a wall, count and mass constant, every value finite, the overlap bounded.
 void recirculate(const std::string& walls_mu, bool obstacle) {
   std::string t = base_scene_text();
-  t = with(t, "front", walls_mu);
-  t = with(t, "rear", walls_mu);
+  t = with_mu(t, "front", walls_mu);
+  t = with_mu(t, "rear", walls_mu);
   t = with(t, "aperture", "6");  // 6 d: well clear of clogging
   t = with(t, "top_y", "16");
   const Scene sc = scene_from(t + (obstacle ? obstacle_block(1.5, 3.0) : ""));

@@ -4,7 +4,9 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
+#include <ostream>
 #include <random>
 #include <string>
 
@@ -18,26 +20,20 @@ using namespace silo::test;
 
 namespace {
 
-// The fixture's walls: section (front 0, rear 0, side 0.4, base 0.4) written as format 2, with
-// `extra` lines added to one surface (e.g. {"front", "    k_n: 4.0e6\n"}).
-std::string format2_text(const std::string& surface = "", const std::string& extra = "") {
+// The fixture's surfaces (front 0, rear 0, left 0.4, right 0.4, base 0.4) written as format 1 (walls:).
+std::string format1_text() {
   std::string t = base_scene_text();
-  const size_t a = t.find("walls:\n"), b = t.find("contact:\n");
-  std::string s = "surfaces:\n";
-  const std::pair<const char*, const char*> mu[] = {{"front", "0.0"}, {"rear", "0.0"}, {"left", "0.4"}, {"right", "0.4"}, {"base", "0.4"}};
-  for (const auto& [name, m] : mu) {
-    s += std::string("  ") + name + ":\n    mu: " + m + "\n";
-    if (surface == name) s += extra;
-  }
-  return t.substr(0, a) + s + t.substr(b);
+  const size_t a = t.find("surfaces:\n"), b = t.find("contact:\n");
+  return t.substr(0, a) + "walls:\n  front: 0.0\n  rear: 0.0\n  side: 0.4\n  base: 0.4\n" + t.substr(b);
 }
+std::string format2_text() { return base_scene_text(); }
 
 double mass_of(double d) { return M_PI / 6 * d * d * d; }
 
 }  // namespace
 
 TEST(Surfaces, LegacyWallsAreTheSameSceneAsFormat2) {
-  const Scene legacy = scene_from(base_scene_text()), v2 = scene_from(format2_text());
+  const Scene legacy = scene_from(format1_text()), v2 = scene_from(format2_text());
   ASSERT_EQ(legacy.surfaces.size(), 5u);
   ASSERT_EQ(v2.surfaces.size(), 5u);
   for (size_t k = 0; k < 5; ++k) {
@@ -66,63 +62,27 @@ TEST(Surfaces, RefusalsNameTheKey) {
   EXPECT_NE(parse_error(both).find("walls: give surfaces: (scene format 2) or walls: (format 1), not both"), std::string::npos)
       << parse_error(both);
   std::string no_right = format2_text();
-  no_right.erase(no_right.find("  right:\n"), std::string("  right:\n    mu: 0.4\n").size());
+  no_right.erase(no_right.find("  right: {mu: 0.4}\n"), std::string("  right: {mu: 0.4}\n").size());
   EXPECT_NE(parse_error(no_right).find("surfaces.right: missing key"), std::string::npos) << parse_error(no_right);
   std::string top = format2_text();
-  top.insert(top.find("contact:\n"), "  top:\n    mu: 0.4\n");
+  top.insert(top.find("contact:\n"), "  top: {mu: 0.4}\n");
   EXPECT_NE(parse_error(top).find("surfaces.top: unknown key"), std::string::npos) << parse_error(top);
-  std::string no_mu = format2_text();
-  no_mu.replace(no_mu.find("  base:\n    mu: 0.4\n"), std::string("  base:\n    mu: 0.4\n").size(), "  base:\n    k_n: 2.0e6\n");
+  const std::string no_mu = with_surface(format2_text(), "base", "k_n: 2.0e6");
   EXPECT_NE(parse_error(no_mu).find("surfaces.base.mu: missing key"), std::string::npos) << parse_error(no_mu);
-  EXPECT_NE(parse_error(format2_text("front", "    k_n: 0\n")).find("surfaces.front.k_n: expected a positive number"),
+  EXPECT_NE(parse_error(with_surface(format2_text(), "front", "mu: 0.0, k_n: 0")).find("surfaces.front.k_n: expected a positive number"),
             std::string::npos);
-  EXPECT_NE(parse_error(format2_text("front", "    stiffness: 3\n")).find("surfaces.front.stiffness: unknown key"),
+  EXPECT_NE(parse_error(with_surface(format2_text(), "front", "mu: 0.0, stiffness: 3")).find("surfaces.front.stiffness: unknown key"),
             std::string::npos);
   const std::string law = with(base_scene_text(), "k_n", "1.0e6\n  law: hertz_mindlin");
   EXPECT_NE(parse_error(law).find("contact.law: expected one of linear_spring_dashpot, got 'hertz_mindlin'"), std::string::npos)
       << parse_error(law);
 }
 
-// A wall with its own stiffness: the bounce has that law's collision time and restitution (m_e = m),
-// not the grains'.
-TEST(Surfaces, AWallWithItsOwnStiffnessBouncesWithItsOwnLaw) {
-  const double k_wall = 4e6, d = 1.0, m = mass_of(d), R = 0.5 * d;
-  Scene sc = scene_from(with(with(format2_text("front", "    k_n: 4.0e6\n"), "gravity", "0"), "dt", "1.0e-6"));
-  Simulation sim(sc);
-  sim.set_grains(grains({{{0, 10, R + 5e-4}, {0, 0, -1}, Vec3::Zero(), d}}));
-  struct {
-    double tc, e;
-  } b;
-  {
-    long in_contact = 0;
-    bool started = false;
-    for (long s = 0; s < 100000; ++s) {
-      sim.step(1);
-      if (sim.contact_count() > 0) started = true, ++in_contact;
-      else if (started) break;
-    }
-    EXPECT_TRUE(started);
-    b = {in_contact * 1e-6, sim.grains_by_id().velocity[0].z()};  // restitution: v_after / |v_before| = v_z / 1
-  }
-  const SpringDashpot wall{k_wall, 200, 2e6 / 7, 200, 0.0}, grains_law{1e6, 200, 2e6 / 7, 200, 0.0};
-  const double tc = wall.collision_time(m), e = wall.restitution(m);
-  std::printf("[measured] front wall k_n = 4e6: t_c %.6e (law %.6e, %+.3f%%), e_n %.6f (law %.6f, %+.3f%%)\n", b.tc, tc,
-              100 * (b.tc / tc - 1), b.e, e, 100 * (b.e / e - 1));
-  EXPECT_NEAR(b.tc, tc, 0.01 * tc);
-  EXPECT_NEAR(b.e, e, 0.01 * e);
-  // The grains' law would give a contact twice as long: the test tells the two apart.
-  EXPECT_GT(grains_law.collision_time(m), 1.8 * tc);
-  // The scene reports the same collision time (silo check, the time-step refusal).
-  for (const auto& i : sc.interactions(d))
-    if (i.between == "grain-front") {
-      EXPECT_DOUBLE_EQ(collision_time(*i.law, i.m_e), tc);
-    }
-}
-
 TEST(Surfaces, TheTimeStepRefusalNamesTheStiffestSurface) {
-  const std::string e = parse_error(format2_text("base", "    k_n: 1.0e9\n"));
+  const std::string stiff_base = with_surface(format2_text(), "base", "mu: 0.4, k_n: 1.0e9");
+  const std::string e = parse_error(stiff_base);
   ASSERT_EQ(e, "");  // parsing does not check dt; a simulation does
-  const Scene sc = scene_from(format2_text("base", "    k_n: 1.0e9\n"));
+  const Scene sc = scene_from(stiff_base);
   EXPECT_EQ(sc.stiffest_collision().between, "grain-base");
   // t_c = pi / sqrt(k_n / m - gamma_n^2 / 4) for the smallest grain against the base.
   const double m = mass_of(0.9), tc = M_PI / std::sqrt(1e9 / m - 1e4);
@@ -286,9 +246,7 @@ TEST(Surfaces, FoldedAndSeparateSurfacePassesAgreeBitForBit) {
   auto run = [](bool fold) {
     set_fold_silo_walls(fold);
     // A frictional front wall too, so that every kind of surface term runs.
-    std::string text = with(format2_text(), "count", "3");
-    const std::string smooth_front = "  front:\n    mu: 0.0\n";
-    text.replace(text.find(smooth_front), smooth_front.size(), "  front:\n    mu: 0.3\n");
+    const std::string text = with_mu(with(format2_text(), "count", "3"), "front", "0.3");
     Simulation sim(scene_from(text + obstacle_block(3, 2)));
     sim.set_outlet_open(true);
     sim.set_grains(grains({{{3.0, 0.5 - 5e-7, 0.55}, {0.5, 0, -0.2}, Vec3::Zero(), 1.0},
@@ -325,3 +283,144 @@ TEST(Surfaces, TheWallSpanIsWhereTheSurfacesAre) {
   EXPECT_EQ(w.lo[1], -INFINITY);
   EXPECT_EQ(w.hi[1], INFINITY);
 }
+
+// --- every surface kind x law, one table (issue 22, item 4) ----------------------------------------
+// A row is a surface and the law it has there (its surfaces: entry); a new law or a new surface is one
+// row. Each is checked against the law's own numbers for a grain against a fixed body (m_e = m):
+// - the head-on bounce's collision time and restitution, to 1 % (dt = 1e-6 resolves t_c ~ 1.6e-3 to
+//   0.1 %; the velocity-Verlet lag of the dashpot is ~ gamma_n dt = 2e-4), with no tangential motion
+//   or spin made, and the same t_c as the scene reports (silo check, the time-step refusal); where the
+//   row's law is not the grains', the grains' law would give other numbers (the test tells them apart);
+// - an oblique bounce (v_t = 5 v_n: gross sliding throughout, tan(theta) above 7 mu (1 + e) / 2):
+//   |F_t| <= mu |F_n| at every step, and reached; a history kept while in contact;
+// - with mu = 0, the normal-only path: no tangential force at any step, the tangential velocity and the
+//   spin kept bit for bit, no history.
+
+namespace {
+
+struct SurfaceKind {
+  const char* name;
+  Vec3 normal;  // into the silo
+  Vec3 point;   // on the surface, clear of the others (W = 10, t = 1.2, D = 4)
+  Vec3 tangent;
+};
+const SurfaceKind surface_kinds[] = {
+    {"front", {0, 0, 1}, {0, 10, 0}, {0, 1, 0}},   {"rear", {0, 0, -1}, {0, 10, 1.2}, {0, 1, 0}},
+    {"left", {1, 0, 0}, {-5, 10, 0.6}, {0, 1, 0}}, {"right", {-1, 0, 0}, {5, 10, 0.6}, {0, 1, 0}},
+    {"base", {0, 1, 0}, {3.5, 0, 0.6}, {1, 0, 0}},  // beside the aperture (|x| < 2)
+};
+
+struct LawRow {
+  const char* name;
+  const char* keys;  // the surface's entry, as in a scene
+};
+const LawRow law_rows[] = {
+    {"GrainsLawRough", "mu: 0.4"},
+    {"GrainsLawFrictionless", "mu: 0.0"},
+    {"OwnStiffness", "mu: 0.4, k_n: 4.0e6"},
+    {"OwnStiffnessFrictionless", "mu: 0.0, k_n: 4.0e6"},
+    {"OwnDampingAndTangentialLaw", "mu: 0.25, gamma_n: 50, k_t: 1.0e5, gamma_t: 80"},
+};
+
+// Test names and failure messages show the row, not its bytes.
+void PrintTo(const SurfaceKind& k, std::ostream* os) { *os << k.name; }
+void PrintTo(const LawRow& r, std::ostream* os) { *os << r.name << " {" << r.keys << "}"; }
+
+class SurfaceLaw : public ::testing::TestWithParam<std::tuple<SurfaceKind, LawRow>> {
+ protected:
+  const SurfaceKind& kind() const { return std::get<0>(GetParam()); }
+  Scene scene() const {
+    return scene_from(with(with(with_surface(base_scene_text(), kind().name, std::get<1>(GetParam()).keys), "gravity", "0"),
+                           "dt", "1.0e-6"));
+  }
+  // A grain of d = 1 just off the surface, moving at `v`; steps until its contact is over, calling
+  // `each` after every step in contact.
+  template <class Each>
+  void bounce(Simulation& sim, const Vec3& v, Each each, long& in_contact) const {
+    const double R = 0.5;
+    sim.set_outlet_open(true);  // the base beside the aperture is a plane either way
+    sim.set_grains(grains({{kind().point + (R + 5e-4) * kind().normal, v, Vec3::Zero(), 1.0}}));
+    bool started = false;
+    in_contact = 0;
+    for (long s = 0; s < 100000; ++s) {
+      sim.step(1);
+      if (sim.contact_count() > 0) {
+        started = true, ++in_contact;
+        each(sim);
+      } else if (started) {
+        return;
+      }
+    }
+    ADD_FAILURE() << "no complete contact";
+  }
+};
+
+std::string row_name(const ::testing::TestParamInfo<std::tuple<SurfaceKind, LawRow>>& info) {
+  std::string s = std::get<0>(info.param).name;
+  s[0] = (char)std::toupper(s[0]);
+  return s + std::get<1>(info.param).name;
+}
+
+}  // namespace
+
+TEST_P(SurfaceLaw, HeadOnBounceHasTheLawsCollisionTimeAndRestitution) {
+  const Scene sc = scene();
+  const LawSpec& law = sc.surface(kind().name).law;
+  Simulation sim(sc);
+  long steps = 0;
+  bounce(sim, -kind().normal, [](Simulation&) {}, steps);
+  const auto g = sim.grains_by_id();
+  const double m = mass_of(1.0), tc = collision_time(law, m), e = restitution(law, m);
+  const double measured_tc = steps * 1e-6, measured_e = g.velocity[0].dot(kind().normal);
+  std::printf("[measured] %s (%s): t_c %.6e (law %.6e, %+.3f%%), e_n %.6f (law %.6f, %+.3f%%)\n", kind().name,
+              std::get<1>(GetParam()).keys, measured_tc, tc, 100 * (measured_tc / tc - 1), measured_e, e,
+              100 * (measured_e / e - 1));
+  EXPECT_NEAR(measured_tc, tc, 0.01 * tc);
+  EXPECT_NEAR(measured_e, e, 0.01 * e);
+  EXPECT_LT((g.velocity[0] - measured_e * kind().normal).norm(), 1e-12) << "no tangential motion from a head-on bounce";
+  EXPECT_LT(g.omega[0].norm(), 1e-12);
+  for (const auto& i : sc.interactions(1.0))
+    if (i.between == std::string("grain-") + kind().name) {
+      EXPECT_DOUBLE_EQ(collision_time(*i.law, i.m_e), tc);
+    }
+  if (law.get("k_n") != sc.contact.get("k_n") || law.get("gamma_n") != sc.contact.get("gamma_n")) {
+    const double tc_g = collision_time(sc.contact, m), e_g = restitution(sc.contact, m);
+    EXPECT_GT(std::max(std::abs(tc_g / tc - 1), std::abs(e_g / e - 1)), 0.05) << "the grains' law would pass too";
+  }
+}
+
+TEST_P(SurfaceLaw, ObliqueBounceRespectsTheCoulombBoundOrHasNoFriction) {
+  const Scene sc = scene();
+  const double mu = sc.surface(kind().name).law.get("mu");
+  Simulation sim(sc);
+  const Vec3 n = kind().normal;
+  double worst = 0, reached = 0;
+  long with_history = 0, steps = 0;
+  bool exact_zero = true;
+  bounce(sim, -n + 5 * kind().tangent, [&](Simulation& s) {
+    const Vec3 f = s.grains_by_id().force[0];  // gravity 0: all of it is the surface's
+    const double fn = f.dot(n), ft = (f - fn * n).norm();
+    exact_zero = exact_zero && ft == 0;
+    if (mu > 0) {
+      worst = std::max(worst, ft - mu * std::abs(fn) * (1 + 1e-9));
+      reached = std::max(reached, ft / (mu * std::abs(fn)));
+    }
+    const auto h = s.surface_histories();
+    with_history += h.count(kind().name) && h.at(kind().name)[0].norm() > 0;
+  }, steps);
+  const auto g = sim.grains_by_id();
+  if (mu > 0) {
+    EXPECT_LE(worst, 1e-12) << "|F_t| above mu |F_n|";
+    EXPECT_GT(reached, 0.999) << "the bound was reached (gross sliding)";
+    EXPECT_GT(with_history, steps / 2) << "a history kept while in contact";
+    EXPECT_LT(g.velocity[0].dot(kind().tangent), 5.0 - 1e-3) << "friction slowed the sliding";
+  } else {
+    EXPECT_TRUE(exact_zero) << "a tangential force on the normal-only path";
+    EXPECT_EQ(g.velocity[0].dot(kind().tangent), 5.0);
+    EXPECT_EQ(g.omega[0], Vec3::Zero());
+    EXPECT_EQ(sim.surface_histories().count(kind().name), 0u) << "a frictionless surface keeps no history";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryKindAndLaw, SurfaceLaw,
+                         ::testing::Combine(::testing::ValuesIn(surface_kinds), ::testing::ValuesIn(law_rows)), row_name);
