@@ -243,8 +243,8 @@ class SampleSet:
     # -- exit-region grains --------------------------------------------------------------------
     def exit_chunks(self, chunk_frames: int = 2000) -> Iterator[ExitChunk]:
         """The valid rows of each block of frames, checked on the block already read: every slot that
-        holds a grain has a finite position and velocity and a finite positive diameter, and each
-        frame holds observables/exit_count grains."""
+        holds a grain has a finite position and velocity and a finite positive diameter and an id >= 0,
+        and each frame holds observables/exit_count grains."""
         counts = self.observables.get("exit_count")
         with open_set(self.path) as f:
             g = f[EXIT]
@@ -257,6 +257,7 @@ class SampleSet:
                 valid = block != absent if absent is not None else block >= 0
                 if counts is not None:
                     self._check_counts(valid, counts[start:stop], start)
+                self._check_ids(valid, block, start)
                 chunk = ExitChunk(
                     frames=stop - start,
                     position=np.asarray(pos[start:stop])[valid],
@@ -282,6 +283,15 @@ class SampleSet:
                 f"{self.steps[start + frame_in_block]}), slot {slot} (grain {int(ids[frame_in_block, slot])}) is "
                 f"{_shown(values[i])}, expected {'a finite positive diameter' if positive else 'finite values'} "
                 "in every slot that holds a grain")
+
+    def _check_ids(self, valid, ids, start):
+        """Each slot that holds a grain names one: an id >= 0 (not the solver's fill value -1 where the
+        file sets none, nor another negative one)."""
+        held = ids[valid]
+        if held.size and held.min() < 0:
+            f, c = (int(x[int(np.argmax(held < 0))]) for x in np.nonzero(valid))
+            raise SampleSetError(f"{self.path}: {EXIT}/id/value: row {start + f}, slot {c} is {int(ids[f, c])}, "
+                                 "expected a grain id >= 0 or the fill value")
 
     def _check_counts(self, valid, counts, start):
         held = valid.sum(axis=1)

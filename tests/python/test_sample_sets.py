@@ -357,3 +357,14 @@ def test_the_script_runners_print_a_refused_set_as_one_line(tmp_path, good, runn
                        env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
     assert r.returncode == 1
     assert r.stderr.splitlines() == [f"{good}: observables/outflow_mass/value: row 2 is inf, expected a finite mass"]
+
+
+def test_a_negative_grain_id_is_refused(tmp_path, good):
+    with h5py.File(good, "r+") as f:   # the solver's files: fill value -1 on the dataset, so -5 is a bad id
+        data = f["particles/exit/id/value"][()]
+        del f["particles/exit/id/value"]
+        f["particles/exit/id"].create_dataset("value", data=data, fillvalue=np.int64(-1))
+    slot, _ = grain_slot(good, 6)
+    poke(good, "particles/exit/id/value", (6, slot), -5)
+    assert_refused(tmp_path, good, f"{good}: particles/exit/id/value: row 6, slot {slot} is -5, "
+                                   "expected a grain id >= 0 or the fill value")
