@@ -34,7 +34,8 @@ def key_tree(d, optional=(), path=""):
 
 # Scene keys a scene may leave out (docs/scene.md): each has a default there.
 OPTIONAL = ("contact.law", "obstacle.height", "obstacle.rotation", "obstacle.k_n", "obstacle.gamma_n", "obstacle.k_t",
-            "obstacle.gamma_t", "surfaces.*.k_n", "surfaces.*.gamma_n", "surfaces.*.k_t", "surfaces.*.gamma_t")
+            "obstacle.gamma_t", "surfaces.*.k_n", "surfaces.*.gamma_n", "surfaces.*.k_t", "surfaces.*.gamma_t",
+            "fill.max_grain_speed")
 
 
 @pytest.mark.parametrize("name", CONFIGS)
