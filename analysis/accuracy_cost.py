@@ -203,7 +203,7 @@ def plot_accuracy_cost(df, ref_cpu, reference, paths, dpi, systems=None):
     handles.append(Line2D([], [], linestyle="none", marker="*", color="black", markersize=9,
                           label=f"reference ({ref_cpu:.3g} CPU s)"))
     plotstyle.legend_below(fig, handles, rows=-(-len(handles) // 3))
-    walls = plotstyle.system_label(str(reference["walls"]), systems)
+    walls = plotstyle.system_label(str(reference["system"]), systems)
     h_o = reference["h_o"]
     where = "no obstacle" if h_o is None or str(h_o) == "none" else f"$h_o = {float(h_o):g}\\,d$"
     fig.suptitle(f"What accuracy costs: each setting against the reference ({walls}, {where})")

@@ -218,6 +218,17 @@ def check_changed_keys(config):
     systems = config.get("systems")
     if isinstance(systems, dict):
         places += [(f"systems.{w}.scene", s.get("scene")) for w, s in systems.items() if isinstance(s, dict)]
+    # a system named by `walls:` (issue 22: the config speaks of systems)
+    runs = (config.get("snapshot") or {}).get("runs") if isinstance(config.get("snapshot"), dict) else None
+    named = [(f"snapshot.runs[{i}]", r) for i, r in enumerate(runs if isinstance(runs, list) else [])
+             if isinstance(r, dict)]
+    acc = config.get("accuracy_cost")
+    if isinstance(acc, dict) and isinstance(acc.get("reference"), dict):
+        named.append(("accuracy_cost.reference", acc["reference"]))
+    for where, entry in named:
+        if "walls" in entry:
+            raise ConfigError(f"config {where}.walls: renamed {where}.system (it names one of `systems:`): write "
+                              f"system: {entry['walls']}")
     for where, section in places:
         if not isinstance(section, dict):
             continue
@@ -425,7 +436,7 @@ def check_config(config, given_roles=None):
     labels = _labels(config["h_o"], "h_o")
     runs = ["none"] + labels
     for i, s in enumerate(config["snapshot"]["runs"]):
-        check_system(config, s["walls"], f"snapshot.runs[{i}].walls")
+        check_system(config, s["system"], f"snapshot.runs[{i}].system")
         label = check_h_o_label(s["h_o"], f"snapshot.runs[{i}].h_o")
         if label not in runs:
             raise ConfigError(f"config snapshot.runs[{i}].h_o: h_o={label} is not one of the runs "
@@ -447,8 +458,8 @@ def check_validation(config, val_cfg):
 
 
 def check_accuracy_cost(config, acc_cfg):
-    walls = acc_cfg["reference"]["walls"]
-    check_system(config, walls, "accuracy_cost.reference.walls")
+    walls = acc_cfg["reference"]["system"]
+    check_system(config, walls, "accuracy_cost.reference.system")
     runs = ["none"] + [h_o_label(h) for h in config["h_o"]]
     label = check_h_o_label(acc_cfg["reference"]["h_o"], "accuracy_cost.reference.h_o")
     if label not in runs:

@@ -188,7 +188,7 @@ def accuracy_section(csv_path, png_path, ns, reference, systems, out_dir):
     df = pd.read_csv(csv_path, dtype={"value": str})
     ref = df[df["knob"] == "reference"].iloc[0]
     acc_ref = reference
-    ref_name = f"`{acc_ref['walls']}` ({label(systems, acc_ref['walls'])}), h_o = {acc_ref['h_o']}"
+    ref_name = f"`{acc_ref['system']}` ({label(systems, acc_ref['system'])}), h_o = {acc_ref['h_o']}"
     rows, relax, keep = [], [], []
     for r in df[df["knob"] != "reference"].itertuples():
         devs = [(q, getattr(r, f"{q}_rel_dev"), getattr(r, f"{q}_rel_dev_err")) for q in ("Q", "v_c", "phi_c")]

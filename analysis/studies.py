@@ -77,7 +77,7 @@ def validation_checks(config, scene_pattern):
 def accuracy_reference(config):
     """(system, h_o label) of the accuracy-cost study's reference run."""
     ref = config["accuracy_cost"]["reference"]
-    return str(ref["walls"]), h_o_label(ref["h_o"])
+    return str(ref["system"]), h_o_label(ref["h_o"])
 
 
 def accuracy_variants(config):

@@ -17,7 +17,7 @@ scene:
   silo: {width: 20, thickness: 1.2, aperture: 6}
   # the loose fill lattice (~1.1 d spacing, 18 per row) needs ~25 d; re-entering grains fall from 32
   recirculation: {exit_y: -7, top_y: 32}
-  surfaces: {left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}   # front/rear mu: systems.<walls>
+  surfaces: {left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}   # front/rear mu: systems.<system>
   obstacle: {shape: circle, diameter: 6, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
@@ -37,7 +37,7 @@ snapshot:
   frames: 3
   frame_interval: 200
   runs:
-    - {walls: smooth, h_o: 3}
+    - {system: smooth, h_o: 3}
 
 # bins at |x| <= 2: the edge bins of x_range 1 (|x| = 3) are often empty in a set this short
 coarse_graining: {kernel: heaviside, width: 1.0, spacing: 1.0, x_range: 0.7, gaussian_cutoff: 3.0}
@@ -70,7 +70,7 @@ validation:
 
 # One value per knob: the DAG, not the numbers (too short to resolve a bias).
 accuracy_cost:
-  reference: {walls: smooth, h_o: 3}
+  reference: {system: smooth, h_o: 3}
   dt: [2.0e-4]
   k_n: [1.0e+5]
   fill: [0.7]

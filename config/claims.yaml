@@ -20,7 +20,7 @@ solver:
   build_type: Release
   build_jobs: 2       # cmake --build -j
 
-# The simulated systems by name (the path wildcard walls=<name>), in the order of the figures: grain
+# The simulated systems by name (stored in paths as walls=<name>), in the order of the figures: grain
 # count and front/rear wall friction, an optional `label` (figures, report) and `scene:` overrides of
 # this system alone (deep-merged over `scene:` below). The paper's two wall types; a third, e.g.
 #   mu02: {count: 18700, front: 0.2, rear: 0.2, label: "walls at mu = 0.2"}
@@ -35,7 +35,7 @@ scene:                # everything of docs/scene.md except name, grains.count, s
   grains: {diameter_min: 0.9, diameter_max: 1.1, density: 1.0, seed: 1}
   silo: {width: 50, thickness: 1.2, aperture: 10}
   recirculation: {exit_y: -7, top_y: 400}
-  surfaces: {left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}   # front/rear mu: systems.<walls>
+  surfaces: {left: {mu: 0.4}, right: {mu: 0.4}, base: {mu: 0.4}}   # front/rear mu: systems.<system>
   obstacle: {shape: circle, diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
@@ -62,8 +62,8 @@ snapshot:             # short side runs with full snapshots: Fig. 1 (first entry
   frames: 20
   frame_interval: 200
   runs:
-    - {walls: smooth, h_o: 10}
-    - {walls: rough, h_o: 10}
+    - {system: smooth, h_o: 10}
+    - {system: rough, h_o: 10}
 
 coarse_graining:
   kernel: heaviside   # heaviside (the paper's) | gaussian

@@ -137,7 +137,7 @@ def check_stretch(check, copy, work, run, res, cfg):
     import h5py
 
     s = cfg["snapshot"]["runs"][0]
-    run_dir = f"walls={s['walls']}/h_o={s['h_o']}"
+    run_dir = f"walls={s['system']}/h_o={s['h_o']}"
     target = res / "vtu-sets" / run_dir / "sets=1-2_every=5"
     rc = snakemake(copy, run, "-c2", "--notemp", str(target.relative_to(run)), log=work / "stretch.log")
     if not check(rc == 0 and (target / "run.pvd").exists(), f"the stretch export failed; see {work / 'stretch.log'}"):
@@ -542,7 +542,7 @@ def main():
         if cfg["report"]["accuracy_cost"]:
             check_accuracy(check, res / "accuracy-cost", cfg)
         for s in cfg["snapshot"]["runs"]:
-            pvd = res / "vtu" / f"walls={s['walls']}" / f"h_o={s['h_o']}" / "run.pvd"
+            pvd = res / "vtu" / f"walls={s['system']}" / f"h_o={s['h_o']}" / "run.pvd"
             if check(pvd.exists(), f"missing {pvd}"):
                 files = [e.get("file") for e in ET.parse(pvd).getroot().iter("DataSet")]
                 check(files and all((pvd.parent / f).exists() for f in files), f"{pvd} names missing files")

@@ -275,7 +275,7 @@ def test_script_writes_the_table_and_the_figure(tmp_path):
     sm = type("Snakemake", (), {})()
     sm.input = Files(csv=str(tmp_path / "accuracy-cost.csv"))
     sm.output = Files(csv=str(tmp_path / "decision.csv"), png=str(tmp_path / "decision.png"))
-    sm.params = Files(targets=[0.10, 0.03, 0.01], reference={"walls": "smooth", "h_o": 5}, dpi=60, n_sigma=2.0)
+    sm.params = Files(targets=[0.10, 0.03, 0.01], reference={"system": "smooth", "h_o": 5}, dpi=60, n_sigma=2.0)
     sm.log = [str(tmp_path / "decision.log")]
     sm.config = {"systems": {"smooth": {"count": 400, "front": 0.0, "rear": 0.0}}}
     runpy.run_path(str(REPO / "workflow" / "scripts" / "accuracy_decision.py"), init_globals={"snakemake": sm})

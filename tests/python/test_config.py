@@ -186,7 +186,7 @@ def test_optional_sections_take_their_defaults_from_the_schema():
     assert cfg["validation"] == {"count_fraction": 0.3, "top_y": 150, "sets": 5, "frames": 100,
                                  "frame_interval": None, "lammps_ranks": 1, "nsigma": 2.0,
                                  "runs": [["smooth", "none"], ["smooth", 5], ["rough", "none"], ["rough", 5]]}
-    assert cfg["accuracy_cost"] == {"reference": {"walls": "smooth", "h_o": 5}, "dt": [5.0e-5, 2.0e-4],
+    assert cfg["accuracy_cost"] == {"reference": {"system": "smooth", "h_o": 5}, "dt": [5.0e-5, 2.0e-4],
                                     "k_n": [1.0e5, 1.0e4], "fill": [0.43, 0.7], "frames": [0.1, 0.25, 0.5],
                                     "interval": [2, 5], "w": [0.5, 2.0], "targets": [0.10, 0.03, 0.01]}
     assert cfg["resources"]["solver_ns_per_particle_step"] == 150 and cfg["resources"]["margin"] == 1.5

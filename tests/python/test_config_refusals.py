@@ -73,7 +73,7 @@ PYTHON_SIDE = {
                      ["config coarse_graining.width: expected a finite number, got nan"]),
     "cg width 50": (_set(["coarse_graining", "width"], 50), ["config coarse_graining.width: 50", "aperture"]),
     "gravity inf": (_set(["scene", "gravity"], math.inf), ["config scene.gravity: expected a finite number, got inf"]),
-    "snapshot h_o": (_set(["snapshot", "runs"], [{"walls": "smooth", "h_o": 5}]),
+    "snapshot h_o": (_set(["snapshot", "runs"], [{"system": "smooth", "h_o": 5}]),
                      ["config snapshot.runs[0].h_o: h_o=5 is not one of the runs"]),
 }
 

@@ -118,7 +118,7 @@ def test_accuracy_section_marks_a_resolved_bias(tmp_path):
     csv.parent.mkdir()
     pd.DataFrame(rows).to_csv(csv, index=False)
     md = report.accuracy_section(csv, tmp_path / "accuracy-cost" / "accuracy-cost.png", 2.0,
-                                 {"walls": "smooth", "h_o": 5}, SYSTEMS, tmp_path)
+                                 {"system": "smooth", "h_o": 5}, SYSTEMS, tmp_path)
     assert "| time step dt | 0.0002 | 500 | 0.50 | +0.1 ± 1.0 % | +0.1 ± 1.0 % | +0.1 ± 1.0 % |" in md
     assert "+5.0 ± 1.0 % *" in md
     assert "Within the error bars of these runs (no deviation beyond 2 combined standard errors): dt = 0.0002 (CPU x0.50)." in md

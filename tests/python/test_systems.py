@@ -119,18 +119,18 @@ def test_kernel_against_a_system_own_exit_region():
 
 def test_snapshot_validation_and_accuracy_runs_name_systems():
     cfg = ci()
-    cfg["snapshot"]["runs"] = [{"walls": "mu02", "h_o": 3}]
-    with pytest.raises(ConfigError, match=re.escape("config snapshot.runs[0].walls: 'mu02' is not a system")):
+    cfg["snapshot"]["runs"] = [{"system": "mu02", "h_o": 3}]
+    with pytest.raises(ConfigError, match=re.escape("config snapshot.runs[0].system: 'mu02' is not a system")):
         check_config(cfg)
-    check_config(with_third() | {"snapshot": {**ci()["snapshot"], "runs": [{"walls": "mu02", "h_o": 3}]}})
+    check_config(with_third() | {"snapshot": {**ci()["snapshot"], "runs": [{"system": "mu02", "h_o": 3}]}})
     cfg = defaults(ci())
     with pytest.raises(ConfigError, match=re.escape("config validation.runs[1][0]: 'mu02' is not a system")):
         check_validation(cfg, {**cfg["validation"], "runs": [["smooth", "none"], ["mu02", 3]]})
-    with pytest.raises(ConfigError, match=re.escape("config accuracy_cost.reference.walls: 'mu02' is not a system")):
-        check_accuracy_cost(cfg, {**cfg["accuracy_cost"], "reference": {"walls": "mu02", "h_o": 3}})
+    with pytest.raises(ConfigError, match=re.escape("config accuracy_cost.reference.system: 'mu02' is not a system")):
+        check_accuracy_cost(cfg, {**cfg["accuracy_cost"], "reference": {"system": "mu02", "h_o": 3}})
     cfg = defaults(with_third())
     check_validation(cfg, {**cfg["validation"], "runs": [["mu02", 3]]})
-    check_accuracy_cost(cfg, {**cfg["accuracy_cost"], "reference": {"walls": "mu02", "h_o": 3}})
+    check_accuracy_cost(cfg, {**cfg["accuracy_cost"], "reference": {"system": "mu02", "h_o": 3}})
 
 
 def test_solver_refusal_of_an_overridden_key_names_the_system(tmp_path):
@@ -301,3 +301,21 @@ def test_captions_name_the_systems_of_the_config(name):
             "workflow": ["walls at mu = 0.2 (front/rear mu = 0.2 / 0.2)"]}[name]
     for w in want:
         assert w in text, text
+
+
+def test_a_system_named_by_walls_is_refused_with_the_new_key():
+    """snapshot.runs[i].walls and accuracy_cost.reference.walls became .system (issue 22): one line
+    saying what to write, before the schema (which would only call the key unexpected)."""
+    from analysis.config_check import check_changed_keys
+
+    cfg = ci()
+    cfg["snapshot"]["runs"] = [{"walls": "smooth", "h_o": 3}]
+    with pytest.raises(ConfigError, match=re.escape("config snapshot.runs[0].walls: renamed snapshot.runs[0].system "
+                                                    "(it names one of `systems:`): write system: smooth")):
+        check_changed_keys(cfg)
+    cfg = ci()
+    cfg["accuracy_cost"]["reference"] = {"walls": "rough", "h_o": 3}
+    with pytest.raises(ConfigError, match=re.escape("config accuracy_cost.reference.walls: renamed "
+                                                    "accuracy_cost.reference.system")):
+        check_changed_keys(cfg)
+    check_changed_keys(ci())

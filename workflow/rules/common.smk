@@ -42,7 +42,7 @@ H_O = [h_o_label(h) for h in config["h_o"]]
 H_O_ALL = ["none"] + H_O                       # the no-obstacle reference is always run
 SETS = list(range(config["sampling"]["sets"]))
 RUNS = list(itertools.product(SYSTEMS, H_O_ALL))
-SNAPSHOT_RUNS = [(s["walls"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
+SNAPSHOT_RUNS = [(s["system"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
 # The systems that play the claims' smooth and rough roles (claims.roles; None: no system plays it)
 CLAIM_ROLES = resolve_roles(config, USER_ROLES)
 

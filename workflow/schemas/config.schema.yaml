@@ -118,11 +118,11 @@ properties:
       reference:
         type: object
         additionalProperties: false
-        required: [walls, h_o]
-        default: {walls: smooth, h_o: 5}
+        required: [system, h_o]
+        default: {system: smooth, h_o: 5}
         description: the run of the main DAG the knobs are compared with
         properties:
-          walls: {$ref: "#/definitions/system_name"}
+          system: {$ref: "#/definitions/system_name"}
           h_o: {anyOf: [{const: none}, {$ref: "#/definitions/nonneg"}]}
       dt: {type: array, items: {$ref: "#/definitions/positive"}, default: [5.0e-5, 2.0e-4], description: time steps (simulated)}
       k_n: {type: array, items: {$ref: "#/definitions/positive"}, default: [1.0e+5, 1.0e+4],
@@ -344,9 +344,9 @@ properties:
         items:
           type: object
           additionalProperties: false
-          required: [walls, h_o]
+          required: [system, h_o]
           properties:
-            walls: {$ref: "#/definitions/system_name"}
+            system: {$ref: "#/definitions/system_name"}
             h_o: {oneOf: [{$ref: "#/definitions/positive"}, {const: none}]}
   coarse_graining:
     type: object

@@ -28,7 +28,7 @@ with open(sm.log[0], "w") as log:
     print(decision.to_string(), file=log)
 
     r = sm.params.reference
-    walls = plotstyle.system_label(str(r["walls"]), sm.config.get("systems") or {})
+    walls = plotstyle.system_label(str(r["system"]), sm.config.get("systems") or {})
     where = "no obstacle" if r["h_o"] is None or str(r["h_o"]) == "none" else f"$h_o = {float(r['h_o']):g}\\,d$"
     plot_decision(ref, options, decision, [sm.output.png], sm.params.dpi,
                   title=f"What accuracy costs: the cheapest settings for a target ({walls}, {where})")
