@@ -28,6 +28,8 @@ line per refusal.
 """
 from __future__ import annotations
 
+import copy
+import functools
 import hashlib
 import json
 import math
@@ -172,6 +174,12 @@ def schema_refusal(error, source="config", resolver=None) -> str:
     return f"{source}: {where or '(top level)'}: {' '.join(error.message.split())}"
 
 
+@functools.lru_cache(maxsize=4)
+def _schema(path, mtime_ns):
+    """The parsed schema, read again when the file changes (check_schema runs once per config)."""
+    return yaml.safe_load(Path(path).read_text())
+
+
 def check_schema(config, source="config", schema_path=SCHEMA, set_default=True):
     """The config against the schema, filling in its defaults where set_default (the algorithm of
     Snakemake 7.21's snakemake.utils.validate, so the filled config is the same); the first violation
@@ -180,7 +188,7 @@ def check_schema(config, source="config", schema_path=SCHEMA, set_default=True):
     from jsonschema import validators
 
     schema_path = Path(schema_path)
-    schema = yaml.safe_load(schema_path.read_text())
+    schema = copy.deepcopy(_schema(str(schema_path.resolve()), schema_path.stat().st_mtime_ns))
     resolver = jsonschema.RefResolver(schema_path.resolve().as_uri(), schema)
     Validator = validators.validator_for(schema)
     if set_default:
