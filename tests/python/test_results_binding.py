@@ -2,7 +2,6 @@
 config and its fingerprint when jobs run; a different config under the same run: is refused in one line
 naming the keys that differ unless --config replace=true; a read-only or full folder is refused before
 any job (analysis/results_binding.py, docs/pipeline.md "One run, one config")."""
-import copy
 import importlib.util
 import resource
 import shutil
@@ -175,4 +174,4 @@ def test_the_pipeline_tests_third_system_asks_for_the_replacement():
     check_schema(third)
     assert differing_keys(ci(), third)
     assert '"--config", "replace=true"' in (REPO / "tests/pipeline/run_ci.py").read_text()
-    assert copy.deepcopy(third)["run"] == "ci"
+    assert third["run"] == ci()["run"]
