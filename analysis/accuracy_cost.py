@@ -63,14 +63,17 @@ class Subset:
 
 
 def summarise(paths, w, cg, keep=None):
-    """Mean and sem over the sets of Q, v_c, phi_c; the summed sampling time; the per-set values."""
+    """Mean and sem of Q, v_c, phi_c over the sets that have all three (a set without a grain in the
+    central bin has no v_c: it is left out of every mean, and n_sets counts the sets they are over, as
+    in runs.csv); the summed sampled time of those sets; the per-set values."""
     vals = np.array([Subset(p, keep).quantities(w, cg) for p in paths])
+    complete = np.all(np.isfinite(vals[:, :len(QUANTITIES)]), axis=1)
     out = {}
     for j, name in enumerate(QUANTITIES):
-        m, e, n = mean_sem(vals[:, j])
+        m, e, n = mean_sem(vals[complete, j])
         out[name], out[f"{name}_sem"] = m, e
-    out["n_sets"] = len(paths)
-    out["sampled_time"] = float(vals[:, 3].sum())
+    out["n_sets"] = int(complete.sum())
+    out["sampled_time"] = float(vals[complete, 3].sum())   # the time those means sample (set_length = it / n_sets)
     out["per_set"] = vals   # popped before the table: the analysis knobs pair them with the reference's
     return out
 
