@@ -623,23 +623,35 @@ TEST(ImpossibleScenes, AFillNeedingMoreMemoryThanTheMachineHasIsRefusedWithTheEs
 }
 
 TEST_F(Faults, TheMemoryEstimateBoundsTheMeasuredPeak) {
-  // The fill's resident peak (GNU time's maximum RSS) against silo check's estimate, for 400 grains:
-  // the estimate is an upper one, and not wildly so (within a factor of 3).
+  // The fill's resident peak (GNU time's maximum RSS) against silo check's estimate: a fill of one
+  // grain gives the program's own size on this machine, one of 1000 what the grains add. The estimate's
+  // part for the grains bounds what they add, and the whole is not wildly above the peak (3 x).
   if (!fs::exists("/usr/bin/time")) GTEST_SKIP() << "no /usr/bin/time";
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer's shadow memory and quarantine are not the solver's own";
+#endif
   const fs::path d = out_dir("memory");
-  const std::string scene = (d / "scene.yaml").string();
-  std::ofstream(scene) << with(with(with(base_scene_text(), "count", "400"), "kinetic_energy_per_grain", "1.0e-3"), "top_y", "60");
-  const Result check = sh(std::string(SILO_BINARY) + " check --format json --scene " + scene + " 2>/dev/null");
-  ASSERT_EQ(check.status, 0) << check.output;
-  const double estimate = nlohmann::json::parse(check.output).at("memory").at("fill_bytes").get<double>();
-  const Result r = sh("/usr/bin/time -f 'peak_kib=%M' " + std::string(SILO_BINARY) + " fill --scene " + scene + " --out " +
-                      (d / "fill.h5").string());
-  ASSERT_EQ(r.status, 0) << r.output;
-  const size_t at = r.output.rfind("peak_kib=");
-  ASSERT_NE(at, std::string::npos) << r.output;
-  const double peak = 1024 * std::stod(r.output.substr(at + 9));
-  std::printf("[measured] fill of 400 grains: peak resident %.1f MiB, estimate %.1f MiB\n", peak / 1048576, estimate / 1048576);
-  EXPECT_LE(peak, estimate);
+  auto measure = [&](long count) {
+    const std::string scene = (d / ("scene" + std::to_string(count) + ".yaml")).string();
+    std::ofstream(scene) << with(with(with(base_scene_text(), "count", std::to_string(count)), "kinetic_energy_per_grain",
+                                      "1.0e-3"), "top_y", "150");
+    const Result check = sh(std::string(SILO_BINARY) + " check --format json --scene " + scene + " 2>/dev/null");
+    EXPECT_EQ(check.status, 0) << check.output;
+    const double estimate = nlohmann::json::parse(check.output).at("memory").at("fill_bytes").get<double>();
+    const Result r = sh("/usr/bin/time -f 'peak_kib=%M' " + std::string(SILO_BINARY) + " fill --scene " + scene + " --out " +
+                        (d / "fill.h5").string());
+    EXPECT_EQ(r.status, 0) << r.output;
+    const size_t at = r.output.rfind("peak_kib=");
+    EXPECT_NE(at, std::string::npos) << r.output;
+    const double peak = at == std::string::npos ? 0 : 1024 * std::stod(r.output.substr(at + 9));
+    std::printf("[measured] fill of %ld grains: peak resident %.2f MiB, estimate %.2f MiB\n", count, peak / 1048576,
+                estimate / 1048576);
+    return std::make_pair(peak, estimate);
+  };
+  const auto [peak1, estimate1] = measure(1);
+  const auto [peak, estimate] = measure(1000);
+  EXPECT_LE(peak - peak1, estimate - estimate1) << "the grains took more than the estimate gives them";
+  EXPECT_LE(peak, estimate + std::max(0.0, peak1 - estimate1)) << "the program's own size is this machine's";
   EXPECT_GE(3 * peak, estimate);
 }
 
