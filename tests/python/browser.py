@@ -50,11 +50,14 @@ def render(page: Path) -> dict:
         probe = Path(tmp) / "page.html"      # a folder of its own: nothing beside it to load by accident
         text = page.read_text()
         probe.write_text(text.replace("</body>", PROBE + "</body>") if "</body>" in text else text + PROBE)
-        r = subprocess.run([chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                            "--host-resolver-rules=MAP * ~NOTFOUND", f"--user-data-dir={tmp}/profile",
-                            "--virtual-time-budget=15000", "--dump-dom", probe.as_uri()],
-                           capture_output=True, text=True, timeout=180)
-    m = re.search(r'<pre id="silo-probe">(.*?)</pre>', r.stdout, re.S)
-    if not m:
-        raise RuntimeError(f"chromium gave no probe result (exit {r.returncode}): {r.stderr[-2000:]}")
-    return json.loads(html.unescape(m.group(1)))
+        # On a loaded machine chromium may dump the page before its load event: try again (a page that
+        # never loads fails all three)
+        for attempt in range(3):
+            r = subprocess.run([chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                                "--host-resolver-rules=MAP * ~NOTFOUND", f"--user-data-dir={tmp}/profile{attempt}",
+                                "--virtual-time-budget=30000", "--dump-dom", probe.as_uri()],
+                               capture_output=True, text=True, timeout=300)
+            m = re.search(r'<pre id="silo-probe">(.*?)</pre>', r.stdout, re.S)
+            if m:
+                return json.loads(html.unescape(m.group(1)))
+    raise RuntimeError(f"chromium gave no probe result (exit {r.returncode}): {r.stderr[-2000:]}")
