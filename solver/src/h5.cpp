@@ -82,9 +82,11 @@ bool exists(hid_t parent, const std::string& path) {
 Handle group(hid_t parent, const std::string& path) {
   Quiet q;
   if (exists(parent, path)) return open_group(parent, path);
-  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE), gcpl = H5Pcreate(H5P_GROUP_CREATE);
   H5Pset_create_intermediate_group(lcpl, 1);
-  hid_t g = H5Gcreate2(parent, path.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  H5Pset_obj_track_times(gcpl, 0);  // no clock in the file: the same run gives the same bytes
+  hid_t g = H5Gcreate2(parent, path.c_str(), lcpl, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
   H5Pclose(lcpl);
   if (g < 0) fail(parent, "cannot create group " + path);
   return Handle(g, H5Gclose);
@@ -107,6 +109,8 @@ void write_any(hid_t parent, const std::string& name, const std::vector<T>& v, c
   if (total != v.size()) fail(parent, "internal: dataset " + name + " size mismatch");
   Handle space(H5Screate_simple((int)dims.size(), dims.data(), nullptr), H5Sclose);
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  // HDF5 stamps each dataset with the time it was made: without it, the same run gives the same bytes.
+  if (H5Pset_obj_track_times(dcpl, 0) < 0) fail(parent, "cannot set up the storage of dataset " + name);
   if (fill && H5Pset_fill_value(dcpl, type, fill) < 0) fail(parent, "cannot set the fill value of dataset " + name);
   if (total > 0) {
     // Chunks of about 64k elements along the first axis (frames), whole along the others. Every
@@ -190,7 +194,9 @@ void write_string(hid_t parent, const std::string& name, const std::string& s) {
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
   H5Pset_create_intermediate_group(lcpl, 1);
-  Handle ds(H5Dcreate2(parent, name.c_str(), type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_obj_track_times(dcpl, 0);
+  Handle ds(H5Dcreate2(parent, name.c_str(), type, space, lcpl, dcpl, H5P_DEFAULT), H5Dclose);
   if (ds.id() < 0 || H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.empty() ? "" : s.data()) < 0)
     fail(parent, "cannot write " + name);
 }

@@ -703,12 +703,21 @@ TEST_F(Faults, KilledInsideTheWriteWindowLeavesNoFinalNameAndTheOldSetWhole) {
     EXPECT_GE(temporaries(d), 1) << point << ": the killed writer's temporary (nothing removes it at a kill -9)";
   }
   // The next run of the command finishes the set and removes the dead writers' temporaries.
-  const State before = read_state(out);
   ASSERT_EQ(sh(sample_cmd(out, frames)).status, 0);
   EXPECT_EQ(listing(d), (std::vector<std::string>{"f.h5", "s.h5"}));
-  const State after = read_state(out);  // deterministic: the same set again
-  EXPECT_EQ(after.step, before.step);
-  EXPECT_TRUE(after.grains.position == before.grains.position);
+  EXPECT_TRUE(bytes_of(out) == old_state) << "the same set again, byte for byte";
+  EXPECT_TRUE(bytes_of(frames) == old_frames);
+}
+
+TEST_F(Faults, TheSameCommandWritesTheSameBytes) {
+  // HDF5 stamps objects with their creation time unless told not to: two runs a second apart used to
+  // differ in those bytes only. Now a rerun (a redone job, a resumed pipeline) is the same file.
+  const fs::path d = out_dir("same-bytes");
+  ASSERT_EQ(sh(sample_cmd((d / "s1.h5").string(), (d / "f1.h5").string())).status, 0);
+  sh("sleep 1.1");
+  ASSERT_EQ(sh(sample_cmd((d / "s2.h5").string(), (d / "f2.h5").string())).status, 0);
+  EXPECT_TRUE(bytes_of(d / "s1.h5") == bytes_of(d / "s2.h5"));
+  EXPECT_TRUE(bytes_of(d / "f1.h5") == bytes_of(d / "f2.h5"));
 }
 
 TEST_F(Faults, KilledBetweenTheTwoRenamesLeavesTheNewFramesAloneNeverBesideAnOlderState) {
