@@ -245,3 +245,27 @@ def coarse_grain_set(path, kernel: Kernel, spacing: float, x_range: float, chunk
         "max_overlap": float(np.max(s.observables["max_overlap"])) if "max_overlap" in s.observables else math.nan,
     }
     return profile, scalars, s
+
+
+# -- the coarse-graining job's tables (workflow/scripts/coarse_grain.py) ---------------------------
+def set_tables(profile, scalars, s, keys):
+    """The rows a set contributes: its profile (one row a bin, x also over R) and its scalars with the
+    aperture-mean solid fraction (claim 6) and the solver's version, each led by the run's keys."""
+    radius = float(s.parameters["aperture"]) / 2.0
+    profile_columns = {**keys, "x": profile.x, "x_over_R": profile.x / radius, "phi": profile.phi,
+                       "v_y": profile.v_y, "flux": profile.flux, "weight": profile.weight}
+    row = {**keys, **scalars, "phi_mean": float(np.mean(profile.phi)),
+           "solver_version": s.parameters.get("solver_version", "")}
+    return profile_columns, row
+
+
+def write_columns(path, columns):
+    """CSV from equal-length columns (scalars are repeated; floats as repr, integer arrays stay integers)."""
+    import csv
+
+    n = max((len(v) for v in columns.values() if isinstance(v, np.ndarray)), default=1)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        for i in range(n):
+            w.writerow([repr(v[i].item()) if isinstance(v, np.ndarray) else v for v in columns.values()])

@@ -12,16 +12,13 @@ value in a slot that holds a grain, steps that disagree) ends the job with that 
 exit status 1, before any output is written.
 """
 import argparse
-import csv
 import math
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, for `analysis`
 
-import numpy as np  # noqa: E402
-
-from analysis.coarse import Kernel, central_series, coarse_grain_set  # noqa: E402
+from analysis.coarse import Kernel, central_series, coarse_grain_set, set_tables, write_columns  # noqa: E402
 from analysis.h5md import SampleSetError  # noqa: E402
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -48,26 +45,11 @@ except SampleSetError as e:
 except ValueError as e:   # a kernel the set's exit region cannot hold (config_check refuses it before)
     sys.exit(f"coarse_grain.py: {a.frames}: {e}")
 keys = {"walls": a.walls, "h_o_label": a.h_o, "h_o": "" if a.h_o == "none" else a.h_o, "set": a.set}
-radius = float(s.parameters["aperture"]) / 2.0
-
-
-def write(path, columns):
-    """CSV from equal-length columns (scalars are repeated; integer arrays stay integers)."""
-    n = max((len(v) for v in columns.values() if isinstance(v, np.ndarray)), default=1)
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(columns)
-        for i in range(n):
-            w.writerow([repr(v[i].item()) if isinstance(v, np.ndarray) else v for v in columns.values()])
-
-
-write(a.profile, {**keys, "x": profile.x, "x_over_R": profile.x / radius, "phi": profile.phi,
-                  "v_y": profile.v_y, "flux": profile.flux, "weight": profile.weight})
-scalars["phi_mean"] = float(np.mean(profile.phi))  # aperture-averaged solid fraction (claim 6)
-scalars["solver_version"] = s.parameters.get("solver_version", "")
-write(a.scalars, {**keys, **scalars})
+profile_columns, row = set_tables(profile, scalars, s, keys)
+write_columns(a.profile, profile_columns)
+write_columns(a.scalars, row)
 if series is not None:
-    write(a.series, {**keys, **series})
-print(f"{a.frames}: {s.frames} frames, kernel {kernel.name} w={kernel.width:g}, Q={scalars['Q']:.6g} "
-      f"(from profile {scalars['Q_profile']:.6g}), v_c={scalars['v_c']:.4g}, phi_c={scalars['phi_c']:.4g}"
-      + ("" if math.isfinite(scalars["v_c"]) else " (no grain in the central bin)"))
+    write_columns(a.series, {**keys, **series})
+print(f"{a.frames}: {s.frames} frames, kernel {kernel.name} w={kernel.width:g}, Q={row['Q']:.6g} "
+      f"(from profile {row['Q_profile']:.6g}), v_c={row['v_c']:.4g}, phi_c={row['phi_c']:.4g}"
+      + ("" if math.isfinite(row["v_c"]) else " (no grain in the central bin)"))
