@@ -23,6 +23,7 @@
 #include "h5.hpp"
 #include "stages.hpp"
 #include "state_io.hpp"
+#include "shell.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -30,25 +31,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;
-};
-
-// Runs a shell command line, stdout and stderr together.
-Result sh(const std::string& cmd) {
-  Result r{-1, ""};
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  return r;
-}
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // Every file in a folder, hidden temporaries included.
 std::vector<std::string> listing(const fs::path& dir) {

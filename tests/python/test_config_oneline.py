@@ -3,7 +3,6 @@ key path (or the line and column) and what is expected, in `snakemake -n` and in
 `python3 -m analysis.config_check`, which applies the schema itself and never crashes on bad input."""
 import copy
 import math
-import shutil
 import subprocess
 import sys
 
@@ -12,7 +11,7 @@ import yaml
 
 from analysis import config_check
 from analysis.config_check import ConfigError, check_schema
-from conftest import REPO
+from conftest import REPO, workflow_copy
 from test_config_refusals import assert_refused, ci, dry_run
 
 SCHEMA = str(REPO / "workflow/schemas/config.schema.yaml")
@@ -144,11 +143,7 @@ def test_config_check_never_crashes_on_bad_values():
 
 def test_an_empty_default_config_is_one_line(tmp_path):
     """config/config.yaml is read by the Snakefile itself (no --configfile): empty, it is one line."""
-    copy_ = tmp_path / "repo"
-    for part in ("Snakefile", "workflow", "analysis", "config"):
-        src = REPO / part
-        (shutil.copytree(src, copy_ / part, ignore=shutil.ignore_patterns("__pycache__")) if src.is_dir()
-         else (copy_.mkdir(exist_ok=True), shutil.copy(src, copy_ / part)))
+    copy_ = workflow_copy(tmp_path / "repo")
     (copy_ / "config" / "config.yaml").write_text("# emptied\n")
     work = tmp_path / "work"
     work.mkdir()

@@ -2,7 +2,6 @@
 any job, in one line naming the config key (analysis/config_check.py, the Snakefile, docs/pipeline.md)."""
 import math
 import re
-import shutil
 import subprocess
 import sys
 
@@ -13,7 +12,7 @@ import yaml
 from analysis import coarse, config_check
 from analysis.config_check import ConfigError, SceneCheck, check_config, check_kernel, check_scenes
 from analysis.scene import build_scene
-from conftest import REPO
+from conftest import REPO, workflow_copy
 
 SOLVER = REPO / "build" / "bin" / "silo"
 needs_solver = pytest.mark.skipif(not SOLVER.exists(), reason="needs build/bin/silo (built before pytest in CI)")
@@ -189,11 +188,7 @@ def test_snakemake_configfile_syntax_error_stops_before_any_job(tmp_path):
 
 def test_syntax_error_in_the_default_config_is_one_line(tmp_path):
     """The default config is read by the Snakefile itself: one line with file, line and column."""
-    copy_ = tmp_path / "repo"
-    for part in ("Snakefile", "workflow", "analysis", "config"):
-        src = REPO / part
-        (shutil.copytree(src, copy_ / part, ignore=shutil.ignore_patterns("__pycache__")) if src.is_dir()
-         else (copy_.mkdir(exist_ok=True), shutil.copy(src, copy_ / part)))
+    copy_ = workflow_copy(tmp_path / "repo")
     cfg = copy_ / "config" / "config.yaml"
     text = cfg.read_text()
     assert "h_o: [5, 10, 15, 20, 25]" in text, "the default's h_o line changed: update this test"
