@@ -174,7 +174,8 @@ def check_in_browser(page, check):
     check(len(images) >= len(FIGURES) and all(i["complete"] and i["width"] > 0 and i["flat"] is False for i in images),
           f"{page}: in chromium, a figure is missing or blank: {images}")
     titles = [f"Fig. {name[3:]}: {f.title}" for name, f in figure_registry().items()]
-    check(all(t in seen["captions"] for t in titles), f"{page}: captions {seen['captions']}, expected {titles}")
+    captions = [c.replace("\u2019", "'") for c in seen["captions"]]   # pandoc's typographic apostrophe
+    check(all(t in captions for t in titles), f"{page}: captions {seen['captions']}, expected {titles}")
     check(seen["requests"] == [], f"{page}: requests outside the page: {seen['requests']}")
     check('href="figures/' not in page.read_text() and 'href="tables/' not in page.read_text(),
           f"{page}: links to files beside the report")

@@ -28,7 +28,7 @@ window.addEventListener('load', () => {
             flat: flat, alt: img.alt};
   });
   const requests = performance.getEntriesByType('resource').map(e => e.name);
-  const captions = [...document.querySelectorAll('figcaption')].map(f => f.textContent.trim());
+  const captions = [...document.querySelectorAll('figcaption')].map(f => f.textContent.replace(/\s+/g, ' ').trim());
   const out = document.createElement('pre');
   out.id = 'silo-probe';
   out.textContent = JSON.stringify({images, requests, captions, title: document.title});
@@ -45,7 +45,8 @@ def chromium():
 
 
 def render(page: Path) -> dict:
-    """What chromium shows of `page` (an HTML file): {images, requests, captions, title}."""
+    """What chromium shows of `page` (an HTML file): {images, requests, captions, title}; a caption's
+    whitespace collapsed to single spaces (pandoc wraps its lines)."""
     with tempfile.TemporaryDirectory(prefix="silo-browser-") as tmp:
         probe = Path(tmp) / "page.html"      # a folder of its own: nothing beside it to load by accident
         text = page.read_text()

@@ -38,7 +38,9 @@ def test_the_page_renders_offline_in_chromium(tmp_path):
     assert seen["title"] == "Reproduction report: run test"
     assert len(seen["images"]) == 1
     img = seen["images"][0]
-    assert img["complete"] and img["width"] == 180 and img["height"] == 120 and img["flat"] is False, img
+    png = (tmp_path / "figures" / "fig1.png").read_bytes()          # its own size, from the PNG header
+    size = (int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big"))
+    assert img["complete"] and (img["width"], img["height"]) == size and img["flat"] is False, img
     assert img["source"].startswith("data:image/png")
     assert seen["captions"] == ["Fig. 1: Q against h_o"]
     assert seen["requests"] == [], seen["requests"]
