@@ -19,3 +19,13 @@ def workflow_copy(dest):
             dest.mkdir(parents=True, exist_ok=True)
             shutil.copy(src, dest / part)
     return dest
+
+
+def dry_run_lines(copy_, work):
+    """`snakemake -n` of the copy's Snakefile in a new working folder: the result and its non-empty lines."""
+    import subprocess
+
+    work.mkdir()
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(copy_ / "Snakefile"), "-d", str(work)],
+                       capture_output=True, text=True, timeout=120)
+    return r, [line for line in (r.stdout + r.stderr).splitlines() if line.strip()]

@@ -11,7 +11,7 @@ import yaml
 
 from analysis import config_check
 from analysis.config_check import ConfigError, check_schema
-from conftest import REPO, workflow_copy
+from conftest import REPO, dry_run_lines, workflow_copy
 from test_config_refusals import assert_refused, ci, dry_run
 
 SCHEMA = str(REPO / "workflow/schemas/config.schema.yaml")
@@ -146,10 +146,7 @@ def test_an_empty_default_config_is_one_line(tmp_path):
     copy_ = workflow_copy(tmp_path / "repo")
     (copy_ / "config" / "config.yaml").write_text("# emptied\n")
     work = tmp_path / "work"
-    work.mkdir()
-    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(copy_ / "Snakefile"), "-d", str(work)],
-                       capture_output=True, text=True, timeout=120)
-    lines = [line for line in (r.stdout + r.stderr).splitlines() if line.strip()]
+    r, lines = dry_run_lines(copy_, work)
     assert r.returncode == 1
     assert lines == [f"{copy_ / 'config' / 'config.yaml'}: the config file is empty, expected a mapping of keys "
                      "(config/ci.yaml is one)"]

@@ -12,7 +12,7 @@ import yaml
 from analysis import coarse, config_check
 from analysis.config_check import ConfigError, SceneCheck, check_config, check_kernel, check_scenes
 from analysis.scene import build_scene
-from conftest import REPO, workflow_copy
+from conftest import REPO, dry_run_lines, workflow_copy
 
 SOLVER = REPO / "build" / "bin" / "silo"
 needs_solver = pytest.mark.skipif(not SOLVER.exists(), reason="needs build/bin/silo (built before pytest in CI)")
@@ -194,10 +194,7 @@ def test_syntax_error_in_the_default_config_is_one_line(tmp_path):
     assert "h_o: [5, 10, 15, 20, 25]" in text, "the default's h_o line changed: update this test"
     cfg.write_text(text.replace("h_o: [5, 10, 15, 20, 25]", "h_o: [5, 10, 15, 20, 25", 1))
     work = tmp_path / "work"
-    work.mkdir()
-    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-s", str(copy_ / "Snakefile"), "-d", str(work)],
-                       capture_output=True, text=True, timeout=120)
-    lines = [line for line in (r.stdout + r.stderr).splitlines() if line.strip()]
+    r, lines = dry_run_lines(copy_, work)
     assert r.returncode == 1
     assert len(lines) == 1 and lines[0].startswith(f"{cfg}, line ") and "column" in lines[0], lines
     assert not (work / "results").exists()
