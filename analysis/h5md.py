@@ -39,6 +39,8 @@ FINITE_PARAMETERS = ("width", "thickness", "aperture", "density", "exit_y", "top
 POSITIVE_PARAMETERS = ("width", "thickness", "aperture", "density", "dt", "exit_half_height")
 EXIT = "particles/exit"
 EXIT_ELEMENTS = ("position", "velocity", "diameter", "id")
+# what full snapshots carry besides position and velocity, where the solver wrote it
+SNAPSHOT_EXTRAS = ("angular_velocity", "force", "contact_count")
 
 
 @contextmanager
@@ -332,7 +334,9 @@ class SampleSet:
 
     def snapshot(self, index: int = -1) -> dict:
         """Every grain at full-snapshot `index`: position, velocity [N, 3], diameter [N], time, step;
-        checked: the snapshots' steps increasing, every value finite, diameters positive."""
+        and, where the solver wrote them (older sets lack them), angular_velocity and force [N, 3] (the step's last force, gravity included) and contact_count
+        [N] (grains, bumps and surfaces touched). Checked: the snapshots' steps increasing, every value
+        finite, diameters positive, the extra elements on the position's steps."""
         if not self.has_snapshots:
             raise ValueError(f"{self.path} has no full snapshots (sample.snapshot_every = 0)")
         path = self.path
@@ -354,8 +358,16 @@ class SampleSet:
                 }
             except OSError as e:
                 raise SampleSetError(f"{path}: particles/all: snapshot {i} cannot be read: {_h5_reason(e)}") from None
+            for name in SNAPSHOT_EXTRAS:
+                if f"particles/all/{name}" in f:
+                    check_series(f, f"particles/all/{name}", path, len(step), step)
+                    try:
+                        snap[name] = np.asarray(g[f"{name}/value"][i])
+                    except OSError as e:
+                        raise SampleSetError(f"{path}: particles/all/{name}: snapshot {i} cannot be read: "
+                                             f"{_h5_reason(e)}") from None
         grains = len(snap["position"])
-        for name in ("position", "velocity", "diameter"):
+        for name in ("position", "velocity", "diameter", *(x for x in SNAPSHOT_EXTRAS if x in snap)):
             if len(snap[name]) != grains:
                 raise SampleSetError(f"{path}: particles/all/{name}: {len(snap[name])} grains in snapshot {i}, "
                                      f"expected {grains} (particles/all/position)")
@@ -364,7 +376,38 @@ class SampleSet:
         check_finite(snap["velocity"], path, f"particles/all/velocity/value{where}")
         check_finite(snap["diameter"], path, f"particles/all/diameter{where}", "a finite positive diameter",
                      positive=True)
+        for name in ("angular_velocity", "force"):
+            if name in snap:
+                check_finite(snap[name], path, f"particles/all/{name}/value{where}")
+        if "contact_count" in snap and (snap["contact_count"] < 0).any():
+            raise SampleSetError(f"{path}: particles/all/contact_count/value{where}: a negative count")
         return snap
+
+    def contact_network(self, index: int = -1) -> dict | None:
+        """The grain-grain contacts at full-snapshot `index`, or None where the file has none
+        (connectivity/contacts, observables/contact_normal_force; docs/output-format.md): `pairs` [M, 2]
+        of grain ids (lower first), `normal_force` [M] (the pair force's normal part, > 0 pushing
+        apart: a linear dashpot can pull while a contact opens), time and step."""
+        path = self.path
+        with open_set(path) as f:
+            if "connectivity/contacts" not in f:
+                return None
+            step, time = check_series(f, "connectivity/contacts", path)
+            snap_step, _ = check_series(f, "particles/all/position", path)
+            if not np.array_equal(step, snap_step):
+                raise SampleSetError(f"{path}: connectivity/contacts/step: not the snapshots' steps "
+                                     "(particles/all/position/step)")
+            check_series(f, "observables/contact_normal_force", path, len(step), step)
+            i = index % len(step)
+            pairs = np.asarray(f["connectivity/contacts/value"][i])
+            force = np.asarray(f["observables/contact_normal_force/value"][i])
+        used = pairs[:, 0] >= 0
+        where = f" (snapshot {i})"
+        if len(force) != len(pairs) or not np.array_equal(used, pairs[:, 1] >= 0) or \
+                not np.array_equal(used, np.isfinite(force)):
+            raise SampleSetError(f"{path}: connectivity/contacts/value{where}: its rows and "
+                                 "observables/contact_normal_force's do not mark the same contacts")
+        return {"pairs": pairs[used], "normal_force": force[used], "time": float(time[i]), "step": int(step[i])}
 
     def obstacle(self) -> dict | None:
         """The obstacle as the solver laid it, or None: its bumps (position [M, 3], diameter [M],

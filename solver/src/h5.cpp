@@ -254,6 +254,13 @@ void attr_vlstring(hid_t o, const std::string& n, const std::string& v) {
   attr_any(o, n, t, &p, 1, true);
 }
 
+void attr_object_ref(hid_t o, const std::string& n, hid_t file, const std::string& target) {
+  hobj_ref_t ref;
+  if (H5Rcreate(&ref, file, target.c_str(), H5R_OBJECT, -1) < 0)
+    throw RunError("cannot make a reference to " + target + " for attribute " + n);
+  attr_any(o, n, H5T_STD_REF_OBJ, &ref, 1, true);
+}
+
 bool has_attr(hid_t o, const std::string& n) {
   Quiet q;
   return H5Aexists(o, n.c_str()) > 0;

@@ -69,6 +69,8 @@ void attr(hid_t obj, const std::string& name, const std::vector<std::string>& v)
 // A scalar variable-length ASCII string attribute: the type H5MD's units module prescribes for `unit`
 // and `system` (every other string this program writes is fixed-length).
 void attr_vlstring(hid_t obj, const std::string& name, const std::string& v);
+// A scalar object-reference attribute naming `target` in `file` (H5MD's particles_group).
+void attr_object_ref(hid_t obj, const std::string& name, hid_t file, const std::string& target);
 bool has_attr(hid_t obj, const std::string& name);
 double attr_double(hid_t obj, const std::string& name);
 int64_t attr_int(hid_t obj, const std::string& name);

@@ -45,7 +45,13 @@ void SampleWriter::record(const Simulation& sim) {
       const uint32_t k = sim.index_of((int64_t)id);
       snap_pos_.insert(snap_pos_.end(), {g.pos.x(k), g.pos.y(k), g.pos.z(k)});
       snap_vel_.insert(snap_vel_.end(), {g.vel.x(k), g.vel.y(k), g.vel.z(k)});
+      snap_omega_.insert(snap_omega_.end(), {g.omega.x(k), g.omega.y(k), g.omega.z(k)});
+      snap_force_.insert(snap_force_.end(), {g.force.x(k), g.force.y(k), g.force.z(k)});
     }
+    Simulation::ContactSnapshot c = sim.contact_snapshot();
+    snap_count_.insert(snap_count_.end(), c.count.begin(), c.count.end());
+    snap_pairs_.push_back(std::move(c.pairs));
+    snap_normal_.push_back(std::move(c.normal_force));
   }
 }
 
@@ -56,6 +62,8 @@ constexpr const char* kUnitSystem = "silo-reduced";
 constexpr const char* kLength = "d";
 constexpr const char* kTime = "tau";
 constexpr const char* kVelocity = "d tau-1";
+constexpr const char* kAngularVelocity = "tau-1";
+constexpr const char* kForce = "rho d+4 tau-2";
 constexpr const char* kMass = "rho d+3";
 constexpr const char* kEnergy = "rho d+5 tau-2";
 
@@ -173,11 +181,32 @@ void SampleWriter::write(hid_t f, const Simulation& sim) const {
     const hsize_t S = snap_step_.size(), N = sim.grain_count();
     series(all, "position", snap_step_, snap_time_, snap_pos_, {S, N, 3}, kLength);
     series(all, "velocity", snap_step_, snap_time_, snap_vel_, {S, N, 3}, kVelocity);
+    series(all, "angular_velocity", snap_step_, snap_time_, snap_omega_, {S, N, 3}, kAngularVelocity);
+    // The force of the step's last evaluation, gravity included; a grain at rest has none.
+    series(all, "force", snap_step_, snap_time_, snap_force_, {S, N, 3}, kForce);
+    series(all, "contact_count", snap_step_, snap_time_, snap_count_, {S, N}, nullptr);
     std::vector<double> d(N);
     for (hsize_t id = 0; id < N; ++id) d[id] = 2 * sim.grains().radius[sim.index_of((int64_t)id)];
     h5::write(all, "diameter", d, {N});
     unit(all, "diameter", kLength);
     box(all, sc, S, true);
+  }
+  if (!snap_step_.empty()) {
+    // The contact network (H5MD 1.1 connectivity, a time-dependent list of pairs padded with -1) and
+    // each pair's normal force in the same rows (padded with NaN), for force-chain pictures.
+    const hsize_t S = snap_step_.size();
+    hsize_t M = 1;
+    for (const auto& p : snap_pairs_) M = std::max<hsize_t>(M, p.size() / 2);
+    std::vector<int64_t> pairs(S * M * 2, -1);
+    std::vector<double> normal(S * M, std::nan(""));
+    for (hsize_t s = 0; s < S; ++s) {
+      std::copy(snap_pairs_[s].begin(), snap_pairs_[s].end(), pairs.begin() + s * M * 2);
+      std::copy(snap_normal_[s].begin(), snap_normal_[s].end(), normal.begin() + s * M);
+    }
+    auto net = element(h5::group(f, "connectivity"), "contacts", snap_step_, snap_time_);
+    h5::write_filled(net, "value", pairs, {S, M, 2}, -1);
+    h5::attr_object_ref(net, "particles_group", f, "/particles/all");
+    series(h5::group(f, "observables"), "contact_normal_force", snap_step_, snap_time_, normal, {S, M}, kForce);
   }
   if (sim.effects().obstacle) {
     auto ob = h5::group(f, "particles/obstacle");

@@ -32,7 +32,10 @@ class SampleWriter {
   std::vector<double> time_, outflow_mass_, kinetic_, overlap_;
   std::vector<std::vector<Row>> rows_;
   std::vector<int64_t> snap_step_;
-  std::vector<double> snap_time_, snap_pos_, snap_vel_;
+  std::vector<double> snap_time_, snap_pos_, snap_vel_, snap_omega_, snap_force_;
+  std::vector<int64_t> snap_count_;                 // [S, N] contacts per grain
+  std::vector<std::vector<int64_t>> snap_pairs_;    // per snapshot: the contact network's id pairs
+  std::vector<std::vector<double>> snap_normal_;    // per snapshot: each pair's normal force
 };
 
 }  // namespace silo

@@ -368,6 +368,43 @@ double Simulation::kinetic_energy() const {
   return e;
 }
 
+Simulation::ContactSnapshot Simulation::contact_snapshot() const {
+  if (pair_force_.size() != nl_.pair_i.size()) throw RunError("internal: contacts asked for before a force evaluation");
+  const size_t n = g_.size();
+  ContactSnapshot out;
+  out.count.assign(n, 0);
+  // The same touching test as the law's (r^2 < reach^2), on the same wrapped separation.
+  struct Touch {
+    int64_t lo, hi;
+    double fn;
+  };
+  std::vector<Touch> touch;
+  for (size_t p = 0; p < nl_.pair_i.size(); ++p) {
+    const uint32_t i = nl_.pair_i[p], j = nl_.pair_j[p];
+    const Vec3 r(g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j));
+    const double reach = g_.radius[i] + g_.radius[j];
+    if (!(r.squaredNorm() < reach * reach)) continue;
+    ++out.count[g_.id[i]], ++out.count[g_.id[j]];
+    touch.push_back({std::min(g_.id[i], g_.id[j]), std::max(g_.id[i], g_.id[j]), pair_force_.get(p).dot(r) / r.norm()});
+  }
+  std::sort(touch.begin(), touch.end(), [](const Touch& a, const Touch& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
+  for (const Touch& t : touch) out.pairs.insert(out.pairs.end(), {t.lo, t.hi}), out.normal_force.push_back(t.fn);
+  for (size_t k = 0; k < n; ++k) {
+    const Vec3 x = g_.pos.get(k);
+    const double R = g_.radius[k];
+    int32_t& c = out.count[g_.id[k]];
+    if (effects_.obstacle)
+      for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e) {
+        const uint32_t b = nl_.fixed_bump[e];
+        const Vec3 r(x.x() - bumps_.pos.x(b), grid_.wrap_dy(x.y() - bumps_.pos.y(b)), x.z() - bumps_.pos.z(b));
+        c += r.squaredNorm() < (R + bumps_.radius) * (R + bumps_.radius);
+      }
+    SurfaceContact sc;
+    for (const Surface& s : surfaces_) c += s.shape.contact(x, R, outlet_open_, sc);
+  }
+  return out;
+}
+
 namespace {
 std::string where(const Grains& g, size_t k) {
   std::ostringstream s;

@@ -98,6 +98,14 @@ class Simulation {
   // The grain (id) that carries the most kinetic energy, spin included.
   int64_t most_energetic_grain() const;
   long contact_count() const { return contacts_; }
+  // The contacts of the last force evaluation, for full snapshots (docs/output-format.md): made on
+  // demand from the positions and the pair pass's forces, so the step pays nothing for them.
+  struct ContactSnapshot {
+    std::vector<int32_t> count;        // per grain, id order: the grains, bumps and surfaces it touches
+    std::vector<int64_t> pairs;        // each grain-grain contact once: lower id, higher id; by id
+    std::vector<double> normal_force;  // per contact: the pair force's normal part, > 0 pushing apart
+  };
+  ContactSnapshot contact_snapshot() const;
   double max_overlap() const { return max_overlap_; }
   long neighbour_rebuilds() const { return rebuilds_; }
   size_t neighbour_pairs() const { return nl_.pair_i.size(); }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <numeric>
 #include <random>
 
 #include "contact_law.hpp"
@@ -620,6 +621,39 @@ TEST(Motion, GrainAtRestOnBaseStaysAtRest) {
   EXPECT_EQ(b.position[0].x(), 3.0);
   EXPECT_EQ(b.position[0].z(), 0.6);
   EXPECT_EQ(sim.contact_count(), 2);
+}
+
+// A snapshot's contacts (Simulation::contact_snapshot, written into full snapshots): a column of two
+// grains at rest on the base, whose pair's normal force carries the upper grain's weight m g; each
+// grain's count is what it touches; a grain pressed into the front wall counts the wall too.
+TEST(Motion, RestingColumnContactsAndNormalForce) {
+  Simulation sim(make_scene({}));
+  const double d = 1.0, R = 0.5, m = mass_of(d), g = sim.scene().gravity;
+  const double y0 = R - 2 * m * g / kn, y1 = y0 + d - m * g / kn;  // the column's equilibrium (Eq. 1 springs)
+  sim.set_grains(grains({{{3, y0, 0.6}, Vec3::Zero(), Vec3::Zero(), d}, {{3, y1, 0.6}, Vec3::Zero(), Vec3::Zero(), d}}));
+  sim.step(20000);  // 2 time units: any start-up transient damped (2 / gamma_n = 0.01)
+  const Simulation::ContactSnapshot c = sim.contact_snapshot();
+  const auto s = sim.grains_by_id();
+  std::printf("[measured] column: counts %d %d, pair normal force %.12g (m g = %.12g), net force on the top %.3g\n",
+              c.count[0], c.count[1], c.normal_force.at(0), m * g, s.force[1].norm());
+  EXPECT_EQ(c.count, (std::vector<int32_t>{2, 1}));  // base + upper; lower
+  EXPECT_EQ(c.pairs, (std::vector<int64_t>{0, 1}));
+  ASSERT_EQ(c.normal_force.size(), 1u);
+  EXPECT_NEAR(c.normal_force[0], m * g, 1e-9 * m * g);
+  for (int i = 0; i < 2; ++i) EXPECT_LT(s.force[i].norm(), 1e-9 * m * g) << "grain " << i << " is not at rest";
+  // Every contact is once in the solver's tally, a grain-grain one twice over the counts.
+  auto tally = [](const Simulation::ContactSnapshot& x) {
+    return std::accumulate(x.count.begin(), x.count.end(), 0L) - (long)x.normal_force.size();
+  };
+  EXPECT_EQ(tally(c), sim.contact_count());
+
+  Simulation wall(make_scene({{"gravity", "0"}}));
+  wall.set_grains(grains({{{-4, R - 1e-4, R - 1e-4}, Vec3::Zero(), Vec3::Zero(), d}}));  // into the base and the front wall
+  wall.step(1);
+  const Simulation::ContactSnapshot w = wall.contact_snapshot();
+  EXPECT_EQ(w.count, (std::vector<int32_t>{2}));
+  EXPECT_TRUE(w.pairs.empty());
+  EXPECT_EQ(tally(w), wall.contact_count());
 }
 
 // Velocity Verlet integrates a constant force exactly: y = y0 + v0 t - g t^2 / 2 to round-off.

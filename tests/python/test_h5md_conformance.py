@@ -42,8 +42,10 @@ LMP = shutil.which("lmp")
 AUTHOR = "Ada Lovelace"
 
 # What the writers put (docs/output-format.md): units of the reduced system d, tau = sqrt(d/g), rho.
-UNITS = {"position": "d", "velocity": "d tau-1", "diameter": "d", "time": "tau"}
-OBS_UNITS = {"outflow_mass": "rho d+3", "kinetic_energy": "rho d+5 tau-2", "max_overlap": "d"}
+UNITS = {"position": "d", "velocity": "d tau-1", "diameter": "d", "time": "tau", "angular_velocity": "tau-1",
+         "force": "rho d+4 tau-2"}
+OBS_UNITS = {"outflow_mass": "rho d+3", "kinetic_energy": "rho d+5 tau-2", "max_overlap": "d",
+             "contact_normal_force": "rho d+4 tau-2"}
 VL_STRINGS = {"unit", "system"}   # the units module's variable-length strings; all others fixed-length
 
 
@@ -211,7 +213,7 @@ def check_element(g, name):
 
 def check_units(f):
     for gname, g in f["particles"].items():
-        for e in ("position", "velocity", "diameter"):
+        for e in ("position", "velocity", "diameter", "angular_velocity", "force"):
             if e in g:
                 td, value = check_element(g, e)
                 assert value.attrs.get("unit") == UNITS[e], f"{value.name}: unit"
@@ -226,6 +228,25 @@ def check_units(f):
             assert og["value"].attrs.get("unit") == OBS_UNITS[oname], f"observables/{oname}: unit"
         else:                                               # counts: dimensionless
             assert "unit" not in og["value"].attrs
+
+
+def check_connectivity(f):
+    """H5MD 1.1's connectivity group (proposal 103): each entry a time-dependent list of integer pairs
+    [frames, M, 2] padded with the fill value -1, its particles_group an object reference to a
+    particles group; the full snapshots' contact network is one, on the snapshots' steps."""
+    if "connectivity" not in f:
+        return
+    for name, node in f["connectivity"].items():
+        td, value = check_element(f["connectivity"], name)
+        assert td and value.ndim == 3 and value.shape[2] == 2 and value.dtype.kind == "i", value.name
+        assert value.fillvalue == -1, f"{value.name}: fill value"
+        ref = node.attrs["particles_group"]
+        assert isinstance(ref, h5py.Reference) and f[ref].parent.name == "/particles", f"{node.name}@particles_group"
+        np.testing.assert_array_equal(node["step"][()], f[ref]["position/step"][()])
+        pairs = value[()]
+        used = pairs[..., 0] >= 0
+        assert np.array_equal(used, pairs[..., 1] >= 0)
+        assert (pairs[used][:, 0] < pairs[used][:, 1]).all() and (pairs[used] < f[ref]["position/value"].shape[1]).all()
 
 
 def check_particles(f):
@@ -297,7 +318,7 @@ def mdanalysis_reader(path, monkeypatch):
     registered as opaque names first; nothing is converted."""
     H5MD = pytest.importorskip("MDAnalysis.coordinates.H5MD", reason="python3-mdanalysis not installed")
     table = H5MD.H5MDReader._unit_translation
-    for dim, u in (("length", "d"), ("time", "tau"), ("velocity", "d tau-1")):
+    for dim, u in (("length", "d"), ("time", "tau"), ("velocity", "d tau-1"), ("force", "rho d+4 tau-2")):
         monkeypatch.setitem(table[dim], u, u)
     return H5MD.H5MDReader(path, convert_units=False)
 
@@ -314,6 +335,8 @@ def check_mdanalysis(path, monkeypatch):
         for k, ts in enumerate(r):
             np.testing.assert_array_equal(ts.positions, pos[k].astype(np.float32))
             np.testing.assert_array_equal(ts.velocities, vel[k].astype(np.float32))
+            if "force" in g:                                # the full snapshots' forces
+                np.testing.assert_array_equal(ts.forces, g["force/value"][k].astype(np.float32))
             assert ts.data["step"] == g["position/step"][k]
             assert np.isclose(ts.time, g["position/time"][k], rtol=1e-12)
             assert ts.dimensions is None   # a cuboid edges vector: MDAnalysis 2.4 sets no box (walls in x, z)
@@ -336,9 +359,11 @@ def test_h5md_structure(files, kind):
             check_particles(f)
             check_observables(f)
             check_units(f)
+            check_connectivity(f)
             assert string_problems(f) == []
             groups = set(f["particles"])
             assert groups == ({"exit", "obstacle", "all"} if kind == "snapshots" else {"exit", "obstacle"})
+            assert ("connectivity" in f) == (kind == "snapshots")
 
 
 @pytest.mark.parametrize("kind", ["plain", "snapshots", "lammps"])
