@@ -6,7 +6,7 @@
 MDAnalysis (Debian's python3-mdanalysis) cannot open our files by itself: a sample set is H5MD without a
 topology, and its H5MD reader refuses the reduced units d and sqrt(d/g). So the set is read with
 analysis.h5md.SampleSet (the checked reader) and handed to MDAnalysis in memory: one atom per grain of
-the full snapshots (particles/all), positions and velocities frame by frame, the box, and per atom its
+the full snapshots (particles/all), positions, velocities and (where written) forces frame by frame, the box, and per atom its
 id, radius (d/2), mass (rho pi d^3 / 6) and type "grain". The numbers are in the scene's reduced units
 (lengths in d, times in sqrt(d/g), velocities in sqrt(g d)), unconverted: MDAnalysis labels them Å and
 ps, which here mean d and sqrt(d/g). u.trajectory.dt is the time between snapshots, and
@@ -47,9 +47,11 @@ def universe(path):
     u.add_TopologyAttr("names", ["G"] * n)
     positions = np.stack([sn["position"] for sn in snaps]).astype(np.float32)
     velocities = np.stack([sn["velocity"] for sn in snaps]).astype(np.float32)
+    # the step's force on each grain (gravity included), where the solver wrote it
+    forces = np.stack([sn["force"] for sn in snaps]).astype(np.float32) if "force" in snaps[0] else None
     dimensions = np.tile(np.concatenate([edges, [90.0, 90.0, 90.0]]).astype(np.float32), (frames, 1))
     dt = float(np.median(np.diff(times))) if frames > 1 else 0.0
     # the snapshots are equally spaced (sample.snapshot_every): frame i at times[0] + i dt, the set's own time
-    u.load_new(positions, format=MemoryReader, velocities=velocities, dimensions=dimensions, dt=dt,
+    u.load_new(positions, format=MemoryReader, velocities=velocities, forces=forces, dimensions=dimensions, dt=dt,
                time_offset=float(times[0]))
     return u

@@ -36,6 +36,7 @@ sampling: {sets: 10}
 snapshot:
   frames: 3
   frame_interval: 200
+  contact_network: true   # the VTU export's force chains (contacts_<i>.vtu)
   runs:
     - {system: smooth, h_o: 3}
 

@@ -63,6 +63,7 @@ sampling:
 snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
   frames: 20
   frame_interval: 200
+  contact_network: true   # the VTU export's force chains (contacts_<i>.vtu)
   runs:
     - {system: smooth, h_o: 10}
     - {system: rough, h_o: 10}

@@ -47,3 +47,15 @@ def test_a_set_without_snapshots_is_refused(tmp_path):
     write_set(tmp_path / "e.h5", [(np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2))] * 2, [1, 2], [0.1, 0.2], [0.0, 0.0])
     with pytest.raises(ValueError, match=r"e\.h5: no full snapshots .* MDAnalysis needs a fixed set of atoms"):
         universe(tmp_path / "e.h5")
+
+
+def test_the_snapshots_forces_come_along(tmp_path):
+    """Where the solver wrote particles/all/force, the universe's frames carry it (float32, as MDAnalysis keeps)."""
+    pos, vel, dia, times = snapshot_set(tmp_path / "s.h5")
+    force = np.random.default_rng(5).normal(0, 3, pos.shape)
+    with h5py.File(tmp_path / "s.h5", "a") as f:
+        g = f["particles/all"].create_group("force")
+        g["step"], g["time"], g["value"] = f["particles/all/position/step"][()], times, force
+    u = universe(tmp_path / "s.h5")
+    for i, ts in enumerate(u.trajectory):
+        np.testing.assert_array_equal(u.atoms.forces, force[i].astype(np.float32))

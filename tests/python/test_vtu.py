@@ -1,12 +1,19 @@
 """VTU + PVD export of full snapshots, read back with meshio."""
+import os
+import subprocess
 import xml.etree.ElementTree as ET
 
+import h5py
 import meshio
 import numpy as np
+import pytest
+import yaml
 
-from analysis.h5md import SampleSet
+from analysis.h5md import SampleSet, SampleSetError
 from analysis.vtu import export_set
 from synth import write_set
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def test_snapshots_export_to_one_vtu_per_frame_and_a_pvd(tmp_path):
@@ -80,3 +87,83 @@ def test_obstacle_outline_is_the_bumps_envelope(tmp_path):
     edges = np.roll(out, -1, axis=0) - out
     cross = edges[:, 0] * (xy[:, None, 1] - out[:, 1]) - edges[:, 1] * (xy[:, None, 0] - out[:, 0])
     assert (cross / np.linalg.norm(edges, axis=1) >= b / 2 - 1e-3).all()
+
+
+# --------------------------------------------------------------- a solver's snapshots, read back
+SILO = os.environ.get("SILO_BINARY", os.path.join(ROOT, "build", "bin", "silo"))
+
+
+@pytest.fixture(scope="module")
+def solver_snapshots(tmp_path_factory):
+    """Four full snapshots of a tiny silo with its obstacle (300 grains), from the real solver."""
+    if not os.access(SILO, os.X_OK):
+        pytest.skip(f"no solver binary at {SILO} (build it, or set SILO_BINARY)")
+    d = tmp_path_factory.mktemp("vtu-solver")
+    with open(os.path.join(ROOT, "tests", "python", "data", "small-smooth-ho5.yaml")) as fh:
+        sc = yaml.safe_load(fh)
+    sc["name"] = "tiny-vtu"
+    sc["grains"]["count"] = 300
+    sc["fill"].update(kinetic_energy_per_grain=1.0e-2, max_time=10)
+    sc["equilibrate"]["time"] = 1.5
+    (d / "scene.yaml").write_text(yaml.safe_dump(sc, sort_keys=False))
+    for args in (["fill", "--scene", "scene.yaml", "--out", "fill.h5"],
+                 ["equilibrate", "--scene", "scene.yaml", "--state", "fill.h5", "--out", "eq.h5"],
+                 ["sample", "--scene", "scene.yaml", "--state", "eq.h5", "--out", "s.h5", "--frames-out", "snap.h5",
+                  "--frames", "4", "--frame-interval", "500", "--snapshot-every", "1"]):
+        r = subprocess.run([SILO, *args, "--threads", "1"], cwd=d, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr[-2000:]
+    return d / "snap.h5"
+
+
+def test_spin_force_contacts_and_network_read_back_as_the_h5md_holds_them(solver_snapshots, tmp_path):
+    """meshio reads each frame's grains and contact network back with the values h5py reads from the
+    H5MD source; the counts agree with the solver's own tally (observables/contacts: each contact once,
+    a grain-grain one counted by both grains), and every line of the network joins two grains that touch."""
+    export_set(solver_snapshots, tmp_path / "vtu", contact_network=True)
+    every = ET.parse(tmp_path / "vtu" / "run.pvd").getroot().findall(".//DataSet")
+    grains = {e.get("timestep"): e.get("file") for e in every if e.get("part") == "0"}
+    networks = {e.get("timestep"): e.get("file") for e in every if e.get("part") == "3"}
+    assert len(grains) == 4 and networks.keys() == grains.keys()
+    with h5py.File(solver_snapshots) as f:
+        a = f["particles/all"]
+        assert a["angular_velocity/value"].attrs["unit"] == "tau-1"
+        assert a["force/value"].attrs["unit"] == "rho d+4 tau-2"
+        assert f[f["connectivity/contacts"].attrs["particles_group"]].name == "/particles/all"
+        tally = dict(zip(f["observables/contacts/step"][:], f["observables/contacts/value"][:]))
+        diameter = a["diameter"][:]
+        for i, t in enumerate(sorted(grains, key=float)):
+            m = meshio.read(tmp_path / "vtu" / grains[t])
+            np.testing.assert_array_equal(m.points, a["position/value"][i])
+            np.testing.assert_array_equal(m.point_data["angular_velocity"], a["angular_velocity/value"][i])
+            np.testing.assert_array_equal(m.point_data["force"], a["force/value"][i])
+            np.testing.assert_array_equal(m.point_data["contact_count"], a["contact_count/value"][i])
+            pairs = f["connectivity/contacts/value"][i]
+            fn = f["observables/contact_normal_force/value"][i]
+            used = pairs[:, 0] >= 0
+            net = meshio.read(tmp_path / "vtu" / networks[t])
+            lines = net.cells_dict["line"]
+            assert len(lines) == used.sum() > 0
+            np.testing.assert_array_equal(net.cell_data["normal_force"][0], fn[used])
+            np.testing.assert_array_equal(np.column_stack([net.cell_data["id_lower"][0], net.cell_data["id_higher"][0]]),
+                                          pairs[used])
+            # each contact once in the solver's tally, twice over the grains' counts
+            step = a["contact_count/step"][i]
+            assert a["contact_count/value"][i].sum() - used.sum() == tally[step]
+            # a line joins touching grains: its length is below the sum of their radii (the seam's
+            # contacts run to the partner's image)
+            length = np.linalg.norm(net.points[lines[:, 0]] - net.points[lines[:, 1]], axis=1)
+            reach = 0.5 * (diameter[pairs[used, 0]] + diameter[pairs[used, 1]])
+            assert (length < reach).all()
+            # a grain's count is at least its number of grain-grain contacts
+            per_grain = np.bincount(pairs[used].ravel(), minlength=len(diameter))
+            assert (a["contact_count/value"][i] >= per_grain).all()
+
+
+def test_asking_for_a_network_the_set_lacks_is_refused(tmp_path):
+    n = 5
+    rng = np.random.default_rng(1)
+    pos, vel, dia = rng.uniform(0, 10, (1, n, 3)), rng.normal(size=(1, n, 3)), np.ones(n)
+    write_set(tmp_path / "snap.h5", [(pos[0], vel[0], dia)], [1], [0.1], [0],
+              snapshots=(pos, vel, dia, [1], [0.1]))
+    with pytest.raises(SampleSetError, match="no contact network"):
+        export_set(tmp_path / "snap.h5", tmp_path / "vtu", contact_network=True)

@@ -124,6 +124,8 @@ rule export_vtu:
         code=code("analysis/vtu.py"),
     output:
         directory(VTU_DIR),
+    params:
+        contact_network=config["snapshot"]["contact_network"],
     log:
         f"{LOGS}/export_vtu/{RUN_DIR}.log",
     resources:

@@ -338,6 +338,10 @@ properties:
     properties:
       frames: {$ref: "#/definitions/posint"}
       frame_interval: {$ref: "#/definitions/posint"}
+      contact_network:
+        type: boolean
+        default: false
+        description: "optional; the VTU export's contact network too (contacts_<i>.vtu, lines with the normal force)"
       runs:
         type: array
         minItems: 1
