@@ -41,6 +41,8 @@ EXIT = "particles/exit"
 EXIT_ELEMENTS = ("position", "velocity", "diameter", "id")
 # what full snapshots carry besides position and velocity, where the solver wrote it
 SNAPSHOT_EXTRAS = ("angular_velocity", "force", "contact_count")
+# observables on the full snapshots' steps (a snapshot every k-th frame), not on every frame's
+SNAPSHOT_OBSERVABLES = ("contact_normal_force",)
 
 
 @contextmanager
@@ -192,6 +194,8 @@ class SampleSet:
             raise SampleSetError(f"{path}: observables/outflow_mass: no frames")
         self.observables = {}
         for name in obs:
+            if name in SNAPSHOT_OBSERVABLES:     # on the full snapshots' steps: contact_network() reads it
+                continue
             if name != "outflow_mass":
                 check_series(f, f"observables/{name}", path, self.frames, self.steps)
             self.observables[name] = np.asarray(_read(f, f"observables/{name}/value", path))

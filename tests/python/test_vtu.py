@@ -95,7 +95,8 @@ SILO = os.environ.get("SILO_BINARY", os.path.join(ROOT, "build", "bin", "silo"))
 
 @pytest.fixture(scope="module")
 def solver_snapshots(tmp_path_factory):
-    """Four full snapshots of a tiny silo with its obstacle (300 grains), from the real solver."""
+    """Four full snapshots, every second of eight frames (so the snapshots' steps are not the frames'),
+    of a tiny silo with its obstacle (300 grains), from the real solver."""
     if not os.access(SILO, os.X_OK):
         pytest.skip(f"no solver binary at {SILO} (build it, or set SILO_BINARY)")
     d = tmp_path_factory.mktemp("vtu-solver")
@@ -109,7 +110,7 @@ def solver_snapshots(tmp_path_factory):
     for args in (["fill", "--scene", "scene.yaml", "--out", "fill.h5"],
                  ["equilibrate", "--scene", "scene.yaml", "--state", "fill.h5", "--out", "eq.h5"],
                  ["sample", "--scene", "scene.yaml", "--state", "eq.h5", "--out", "s.h5", "--frames-out", "snap.h5",
-                  "--frames", "4", "--frame-interval", "500", "--snapshot-every", "1"]):
+                  "--frames", "8", "--frame-interval", "250", "--snapshot-every", "2"]):
         r = subprocess.run([SILO, *args, "--threads", "1"], cwd=d, capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr[-2000:]
     return d / "snap.h5"
