@@ -25,7 +25,7 @@ find_package(CLI11 2 REQUIRED)  # the command line (header-only, Debian's libcli
 add_compile_options(-Wall -Wextra)
 # Bitwise reproducibility whatever the thread count or vector lane: no fused multiply-add contraction.
 add_compile_options(-ffp-contract=off)
-# The contact law's lanes vectorise (solver/src/forces.cpp): sqrt never sets errno, and floating-point
+# The contact law's lanes vectorise (solver/src/core/forces.cpp): sqrt never sets errno, and floating-point
 # operations may be evaluated on lanes whose result is then discarded (no trap is ever enabled).
 # Neither changes a single result: no reassociation, no fused multiply-add.
 add_compile_options(-fno-math-errno -fno-trapping-math)

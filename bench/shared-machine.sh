@@ -2,7 +2,7 @@
 # 1 and 2 threads on an idle machine and with a competing job on every core, for the OpenMP waits:
 # libgomp's default (spin 300 000 times, then sleep), the solver's bounded spin (GOMP_SPINCOUNT=10000,
 # what `silo` sets for itself) and passive waiting, each at a fixed thread count (SILO_FIXED_THREADS),
-# and the solver's default: bounded spin with the thread governor (solver/src/thread_governor.hpp),
+# and the solver's default: bounded spin with the thread governor (solver/src/base/thread_governor.hpp),
 # which runs on one thread where that is faster. Uses bench/solver.sh's cached steady state.
 #   bench/shared-machine.sh [--scene FILE] [--steps N] [--busy-steps N]
 # Prints one line per case: ns_per_particle_step=<value> case=<...>

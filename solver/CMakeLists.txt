@@ -1,16 +1,20 @@
+# The layers, bottom to top; a file includes only its own layer's and those below (tests/solver_layers.py
+# checks it, docs/architecture.md draws it).
 add_library(silo_core STATIC
-  src/scene.cpp
-  src/obstacle.cpp
-  src/surface.cpp
-  src/neighbour.cpp
-  src/simulation.cpp
-  src/forces.cpp
-  src/stages.cpp
-  src/h5.cpp
-  src/state_io.cpp
-  src/sample_writer.cpp
-  src/progress.cpp
-  src/output.cpp
+  src/geometry/surface.cpp
+  src/geometry/obstacle.cpp
+  src/scene/scene.cpp
+  src/scene/format1.cpp
+  src/scene/silo_surfaces.cpp
+  src/core/neighbour.cpp
+  src/core/simulation.cpp
+  src/core/forces.cpp
+  src/io/output.cpp
+  src/io/h5.cpp
+  src/io/state_io.cpp
+  src/io/sample_writer.cpp
+  src/stages/stages.cpp
+  src/stages/progress.cpp
 )
 target_include_directories(silo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(silo_core PUBLIC SILO_VERSION="${PROJECT_VERSION}")

@@ -15,23 +15,23 @@
 #include <unistd.h>
 #include <vector>
 
-#include "obstacle.hpp"
-#include "output.hpp"
-#include "progress.hpp"
+#include "geometry/obstacle.hpp"
+#include "io/output.hpp"
+#include "stages/progress.hpp"
 #include <sched.h>
 
 #include <nlohmann/json.hpp>
 
 #include "silo_revision.hpp"  // generated at build time (solver/cmake/git_revision.cmake)
-#include "simulation.hpp"
-#include "stages.hpp"
+#include "core/simulation.hpp"
+#include "stages/stages.hpp"
 
 using namespace silo;
 
 namespace {
 
 // `silo --version`: the version, the git revision of the build (", dirty" when tracked files differed
-// from it) and the clone of the pair pass the loader picks (solver/src/forces.cpp; the same bits on each).
+// from it) and the clone of the pair pass the loader picks (solver/src/core/forces.cpp; the same bits on each).
 std::string version_line() {
   __builtin_cpu_init();
   const char* lanes = __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";

@@ -5,8 +5,8 @@
 #include <regex>
 #include <string>
 
-#include "scene.hpp"
-#include "simulation.hpp"
+#include "scene/scene.hpp"
+#include "core/simulation.hpp"
 
 namespace silo::test {
 

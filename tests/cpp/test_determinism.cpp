@@ -7,9 +7,9 @@
 #include <fstream>
 
 #include "fixture.hpp"
-#include "neighbour.hpp"
-#include "stages.hpp"
-#include "state_io.hpp"
+#include "core/neighbour.hpp"
+#include "stages/stages.hpp"
+#include "io/state_io.hpp"
 
 using namespace silo;
 using namespace silo::test;

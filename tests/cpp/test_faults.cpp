@@ -19,10 +19,10 @@
 #include <nlohmann/json.hpp>
 
 #include "fixture.hpp"
-#include "obstacle.hpp"
-#include "h5.hpp"
-#include "stages.hpp"
-#include "state_io.hpp"
+#include "geometry/obstacle.hpp"
+#include "io/h5.hpp"
+#include "stages/stages.hpp"
+#include "io/state_io.hpp"
 #include "shell.hpp"
 
 using namespace silo;

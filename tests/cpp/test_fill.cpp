@@ -13,8 +13,8 @@
 #include <fstream>
 
 #include "fixture.hpp"
-#include "stages.hpp"
-#include "state_io.hpp"
+#include "stages/stages.hpp"
+#include "io/state_io.hpp"
 #include "shell.hpp"
 
 using namespace silo;

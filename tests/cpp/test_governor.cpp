@@ -1,11 +1,11 @@
-// The thread governor's policy (solver/src/thread_governor.hpp) on made-up timings: it keeps all
+// The thread governor's policy (solver/src/base/thread_governor.hpp) on made-up timings: it keeps all
 // threads while they are faster, moves to one thread when the machine is busy, comes back when the
 // machine is free again, and probes less often while its choice holds.
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "thread_governor.hpp"
+#include "base/thread_governor.hpp"
 
 using silo::ThreadGovernor;
 

@@ -5,9 +5,9 @@
 #include <fstream>
 
 #include "fixture.hpp"
-#include "h5.hpp"
-#include "stages.hpp"
-#include "state_io.hpp"
+#include "io/h5.hpp"
+#include "stages/stages.hpp"
+#include "io/state_io.hpp"
 
 using namespace silo;
 using namespace silo::test;

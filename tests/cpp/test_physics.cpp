@@ -12,10 +12,10 @@
 #include <numeric>
 #include <random>
 
-#include "contact_law.hpp"
+#include "law/contact_law.hpp"
 #include "fixture.hpp"
-#include "obstacle.hpp"
-#include "stages.hpp"
+#include "geometry/obstacle.hpp"
+#include "stages/stages.hpp"
 
 using namespace silo;
 using namespace silo::test;

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "fixture.hpp"
-#include "obstacle.hpp"
-#include "stages.hpp"
+#include "geometry/obstacle.hpp"
+#include "stages/stages.hpp"
 
 using namespace silo;
 using namespace silo::test;

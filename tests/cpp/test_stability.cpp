@@ -24,8 +24,8 @@
 #include <random>
 
 #include "fixture.hpp"
-#include "stages.hpp"
-#include "state_io.hpp"
+#include "stages/stages.hpp"
+#include "io/state_io.hpp"
 
 using namespace silo;
 using namespace silo::test;

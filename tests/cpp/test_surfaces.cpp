@@ -11,9 +11,9 @@
 #include <string>
 
 #include "fixture.hpp"
-#include "h5.hpp"
-#include "obstacle.hpp"
-#include "state_io.hpp"
+#include "io/h5.hpp"
+#include "geometry/obstacle.hpp"
+#include "io/state_io.hpp"
 
 using namespace silo;
 using namespace silo::test;

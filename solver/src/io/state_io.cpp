@@ -1,14 +1,14 @@
-#include "state_io.hpp"
+#include "io/state_io.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
-#include "h5.hpp"
-#include "obstacle.hpp"
-
 #include <map>
 #include <sstream>
+
+#include "geometry/obstacle.hpp"
+#include "io/h5.hpp"
+#include "io/state_versions.hpp"
 
 namespace silo {
 
@@ -248,13 +248,10 @@ int layout_version(hid_t f, const std::string& path, std::string& evidence) {
 }
 
 // Every history the stored scene calls for is in the file (one per frictional surface), and no other:
-// a history is never dropped unread nor run as zero. Version 1 kept the five walls' under walls/, the
-// side walls by their old names.
+// a history is never dropped unread nor run as zero. Where a version kept them: state_versions.hpp.
 SurfaceHistories read_surface_histories(hid_t f, const Scene& sc, int64_t version, size_t n, const std::string& path) {
-  const std::map<std::string, std::string> v1_names = {
-      {"front", "front"}, {"rear", "rear"}, {"left", "side_left"}, {"right", "side_right"}, {"base", "base"}};
-  const std::string group = version == 1 ? "walls" : "surfaces";
-  auto stored_name = [&](const std::string& surface) { return version == 1 ? v1_names.at(surface) : surface; };
+  const std::string group = history_group(version);
+  auto stored_name = [&](const std::string& surface) { return stored_surface_name(version, surface); };
   SurfaceHistories out;
   for (const SurfaceSpec& sp : sc.surfaces) {
     const std::string where = group + "/" + stored_name(sp.name) + "/shear";

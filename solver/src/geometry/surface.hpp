@@ -9,12 +9,10 @@
 #include <type_traits>
 #include <vector>
 
-#include "contact_law.hpp"
-#include "laws.hpp"
+#include "law/contact_law.hpp"
+#include "law/laws.hpp"
 
 namespace silo {
-
-struct Scene;
 
 // Where a grain of radius R touches a surface: overlap > 0 and the unit normal from the surface
 // towards the grain's centre.
@@ -155,9 +153,6 @@ struct WallSpan {
 };
 WallSpan wall_span(const std::vector<Surface>& surfaces);
 
-// The silo's surfaces (scene.hpp: surface_names), built from its width, thickness and aperture:
-// the one description of the walls that the passes, the watchdog and the tests use.
-std::vector<Surface> silo_surfaces(const Scene& scene);
 
 // The law's force on a grain (radius R, velocity v, spin w, mass m) at a surface's contact c.
 // Against a fixed body m_e is the grain's own mass.

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "contact_law.hpp"
+#include "law/contact_law.hpp"
 
 namespace silo {
 
@@ -38,6 +38,14 @@ struct Grains {
   VecArray pos, vel, omega, force, torque;
   std::vector<double> radius, mass, inv_mass, inv_inertia;
   size_t size() const { return id.size(); }
+};
+
+// Fixed grains (the obstacle's bumps), binned once by the neighbour search.
+struct FixedGrains {
+  VecArray pos;
+  double radius = 0;
+  std::vector<uint32_t> cell_start, in_cell;  // bumps by cell
+  size_t size() const { return pos.size(); }
 };
 
 // Apply a permutation (new index k takes old index order[k]) to arrays.

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "output.hpp"
+#include "io/output.hpp"
 
 namespace silo::h5 {
 

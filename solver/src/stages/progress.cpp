@@ -1,9 +1,9 @@
-#include "progress.hpp"
+#include "stages/progress.hpp"
 
 #include <cmath>
 #include <cstdio>
 
-#include "simulation.hpp"
+#include "core/simulation.hpp"
 
 namespace silo {
 

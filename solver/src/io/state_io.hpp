@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "rng.hpp"
-#include "simulation.hpp"
+#include "base/rng.hpp"
+#include "core/simulation.hpp"
 
 namespace silo {
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "grains.hpp"
+#include "particles/grains.hpp"
 
 namespace silo {
 
@@ -30,16 +30,8 @@ struct CellGrid {
   }
 };
 
-// Fixed grains (the obstacle's bumps), binned once.
-struct FixedGrains {
-  VecArray pos;
-  double radius = 0;
-  std::vector<uint32_t> cell_start, in_cell;  // bumps by cell
-  size_t size() const { return pos.size(); }
-};
-
 // Below this many grains a step is too short for threads to pay: loops run serially (the results
-// are the same either way). A process-wide knob so that tests can force threads on small systems.
+// are the same either way). CoreSettings::parallel_threshold, so that tests can force threads.
 long parallel_threshold();
 void set_parallel_threshold(long grains);
 

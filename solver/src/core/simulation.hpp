@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "grains.hpp"
-#include "neighbour.hpp"
-#include "scene.hpp"
-#include "surface.hpp"
-#include "thread_governor.hpp"
+#include "particles/grains.hpp"
+#include "core/neighbour.hpp"
+#include "scene/scene.hpp"
+#include "geometry/surface.hpp"
+#include "base/thread_governor.hpp"
 
 namespace silo {
 

@@ -1,8 +1,10 @@
-#include "obstacle.hpp"
+#include "geometry/obstacle.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 namespace silo {
 
@@ -20,28 +22,52 @@ P rotated(P p, double degrees) {
   return {c * p.x - s * p.y, s * p.x + c * p.y};
 }
 
+// Every dispatch on the shape is a switch without a default: a shape added to the enum and not
+// placed in one of them is a compile error (-Wswitch), never a silent fall-through to the circle.
+[[noreturn]] void unknown_shape(ObstacleShape s) {
+  throw std::logic_error("internal: obstacle shape " + std::to_string((int)s) + " has no case");
+}
+
+// Whether the outline is a convex polygon (inset_polygon) or curved (a branch of its own).
+bool is_polygon(ObstacleShape shape) {
+  switch (shape) {
+    case ObstacleShape::circle:
+      return false;
+    case ObstacleShape::triangle_up:
+    case ObstacleShape::triangle_down:
+    case ObstacleShape::bar:
+      return true;
+  }
+  unknown_shape(shape);
+}
+
 // The polygon through the bump centres (the outline inset by b/2), counter-clockwise, about the
 // centre, before rotation; vertices mirror images of each other about x = 0. Empty for the circle.
 std::vector<P> inset_polygon(const ObstacleSpec& ob) {
   const double b = ob.bump_diameter;
-  if (ob.shape == ObstacleShape::triangle_up || ob.shape == ObstacleShape::triangle_down) {
-    // Equilateral, side d_o, centre the centroid: the inset triangle's inradius is the outline's less b/2.
-    const double r = ob.diameter / (2 * std::sqrt(3.0)) - 0.5 * b, half_side = std::sqrt(3.0) * r;
-    const double up = ob.shape == ObstacleShape::triangle_up ? 1 : -1;  // pointing down: turned by 180
-    return {{0, up * 2 * r}, {-up * half_side, -up * r}, {up * half_side, -up * r}};
+  switch (ob.shape) {
+    case ObstacleShape::triangle_up:
+    case ObstacleShape::triangle_down: {
+      // Equilateral, side d_o, centre the centroid: the inset triangle's inradius is the outline's less b/2.
+      const double r = ob.diameter / (2 * std::sqrt(3.0)) - 0.5 * b, half_side = std::sqrt(3.0) * r;
+      const double up = ob.shape == ObstacleShape::triangle_up ? 1 : -1;  // pointing down: turned by 180
+      return {{0, up * 2 * r}, {-up * half_side, -up * r}, {up * half_side, -up * r}};
+    }
+    case ObstacleShape::bar: {
+      const double a = 0.5 * (ob.diameter - b), c = 0.5 * (ob.height - b);
+      return {{-a, -c}, {a, -c}, {a, c}, {-a, c}};
+    }
+    case ObstacleShape::circle:
+      return {};
   }
-  if (ob.shape == ObstacleShape::bar) {
-    const double a = 0.5 * (ob.diameter - b), c = 0.5 * (ob.height - b);
-    return {{-a, -c}, {a, -c}, {a, c}, {-a, c}};
-  }
-  return {};
+  unknown_shape(ob.shape);
 }
 
 // The bump centres of one layer in the obstacle's plane, about its centre, rotated.
 std::vector<P> layer_centres(const ObstacleSpec& ob) {
   const double db = ob.bump_diameter;
   std::vector<P> out;
-  if (ob.shape == ObstacleShape::circle) {
+  if (!is_polygon(ob.shape)) {  // the circle
     const double ring = 0.5 * (ob.diameter - db);  // radius of the circle through the bump centres
     // Neighbours on a ring touch (or nearly: the arc between centres is at least one bump diameter).
     const int per_ring = std::max(3, (int)std::floor(2 * M_PI * ring / db));
@@ -95,7 +121,17 @@ const std::vector<std::string>& obstacle_shape_names() {
 
 const std::string& shape_name(ObstacleShape shape) { return obstacle_shape_names().at((size_t)shape); }
 
-bool shape_has_height(ObstacleShape shape) { return shape == ObstacleShape::bar; }
+bool shape_has_height(ObstacleShape shape) {
+  switch (shape) {
+    case ObstacleShape::bar:
+      return true;
+    case ObstacleShape::circle:
+    case ObstacleShape::triangle_up:
+    case ObstacleShape::triangle_down:
+      return false;
+  }
+  unknown_shape(shape);
+}
 
 FixedGrains make_obstacle(const ObstacleSpec& ob, double thickness) {
   FixedGrains f;
@@ -114,7 +150,7 @@ FixedGrains make_obstacle(const ObstacleSpec& ob, double thickness) {
 }
 
 bool touches_obstacle(const ObstacleSpec& ob, double x, double y, double r) {
-  if (ob.shape == ObstacleShape::circle) {
+  if (!is_polygon(ob.shape)) {  // the circle
     const double dy = y - ob.centre_y(), reach = 0.5 * ob.diameter + r;
     return x * x + dy * dy < reach * reach;
   }
@@ -137,7 +173,7 @@ bool touches_obstacle(const ObstacleSpec& ob, double x, double y, double r) {
 
 ObstacleExtent obstacle_extent(const ObstacleSpec& ob) {
   const double yc = ob.centre_y(), rb = 0.5 * ob.bump_diameter;
-  if (ob.shape == ObstacleShape::circle) {
+  if (!is_polygon(ob.shape)) {  // the circle
     const double R = 0.5 * ob.diameter;
     return {-R, R, yc - lowest_depth(ob), yc + R};
   }
@@ -152,32 +188,44 @@ ObstacleExtent obstacle_extent(const ObstacleSpec& ob) {
 
 double obstacle_area(const ObstacleSpec& ob) {
   const double d = ob.diameter;
-  if (ob.shape == ObstacleShape::triangle_up || ob.shape == ObstacleShape::triangle_down)
-    return 0.25 * std::sqrt(3.0) * d * d;
-  if (ob.shape == ObstacleShape::bar) return d * ob.height;
-  return M_PI * 0.25 * d * d;
+  switch (ob.shape) {
+    case ObstacleShape::triangle_up:
+    case ObstacleShape::triangle_down:
+      return 0.25 * std::sqrt(3.0) * d * d;
+    case ObstacleShape::bar:
+      return d * ob.height;
+    case ObstacleShape::circle:
+      return M_PI * 0.25 * d * d;
+  }
+  unknown_shape(ob.shape);
 }
 
 std::optional<ObstacleProblem> obstacle_size_problem(const ObstacleSpec& ob) {
   const double b = ob.bump_diameter, d = ob.diameter;
-  if (ob.shape == ObstacleShape::circle) {
-    if (b * 2 > d) return ObstacleProblem{"bump_diameter", "larger than the obstacle's radius"};
-  } else if (ob.shape == ObstacleShape::bar) {
-    // Each edge of the inset rectangle (d_o - b by height - b) must hold bumps at least b apart.
-    if (d < 2 * b)
-      return ObstacleProblem{"diameter", "a bar must be at least two bump diameters long (" + fmt(2 * b) + "), got " + fmt(d)};
-    if (ob.height < 2 * b)
-      return ObstacleProblem{"height", "a bar must be at least two bump diameters high (" + fmt(2 * b) + "), got " +
-                                           fmt(ob.height)};
-  } else {
-    // The inset triangle's side d_o - sqrt(3) b must hold bumps at least b apart.
-    const double min_side = (1 + std::sqrt(3.0)) * b;
-    if (d < min_side)
-      return ObstacleProblem{"bump_diameter", "too large for a triangle of side " + fmt(d) +
-                                                  ": the side must be at least (1 + sqrt 3) bump diameters (" +
-                                                  fmt(min_side) + ")"};
+  switch (ob.shape) {
+    case ObstacleShape::circle:
+      if (b * 2 > d) return ObstacleProblem{"bump_diameter", "larger than the obstacle's radius"};
+      return std::nullopt;
+    case ObstacleShape::bar:
+      // Each edge of the inset rectangle (d_o - b by height - b) must hold bumps at least b apart.
+      if (d < 2 * b)
+        return ObstacleProblem{"diameter", "a bar must be at least two bump diameters long (" + fmt(2 * b) + "), got " + fmt(d)};
+      if (ob.height < 2 * b)
+        return ObstacleProblem{"height", "a bar must be at least two bump diameters high (" + fmt(2 * b) + "), got " +
+                                             fmt(ob.height)};
+      return std::nullopt;
+    case ObstacleShape::triangle_up:
+    case ObstacleShape::triangle_down: {
+      // The inset triangle's side d_o - sqrt(3) b must hold bumps at least b apart.
+      const double min_side = (1 + std::sqrt(3.0)) * b;
+      if (d < min_side)
+        return ObstacleProblem{"bump_diameter", "too large for a triangle of side " + fmt(d) +
+                                                    ": the side must be at least (1 + sqrt 3) bump diameters (" +
+                                                    fmt(min_side) + ")"};
+      return std::nullopt;
+    }
   }
-  return std::nullopt;
+  unknown_shape(ob.shape);
 }
 
 }  // namespace silo

@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "contact_law.hpp"
-#include "simulation.hpp"
+#include "law/contact_law.hpp"
+#include "core/simulation.hpp"
 
 namespace silo {
 

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "contact_law.hpp"
+#include "law/contact_law.hpp"
 
 namespace silo {
 

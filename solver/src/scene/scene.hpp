@@ -7,18 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "laws.hpp"
+#include "base/errors.hpp"
+#include "geometry/obstacle.hpp"
+#include "geometry/surface.hpp"
+#include "law/laws.hpp"
 
 namespace silo {
-
-// Bad input (scene, state, options): exit code 2.
-struct InputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-// Failure during a run (instability, I/O): exit code 1.
-struct RunError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 struct GrainSpec {
   long count = 0;
@@ -46,25 +40,6 @@ struct SurfaceSpec {
 // z = thickness, the left and right walls x = -+width/2, the base y = 0 with the aperture.
 inline constexpr const char* surface_names[] = {"front", "rear", "left", "right", "base"};
 inline constexpr int surface_count = sizeof(surface_names) / sizeof(surface_names[0]);
-
-enum class HoReference { lowest_point, centre };
-
-// The obstacle's outline (obstacle.cpp lays the bumps on it): the paper's circle and the shapes of
-// Endo, Reddy & Katsuragi (2017), all diameter wide across x before rotation.
-enum class ObstacleShape { circle, triangle_up, triangle_down, bar };
-
-struct ObstacleSpec {
-  ObstacleShape shape = ObstacleShape::circle;
-  double diameter = 10, h_o = 5;  // d_o: circle's diameter, triangle's side, bar's length
-  double height = 0;              // the bar's (0 for the other shapes)
-  double rotation = 0;            // degrees about z, counter-clockwise, about the centre
-  HoReference reference = HoReference::lowest_point;
-  double bump_diameter = 0.3;
-  LawSpec law;  // the bumps' law: the grains' with the obstacle's overrides (at least mu)
-  // Height of the centre (circle: axis; triangle: centroid; bar: its centre) above the outlet plane;
-  // for lowest_point, such that the bumps' envelope reaches down to h_o (obstacle.cpp: the outline's).
-  double centre_y() const;
-};
 
 struct IntegrationSpec {
   double dt = 1e-4;
@@ -151,5 +126,9 @@ struct Scene {
 };
 
 double grain_mass(double diameter, double density);
+
+// The silo's surfaces (surface_names), built from its width, thickness and aperture: the one
+// description of the walls that the passes, the watchdog and the tests use.
+std::vector<Surface> silo_surfaces(const Scene& scene);
 
 }  // namespace silo

@@ -1,4 +1,4 @@
-#include "sample_writer.hpp"
+#include "io/sample_writer.hpp"
 
 #include <pwd.h>
 #include <unistd.h>
@@ -7,8 +7,8 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "h5.hpp"
-#include "obstacle.hpp"
+#include "io/h5.hpp"
+#include "geometry/obstacle.hpp"
 
 namespace silo {
 

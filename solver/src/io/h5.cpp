@@ -1,11 +1,11 @@
-#include "h5.hpp"
+#include "io/h5.hpp"
 
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 
-#include "scene.hpp"
+#include "base/errors.hpp"
 
 namespace silo::h5 {
 

@@ -1,4 +1,4 @@
-#include "simulation.hpp"
+#include "core/simulation.hpp"
 
 #include <omp.h>
 
@@ -7,7 +7,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "obstacle.hpp"
+#include "core/settings.hpp"
+#include "geometry/obstacle.hpp"
 
 namespace silo {
 
@@ -23,14 +24,10 @@ std::string Effects::describe() const {
   return s.str();
 }
 
-namespace {
-bool adaptive_ = true;
-bool fold_walls_ = true;
-}  // namespace
-bool fold_silo_walls() { return fold_walls_; }
-void set_fold_silo_walls(bool on) { fold_walls_ = on; }
-bool adaptive_threads() { return adaptive_; }
-void set_adaptive_threads(bool on) { adaptive_ = on; }
+bool fold_silo_walls() { return core_settings().fold_silo_walls; }
+void set_fold_silo_walls(bool on) { core_settings().fold_silo_walls = on; }
+bool adaptive_threads() { return core_settings().adaptive_threads; }
+void set_adaptive_threads(bool on) { core_settings().adaptive_threads = on; }
 
 std::string Simulation::thread_use() const {
   const long serial = governor_.serial_steps(), parallel = governor_.parallel_steps();

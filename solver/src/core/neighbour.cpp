@@ -1,18 +1,20 @@
-#include "neighbour.hpp"
+#include "core/neighbour.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "scene.hpp"
+#include "base/errors.hpp"
+#include "core/settings.hpp"
 
 namespace silo {
 
-namespace {
-long threshold_ = 2000;
+CoreSettings& core_settings() {
+  static CoreSettings settings;
+  return settings;
 }
-long parallel_threshold() { return threshold_; }
-void set_parallel_threshold(long grains) { threshold_ = grains; }
+long parallel_threshold() { return core_settings().parallel_threshold; }
+void set_parallel_threshold(long grains) { core_settings().parallel_threshold = grains; }
 
 CellGrid::CellGrid(double x_min, double x_max, double y_min, double y_max, double cutoff) {
   x0 = x_min;

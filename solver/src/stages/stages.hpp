@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "scene.hpp"
+#include "scene/scene.hpp"
 
 namespace silo {
 

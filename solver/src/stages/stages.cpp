@@ -1,4 +1,4 @@
-#include "stages.hpp"
+#include "stages/stages.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -11,11 +11,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "h5.hpp"
-#include "obstacle.hpp"
-#include "progress.hpp"
-#include "sample_writer.hpp"
-#include "state_io.hpp"
+#include "io/h5.hpp"
+#include "geometry/obstacle.hpp"
+#include "stages/progress.hpp"
+#include "io/sample_writer.hpp"
+#include "io/state_io.hpp"
 
 namespace silo {
 

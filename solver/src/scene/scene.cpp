@@ -1,6 +1,4 @@
-#include "scene.hpp"
-
-#include "obstacle.hpp"
+#include "scene/scene.hpp"
 
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
@@ -13,95 +11,13 @@
 #include <vector>
 #include <sstream>
 
+#include "geometry/obstacle.hpp"
+#include "scene/format1.hpp"
+#include "scene/yaml_section.hpp"
+
 namespace silo {
 
 namespace {
-
-// A YAML map with strict key checking: every key read is remembered; leftovers are errors.
-class Section {
- public:
-  Section(const YAML::Node& node, std::string path, const std::string& source)
-      : node_(node), path_(std::move(path)), source_(source) {
-    if (!node_.IsMap()) fail(path_.empty() ? "the scene" : path_, "expected a mapping of keys");
-  }
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(source_ + ": " + key + ": " + what);
-  }
-  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
-
-  bool has(const std::string& k) const { return bool(node_[k]); }
-
-  YAML::Node raw(const std::string& k) {
-    seen_.insert(k);
-    YAML::Node n = node_[k];
-    if (!n) fail(key(k), "missing key");
-    return n;
-  }
-
-  double number(const std::string& k) {
-    YAML::Node n = raw(k);
-    try {
-      double v = n.as<double>();
-      if (!std::isfinite(v)) fail(key(k), "expected a finite number");
-      return v;
-    } catch (const YAML::Exception&) {
-      fail(key(k), "expected a number, got '" + n.as<std::string>("?") + "'");
-    }
-  }
-  // A number with a lower bound (strict or not).
-  double positive(const std::string& k) {
-    double v = number(k);
-    if (!(v > 0)) fail(key(k), "expected a positive number, got " + fmt(v));
-    return v;
-  }
-  double non_negative(const std::string& k) {
-    double v = number(k);
-    if (v < 0) fail(key(k), "expected a number >= 0, got " + fmt(v));
-    return v;
-  }
-  long integer(const std::string& k, long min_value) {
-    YAML::Node n = raw(k);
-    long v;
-    try {
-      v = n.as<long>();
-    } catch (const YAML::Exception&) {
-      fail(key(k), "expected an integer, got '" + n.as<std::string>("?") + "'");
-    }
-    if (v < min_value) fail(key(k), "expected an integer >= " + std::to_string(min_value) + ", got " + std::to_string(v));
-    return v;
-  }
-  std::string word(const std::string& k, const std::set<std::string>& allowed) {
-    YAML::Node n = raw(k);
-    std::string v = n.as<std::string>("");
-    if (!allowed.count(v)) {
-      std::string list;
-      for (auto& a : allowed) list += (list.empty() ? "" : " | ") + a;
-      fail(key(k), "expected one of " + list + ", got '" + v + "'");
-    }
-    return v;
-  }
-  Section sub(const std::string& k) { return Section(raw(k), key(k), source_); }
-
-  void finish() const {
-    for (auto it = node_.begin(); it != node_.end(); ++it) {
-      std::string k = it->first.as<std::string>();
-      if (!seen_.count(k)) fail(key(k), "unknown key");
-    }
-  }
-
-  static std::string fmt(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  }
-
- private:
-  YAML::Node node_;
-  std::string path_;
-  const std::string& source_;
-  std::set<std::string> seen_;
-};
 
 // A law's parameters (its table: contact_law.hpp) from a section. With `grains`, a surface's own: mu
 // is required, every other key optional and defaulting to the grains' value.
@@ -171,6 +87,171 @@ class DuplicateKeys : public YAML::EventHandler {
   std::vector<Frame> frames_;
 };
 
+// name: the scene's name, plain text.
+void parse_name(Section& top, Scene& s) {
+  const YAML::Node name = top.raw("name");
+  if (!name.IsScalar()) top.fail("name", std::string("expected a plain text name, got ") + (name.IsNull() ? "nothing" : "a list or a mapping"));
+  s.name = name.as<std::string>();
+}
+
+// grains: count, diameters (uniform in [min, max]), density, seed.
+void parse_grains(Section& top, Scene& s) {
+  Section g = top.sub("grains");
+  s.grains.count = g.integer("count", 1);
+  s.grains.diameter_min = g.positive("diameter_min");
+  s.grains.diameter_max = g.positive("diameter_max");
+  if (s.grains.diameter_max < s.grains.diameter_min)
+    g.fail(g.key("diameter_max"), "must be >= diameter_min");
+  s.grains.density = g.positive("density");
+  s.grains.seed = (unsigned long long)g.integer("seed", 0);
+  g.finish();
+}
+
+// silo: width, thickness and aperture (the paper's W, t and D).
+void parse_silo(Section& top, Scene& s) {
+  Section w = top.sub("silo");
+  s.silo.width = w.positive("width");
+  s.silo.thickness = w.positive("thickness");
+  s.silo.aperture = w.positive("aperture");
+  if (s.silo.aperture >= s.silo.width)
+    w.fail(w.key("aperture"), "aperture " + Section::fmt(s.silo.aperture) + " is not narrower than the silo width " +
+                                  Section::fmt(s.silo.width));
+  if (s.silo.thickness < s.grains.diameter_max)
+    w.fail(w.key("thickness"), "thinner than the largest grain (" + Section::fmt(s.grains.diameter_max) + ")");
+  if (s.silo.width < 2 * s.grains.diameter_max) w.fail(w.key("width"), "narrower than two largest grains");
+  w.finish();
+}
+
+// recirculation: the periodic box from exit_y below the outlet to top_y.
+void parse_recirculation(Section& top, Scene& s) {
+  Section r = top.sub("recirculation");
+  s.recirculation.exit_y = r.number("exit_y");
+  s.recirculation.top_y = r.number("top_y");
+  if (s.recirculation.exit_y >= -s.grains.diameter_max)
+    r.fail(r.key("exit_y"), "must lie below the outlet by more than a grain diameter, got " +
+                                Section::fmt(s.recirculation.exit_y));
+  if (s.recirculation.top_y <= 2 * s.grains.diameter_max)
+    r.fail(r.key("top_y"), "must lie above the base, got " + Section::fmt(s.recirculation.top_y));
+  r.finish();
+}
+
+// contact: the grains' law, parsed first: the surfaces and the obstacle default to it.
+void parse_contact(Section& top, Scene& s) {
+  // The grains' law first: the surfaces and the obstacle default to it.
+  Section c = top.sub("contact");
+  const std::string law = c.has("law") ? c.raw("law").as<std::string>("") : SpringDashpot::name;
+  if (!with_law_type(law, [](auto) {}))
+    c.fail(c.key("law"), "expected one of " + law_names() + ", got '" + law + "'");
+  s.contact = parse_law(c, law, nullptr);
+  c.finish();
+}
+
+// surfaces: each of the silo's surfaces with its own law (format 2), or walls: (format 1).
+void parse_surfaces(Section& top, Scene& s) {
+  if (top.has("walls") && top.has("surfaces"))
+    top.fail("walls", "give surfaces: (scene format 2) or walls: (format 1), not both");
+  if (top.has("walls")) {
+    Section w = top.sub("walls");
+    s.surfaces = format1_surfaces(w, s.contact);
+    return;
+  }
+  Section w = top.sub("surfaces");
+  for (const char* name : surface_names) {
+    Section one = w.sub(name);
+    s.surfaces.push_back({name, parse_law(one, s.contact.law, &s.contact)});
+    one.finish();
+  }
+  w.finish();
+}
+
+// obstacle: its shape, size, height h_o and bumps, checked against the silo; none or absent: no obstacle.
+void parse_obstacle(Section& top, Scene& s) {
+  if (!top.has("obstacle") || (top.raw("obstacle").IsScalar() && top.raw("obstacle").as<std::string>() == "none"))
+    return;
+  Section o = top.sub("obstacle");
+  ObstacleSpec ob;
+  if (o.has("shape")) {  // format 1 files have none: the paper's circle
+    const auto& names = obstacle_shape_names();
+    const std::string name = o.word("shape", std::set<std::string>(names.begin(), names.end()));
+    ob.shape = (ObstacleShape)(std::find(names.begin(), names.end(), name) - names.begin());
+  }
+  ob.diameter = o.positive("diameter");
+  if (shape_has_height(ob.shape))
+    ob.height = o.positive("height");
+  else if (o.has("height"))
+    o.fail(o.key("height"), "only a bar has a height (shape: " + shape_name(ob.shape) + ")");
+  ob.h_o = o.number("h_o");
+  ob.reference = o.word("h_o_reference", {"lowest_point", "centre"}) == "centre" ? HoReference::centre
+                                                                                 : HoReference::lowest_point;
+  if (o.has("rotation")) ob.rotation = o.number("rotation");
+  ob.bump_diameter = o.positive("bump_diameter");
+  ob.law = parse_law(o, s.contact.law, &s.contact);
+  o.finish();
+  if (auto p = obstacle_size_problem(ob)) o.fail(o.key(p->key), p->what);
+  // The bumps' envelope as laid (obstacle.cpp), after rotation.
+  const ObstacleExtent e = obstacle_extent(ob);
+  if (e.y_min < 0) o.fail(o.key("h_o"), "the obstacle cuts the base (lowest point at y = " + Section::fmt(e.y_min) + ")");
+  if (std::max(-e.x_min, e.x_max) > 0.5 * s.silo.width)
+    o.fail(o.key("diameter"), "the obstacle cuts the side walls" +
+                                  (ob.rotation != 0 ? " (at obstacle.rotation = " + Section::fmt(ob.rotation) + ")" : std::string()));
+  if (e.y_max > s.recirculation.top_y) o.fail(o.key("h_o"), "the obstacle reaches above recirculation.top_y");
+  if (ob.bump_diameter > s.silo.thickness) o.fail(o.key("bump_diameter"), "thicker than the silo");
+  s.obstacle = ob;
+}
+
+// integration: dt and its checks, the neighbour lists' skin.
+void parse_integration(Section& top, Scene& s) {
+  Section i = top.sub("integration");
+  s.integration.dt = i.positive("dt");
+  s.integration.min_steps_per_collision = i.positive("min_steps_per_collision");
+  s.integration.skin = i.positive("skin");
+  s.integration.max_overlap = i.positive("max_overlap");
+  i.finish();
+}
+
+// fill: when the poured grains are at rest.
+void parse_fill(Section& top, Scene& s) {
+  Section f = top.sub("fill");
+  s.fill.kinetic_energy_per_grain = f.positive("kinetic_energy_per_grain");
+  s.fill.max_time = f.positive("max_time");
+  if (f.has("max_grain_speed")) s.fill.max_grain_speed = f.positive("max_grain_speed");
+  f.finish();
+}
+
+// equilibrate: the steady-flow criterion.
+void parse_equilibrate(Section& top, Scene& s) {
+  Section e = top.sub("equilibrate");
+  s.equilibrate.criterion = e.word("criterion", {"steady_flow", "fixed_time"}) == "fixed_time"
+                                ? SteadyCriterion::fixed_time
+                                : SteadyCriterion::steady_flow;
+  s.equilibrate.time = e.non_negative("time");
+  s.equilibrate.window = e.positive("window");
+  s.equilibrate.windows = (int)e.integer("windows", 2);
+  s.equilibrate.tolerance = e.positive("tolerance");
+  s.equilibrate.max_time = e.positive("max_time");
+  if (s.equilibrate.max_time < s.equilibrate.time) e.fail(e.key("max_time"), "shorter than equilibrate.time");
+  e.finish();
+}
+
+// sample: frames, their interval, snapshots, the exit region.
+void parse_sample(Section& top, Scene& s) {
+  Section p = top.sub("sample");
+  s.sample.frames = p.integer("frames", 1);
+  s.sample.frame_interval = p.integer("frame_interval", 1);
+  s.sample.snapshot_every = p.integer("snapshot_every", 0);
+  Section r = p.sub("exit_region");
+  s.sample.exit_margin = r.non_negative("margin");
+  s.sample.exit_half_height = r.positive("half_height");
+  r.finish();
+  p.finish();
+}
+
+// output: how often progress is printed.
+void parse_output(Section& top, Scene& s) {
+  Section o = top.sub("output");
+  s.progress_seconds = o.positive("progress_seconds");
+  o.finish();
+}
 }  // namespace
 
 double grain_mass(double diameter, double density) { return density * M_PI * diameter * diameter * diameter / 6.0; }
@@ -201,156 +282,22 @@ Scene Scene::from_yaml(const std::string& yaml_text, const std::string& source) 
   s.text = yaml_text;
   s.source = source;
   Section top(root, "", s.source);
-  {
-    const YAML::Node name = top.raw("name");
-    if (!name.IsScalar()) top.fail("name", std::string("expected a plain text name, got ") + (name.IsNull() ? "nothing" : "a list or a mapping"));
-    s.name = name.as<std::string>();
-  }
-
-  {
-    Section g = top.sub("grains");
-    s.grains.count = g.integer("count", 1);
-    s.grains.diameter_min = g.positive("diameter_min");
-    s.grains.diameter_max = g.positive("diameter_max");
-    if (s.grains.diameter_max < s.grains.diameter_min)
-      g.fail(g.key("diameter_max"), "must be >= diameter_min");
-    s.grains.density = g.positive("density");
-    s.grains.seed = (unsigned long long)g.integer("seed", 0);
-    g.finish();
-  }
-  {
-    Section w = top.sub("silo");
-    s.silo.width = w.positive("width");
-    s.silo.thickness = w.positive("thickness");
-    s.silo.aperture = w.positive("aperture");
-    if (s.silo.aperture >= s.silo.width)
-      w.fail(w.key("aperture"), "aperture " + Section::fmt(s.silo.aperture) + " is not narrower than the silo width " +
-                                    Section::fmt(s.silo.width));
-    if (s.silo.thickness < s.grains.diameter_max)
-      w.fail(w.key("thickness"), "thinner than the largest grain (" + Section::fmt(s.grains.diameter_max) + ")");
-    if (s.silo.width < 2 * s.grains.diameter_max) w.fail(w.key("width"), "narrower than two largest grains");
-    w.finish();
-  }
-  {
-    Section r = top.sub("recirculation");
-    s.recirculation.exit_y = r.number("exit_y");
-    s.recirculation.top_y = r.number("top_y");
-    if (s.recirculation.exit_y >= -s.grains.diameter_max)
-      r.fail(r.key("exit_y"), "must lie below the outlet by more than a grain diameter, got " +
-                                  Section::fmt(s.recirculation.exit_y));
-    if (s.recirculation.top_y <= 2 * s.grains.diameter_max)
-      r.fail(r.key("top_y"), "must lie above the base, got " + Section::fmt(s.recirculation.top_y));
-    r.finish();
-  }
-  {
-    // The grains' law first: the surfaces and the obstacle default to it.
-    Section c = top.sub("contact");
-    const std::string law = c.has("law") ? c.raw("law").as<std::string>("") : SpringDashpot::name;
-    if (!with_law_type(law, [](auto) {}))
-      c.fail(c.key("law"), "expected one of " + law_names() + ", got '" + law + "'");
-    s.contact = parse_law(c, law, nullptr);
-    c.finish();
-  }
-  if (top.has("walls") && top.has("surfaces"))
-    top.fail("walls", "give surfaces: (scene format 2) or walls: (format 1), not both");
-  if (top.has("walls")) {
-    // Format 1: a friction coefficient per wall, the side walls sharing one; the grains' law otherwise.
-    Section w = top.sub("walls");
-    const std::map<std::string, double> mu = {{"front", w.non_negative("front")}, {"rear", w.non_negative("rear")},
-                                              {"left", w.non_negative("side")},   {"right", w.non_negative("side")},
-                                              {"base", w.non_negative("base")}};
-    w.finish();
-    for (const char* name : surface_names) {
-      SurfaceSpec sp{name, s.contact};
-      sp.law.set("mu", mu.at(name));
-      s.surfaces.push_back(sp);
-    }
-  } else {
-    Section w = top.sub("surfaces");
-    for (const char* name : surface_names) {
-      Section one = w.sub(name);
-      s.surfaces.push_back({name, parse_law(one, s.contact.law, &s.contact)});
-      one.finish();
-    }
-    w.finish();
-  }
-  if (top.has("obstacle") && !(top.raw("obstacle").IsScalar() && top.raw("obstacle").as<std::string>() == "none")) {
-    Section o = top.sub("obstacle");
-    ObstacleSpec ob;
-    if (o.has("shape")) {  // format 1 files have none: the paper's circle
-      const auto& names = obstacle_shape_names();
-      const std::string name = o.word("shape", std::set<std::string>(names.begin(), names.end()));
-      ob.shape = (ObstacleShape)(std::find(names.begin(), names.end(), name) - names.begin());
-    }
-    ob.diameter = o.positive("diameter");
-    if (shape_has_height(ob.shape))
-      ob.height = o.positive("height");
-    else if (o.has("height"))
-      o.fail(o.key("height"), "only a bar has a height (shape: " + shape_name(ob.shape) + ")");
-    ob.h_o = o.number("h_o");
-    ob.reference = o.word("h_o_reference", {"lowest_point", "centre"}) == "centre" ? HoReference::centre
-                                                                                   : HoReference::lowest_point;
-    if (o.has("rotation")) ob.rotation = o.number("rotation");
-    ob.bump_diameter = o.positive("bump_diameter");
-    ob.law = parse_law(o, s.contact.law, &s.contact);
-    o.finish();
-    if (auto p = obstacle_size_problem(ob)) o.fail(o.key(p->key), p->what);
-    // The bumps' envelope as laid (obstacle.cpp), after rotation.
-    const ObstacleExtent e = obstacle_extent(ob);
-    if (e.y_min < 0) o.fail(o.key("h_o"), "the obstacle cuts the base (lowest point at y = " + Section::fmt(e.y_min) + ")");
-    if (std::max(-e.x_min, e.x_max) > 0.5 * s.silo.width)
-      o.fail(o.key("diameter"), "the obstacle cuts the side walls" +
-                                    (ob.rotation != 0 ? " (at obstacle.rotation = " + Section::fmt(ob.rotation) + ")" : std::string()));
-    if (e.y_max > s.recirculation.top_y) o.fail(o.key("h_o"), "the obstacle reaches above recirculation.top_y");
-    if (ob.bump_diameter > s.silo.thickness) o.fail(o.key("bump_diameter"), "thicker than the silo");
-    s.obstacle = ob;
-  }
+  // Section by section, each after those it depends on (the silo's size on the grains', the
+  // surfaces' and the obstacle's laws on the contact's, the obstacle's checks on the silo).
+  parse_name(top, s);
+  parse_grains(top, s);
+  parse_silo(top, s);
+  parse_recirculation(top, s);
+  parse_contact(top, s);
+  parse_surfaces(top, s);
+  parse_obstacle(top, s);
   s.gravity = top.non_negative("gravity");
-  {
-    Section i = top.sub("integration");
-    s.integration.dt = i.positive("dt");
-    s.integration.min_steps_per_collision = i.positive("min_steps_per_collision");
-    s.integration.skin = i.positive("skin");
-    s.integration.max_overlap = i.positive("max_overlap");
-    i.finish();
-  }
-  {
-    Section f = top.sub("fill");
-    s.fill.kinetic_energy_per_grain = f.positive("kinetic_energy_per_grain");
-    s.fill.max_time = f.positive("max_time");
-    if (f.has("max_grain_speed")) s.fill.max_grain_speed = f.positive("max_grain_speed");
-    f.finish();
-  }
-  {
-    Section e = top.sub("equilibrate");
-    s.equilibrate.criterion = e.word("criterion", {"steady_flow", "fixed_time"}) == "fixed_time"
-                                  ? SteadyCriterion::fixed_time
-                                  : SteadyCriterion::steady_flow;
-    s.equilibrate.time = e.non_negative("time");
-    s.equilibrate.window = e.positive("window");
-    s.equilibrate.windows = (int)e.integer("windows", 2);
-    s.equilibrate.tolerance = e.positive("tolerance");
-    s.equilibrate.max_time = e.positive("max_time");
-    if (s.equilibrate.max_time < s.equilibrate.time) e.fail(e.key("max_time"), "shorter than equilibrate.time");
-    e.finish();
-  }
-  {
-    Section p = top.sub("sample");
-    s.sample.frames = p.integer("frames", 1);
-    s.sample.frame_interval = p.integer("frame_interval", 1);
-    s.sample.snapshot_every = p.integer("snapshot_every", 0);
-    Section r = p.sub("exit_region");
-    s.sample.exit_margin = r.non_negative("margin");
-    s.sample.exit_half_height = r.positive("half_height");
-    r.finish();
-    p.finish();
-  }
+  parse_integration(top, s);
+  parse_fill(top, s);
+  parse_equilibrate(top, s);
+  parse_sample(top, s);
   s.check_step_counts();
-  {
-    Section o = top.sub("output");
-    s.progress_seconds = o.positive("progress_seconds");
-    o.finish();
-  }
+  parse_output(top, s);
   top.finish();
   s.check_capacity();
   return s;
