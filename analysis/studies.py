@@ -86,6 +86,11 @@ def accuracy_variants(config):
     return [(k, repr(float(v))) for k in SIMULATED_KNOBS for v in acc[k]]
 
 
+# The k_n knob's exponents per contact law (accuracy_scene): dt and the overlap bound scale as s^-a,
+# the dampings as s^b, for a stiffness k_n x s.
+KN_KNOB_EXPONENTS = {"linear_spring_dashpot": (0.5, 0.5), "hertz_history": (0.4, 0.6)}
+
+
 def accuracy_scene(config, knob, value, h_o=None):
     """The accuracy-cost reference scene with one knob set to `value` (h_o="none": its fill)."""
     walls, ref_h_o = accuracy_reference(config)
@@ -100,13 +105,20 @@ def accuracy_scene(config, knob, value, h_o=None):
         integ["min_steps_per_collision"] = min(guard, max(1.0, guard * float(integ["dt"]) / v))
         integ["dt"] = v
     elif knob == "k_n":
-        # every law (contact:, and a surface's or the obstacle's own): k x s, gamma x sqrt(s), so that
-        # e_n is kept and t_c / dt with dt / sqrt(s) (the guard holds as for the reference)
+        # every law (contact:, and a surface's or the obstacle's own): k x s, gamma x s^b, dt x s^-a,
+        # so that e_n is kept and t_c / dt (the guard holds as for the reference). The spring-dashpot:
+        # t_c ~ sqrt(m / k), so a = b = 1/2. The Hertzian law (m x'' = -sqrt(R x) (k x + m gamma x')):
+        # t_c ~ (m^2 / (R k^2 v))^(1/5), so a = 2/5, and e_n is kept with gamma t_c^(3/2): b = 3/5.
         s = v / float(c["k_n"])
-        integ["dt"] = float(integ["dt"]) / math.sqrt(s)
-        integ["max_overlap"] = float(integ["max_overlap"]) / math.sqrt(s)
+        law_name = c.get("law", "linear_spring_dashpot")
+        if law_name not in KN_KNOB_EXPONENTS:
+            raise ValueError(f"accuracy_scene: knob k_n: no rule that keeps e_n and t_c / dt for contact.law "
+                             f"{law_name!r} (analysis/studies.py: KN_KNOB_EXPONENTS)")
+        a, b = KN_KNOB_EXPONENTS[law_name]
+        integ["dt"] = float(integ["dt"]) / s ** a
+        integ["max_overlap"] = float(integ["max_overlap"]) / s ** a
         for law in [c, *sc["surfaces"].values(), sc.get("obstacle") or {}]:
-            for key, factor in (("k_n", s), ("k_t", s), ("gamma_n", math.sqrt(s)), ("gamma_t", math.sqrt(s))):
+            for key, factor in (("k_n", s), ("k_t", s), ("gamma_n", s ** b), ("gamma_t", s ** b)):
                 if key in law:
                     law[key] = float(law[key]) * factor
         c["k_n"] = v   # exactly the knob's value (not v / k_ref x k_ref)

@@ -25,7 +25,7 @@ static void BM_spring_dashpot(benchmark::State& st) {
   Vec3 shear = Vec3::Zero();
   size_t i = 0;
   for (auto _ : st) {
-    ContactForce f = contact_force<Friction>(law, 1e-3, n[i & 1023], v[i & 1023], 0.26, shear, 1e-4);
+    ContactForce f = contact_force<Friction>(law, 1e-3, n[i & 1023], v[i & 1023], 0.26, 0.25, shear, 1e-4);
     benchmark::DoNotOptimize(f);
     ++i;
   }

@@ -10,6 +10,7 @@ function(silo_test name label)
 endfunction()
 
 silo_test(test_physics physics)
+silo_test(test_hertz physics)
 silo_test(test_stability stability)
 silo_test(test_determinism stability)
 silo_test(test_governor stability)

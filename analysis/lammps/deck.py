@@ -84,6 +84,20 @@ class Law:
         return f"{_f(self.k_n)} {_f(self.k_t)} {_f(self.gamma_n)} {_f(self.gamma_t)} {_f(self.mu)}"
 
 
+# The solver's laws (silo check --format json: laws) as LAMMPS names them: the same arguments
+# (Kn Kt gamma_n gamma_t mu dampflag) for pair_style gran/<style> and fix wall/gran <style>.
+LAMMPS_STYLES = {"linear_spring_dashpot": "hooke/history", "hertz_history": "hertz/history"}
+
+
+def lammps_style(check, where):
+    """The LAMMPS granular style of the scene's law (silo check --format json: `law`)."""
+    law = check.get("law", "linear_spring_dashpot")
+    if law not in LAMMPS_STYLES:
+        raise ValueError(f"{where}: contact.law {law!r} has no LAMMPS style here (the deck knows "
+                         f"{', '.join(LAMMPS_STYLES)})")
+    return LAMMPS_STYLES[law]
+
+
 def solver_law(check, between, where):
     """The Law of one contact ('grain-grain', 'grain-base', 'grain-obstacle') as the solver sets it:
     `contacts[...]["parameters"]` of silo check --format json (each surface's own, or contact:'s)."""
@@ -402,19 +416,19 @@ def write_data(path, scene, grains, obs_pos, obs_dia, box=None):
     return order
 
 
-def _wall(fix_id, law: Law, wallstyle):
-    """fix wall/gran with the surface's own Silbert law (m_e = grain mass in LAMMPS' walls)."""
-    return f"fix {fix_id} mobile wall/gran hooke/history {law.args()} 1 {wallstyle}"
+def _wall(fix_id, law: Law, wallstyle, style):
+    """fix wall/gran with the surface's own law (m_e = grain mass, R_e = grain radius in LAMMPS' walls)."""
+    return f"fix {fix_id} mobile wall/gran {style} {law.args()} 1 {wallstyle}"
 
 
-def _plane_pair(a, lo: Plane, hi: Plane):
+def _plane_pair(a, lo: Plane, hi: Plane, style):
     """Two parallel planes (lower, upper): one fix where their laws agree (one loop over the grains, not two)."""
-    style = f"{lo.axis}plane"
+    planes = f"{lo.axis}plane"
     if lo.law == hi.law:
-        a(_wall(f"wall_{lo.name}_{hi.name}", lo.law, f"{style} {_f(lo.at)} {_f(hi.at)}"))
+        a(_wall(f"wall_{lo.name}_{hi.name}", lo.law, f"{planes} {_f(lo.at)} {_f(hi.at)}", style))
     else:
-        a(_wall(f"wall_{lo.name}", lo.law, f"{style} {_f(lo.at)} NULL"))
-        a(_wall(f"wall_{hi.name}", hi.law, f"{style} NULL {_f(hi.at)}"))
+        a(_wall(f"wall_{lo.name}", lo.law, f"{planes} {_f(lo.at)} NULL", style))
+        a(_wall(f"wall_{hi.name}", hi.law, f"{planes} NULL {_f(hi.at)}", style))
 
 
 def derived_lines(check):
@@ -428,6 +442,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
     """in.silo. check: the solver's `silo check --format json` of the scene (analysis.contacts): the walls'
     planes, every law, the header's t_c and e_n. scene_path names the scene in errors."""
     law = solver_law(check, "grain-grain", scene_path)
+    style = lammps_style(check, scene_path)
     planes = silo_planes(check, scene_path)
     D = float(scene["silo"]["aperture"])
     rc = scene["recirculation"]
@@ -442,7 +457,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
         if solver_law(check, "grain-obstacle", scene_path) != law:
             raise NotImplementedError(
                 f"{scene_path}: obstacle.mu (or its own k_n, gamma_n, k_t, gamma_t) differs from contact:'s: "
-                "pair_style gran/hooke/history has a single law; use pair_style granular with per-type pair_coeff "
+                f"pair_style gran/{style} has a single law; use pair_style granular with per-type pair_coeff "
                 "(not generated)")
     (bxlo, bxhi), (bylo, byhi), (bzlo, bzhi) = box if box is not None else box_bounds(scene, grains)
     L_ = []
@@ -476,8 +491,9 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
     a(f"neighbor {_f(skin)} bin")
     excl = f" exclude type {TYPE_OBSTACLE} {TYPE_OBSTACLE}" if n_obstacle else ""
     a(f"neigh_modify delay 0 every 1 check yes{excl}")
-    a("# Silbert law, Eqs (1)-(2): Kn Kt gamma_n gamma_t mu dampflag=1 (gamma_t explicit; LAMMPS' default is gamma_n/2)")
-    a(f"pair_style gran/hooke/history {law.args()} 1")
+    a("# the solver's law: Kn Kt gamma_n gamma_t mu dampflag=1 (gamma_t explicit; LAMMPS' default is gamma_n/2);")
+    a("# hooke/history is the Silbert law, Eqs (1)-(2); hertz/history the same terms times sqrt(delta R_e)")
+    a(f"pair_style gran/{style} {law.args()} 1")
     a("pair_coeff * *")
     a(f"timestep {_f(dt)}")
     a("")
@@ -489,7 +505,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
     a("# surfaces, each with its own law (scene surfaces:): front z = 0, rear z = t, left x = -W/2,")
     a("# right x = +W/2 (m_e = grain mass)")
     for lo, hi in wall_pairs(planes, scene_path):
-        _plane_pair(a, lo, hi)
+        _plane_pair(a, lo, hi, style)
     h = BASE_BLOCK_THICKNESS
     base_plane = planes["base"]
     base, y0 = base_plane.law, base_plane.at
@@ -504,7 +520,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
         a(f"region base_right block {_f(edge_hi)} {_f(bxhi + 1)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
           "side out units box")
         for side in ("left", "right"):
-            a(f"fix base_{side} mobile wall/gran/region hooke/history {base.args()} 1 region base_{side}")
+            a(f"fix base_{side} mobile wall/gran/region {style} {base.args()} 1 region base_{side}")
 
     if grains.outlet_open:
         base_open()
@@ -513,7 +529,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
         a("# (fix wall/gran yplane is refused in a periodic dimension)")
         a(f"region base_closed block {_f(bxlo - 1)} {_f(bxhi + 1)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
           "side out units box")
-        a(f"fix base_closed mobile wall/gran/region hooke/history {base.args()} 1 region base_closed")
+        a(f"fix base_closed mobile wall/gran/region {style} {base.args()} 1 region base_closed")
     if opts.balance:
         a("fix balance all balance 1000 1.1 shift y 10 1.05   # no-op on one rank")
     a("")

@@ -290,9 +290,13 @@ void bound_openmp_spinning(char** argv) {
 void print_check(const Scene& s) {
   const Scene::Collision stiff = s.stiffest_collision();
   std::printf("scene %s (%s), contact law %s\n", s.name.c_str(), s.source.c_str(), s.contact.law.c_str());
-  for (const auto& i : s.interactions(1.0))
-    std::printf("  %-16s grains of d = 1: t_c = %.6g, e_n = %.6g (m_e = %.6g)\n", i.between.c_str(),
-                collision_time(*i.law, i.m_e), restitution(*i.law, i.m_e), i.m_e);
+  for (const auto& i : s.interactions(1.0)) {
+    // A law whose collision depends on the speed (Hertz's) is quoted at its impact_speed.
+    char at[64] = "";
+    if (const double v = i.law->get("impact_speed"); !std::isnan(v)) std::snprintf(at, sizeof at, ", impact speed %g", v);
+    std::printf("  %-16s grains of d = 1: t_c = %.6g, e_n = %.6g (m_e = %.6g, R_e = %.6g%s)\n", i.between.c_str(),
+                collision_time(*i.law, i.impact), restitution(*i.law, i.impact), i.impact.m_e, i.impact.R_e, at);
+  }
   std::printf("  stiffest contact (%s, grains of d = %g): t_c = %.6g, %.1f steps of dt = %g (minimum %g)\n",
               stiff.between.c_str(), s.grains.diameter_min, stiff.t_c, stiff.t_c / s.integration.dt, s.integration.dt,
               s.integration.min_steps_per_collision);
@@ -317,9 +321,10 @@ std::string check_json(const Scene& s) {
   for (const auto& i : s.interactions(1.0)) {
     nlohmann::ordered_json c;
     c["between"] = i.between;
-    c["m_e"] = i.m_e;
-    c["t_c"] = collision_time(*i.law, i.m_e);
-    c["e_n"] = restitution(*i.law, i.m_e);
+    c["m_e"] = i.impact.m_e;
+    c["R_e"] = i.impact.R_e;
+    c["t_c"] = collision_time(*i.law, i.impact);
+    c["e_n"] = restitution(*i.law, i.impact);
     for (const auto& [key, value] : i.law->values) c["parameters"][key] = value;
     j["contacts"].push_back(c);
   }
@@ -336,6 +341,21 @@ std::string check_json(const Scene& s) {
     if (sf.shape.half_aperture > 0) o["across"] = v(sf.shape.across), o["rim_axis"] = v(sf.shape.rim_axis);
     j["surfaces"].push_back(o);
   }
+  // The registered laws and their scene keys (law/laws.hpp): the one list the pipeline's schema and
+  // the LAMMPS deck are checked against.
+  j["laws"] = nlohmann::ordered_json::array();
+  std::apply(
+      [&](auto... law) {
+        (
+            [&](auto l) {
+              nlohmann::ordered_json o;
+              o["name"] = decltype(l)::name;
+              for (const auto& p : decltype(l)::parameters) o["parameters"].push_back(p.key);
+              j["laws"].push_back(o);
+            }(law),
+            ...);
+      },
+      RegisteredLaws{});
   const Scene::Collision stiff = s.stiffest_collision();
   j["stiffest"] = {{"between", stiff.between}, {"diameter", s.grains.diameter_min}, {"t_c", stiff.t_c},
                    {"steps", stiff.t_c / s.integration.dt}, {"min_steps", s.integration.min_steps_per_collision}};

@@ -275,7 +275,7 @@ TEST(Friction, CoulombCapOnRandomContacts) {
     const double dt = 1e-4;
     const Vec3 shear_rotated = shear - shear.dot(n) * n;
     const Vec3 shear0 = shear;
-    const ContactForce f = contact_force<true>(law, delta, n, v_rel, m_e, shear, dt);
+    const ContactForce f = contact_force<true>(law, delta, n, v_rel, m_e, 0.5, shear, dt);
     const double fn = f.force.dot(n);
     const Vec3 ft = f.force - fn * n;
     const double ft_norm = f.n_cross_ft.norm();  // |n x F_t| = |F_t|: no round-off from the projection
@@ -315,7 +315,7 @@ TEST(Friction, CoulombCapOnRandomContacts) {
   // Without friction the force is purely normal.
   Vec3 shear = Vec3(1, 2, 3) * 1e-3;
   const SpringDashpot law{kn, gn, kt, gt, mu};
-  const ContactForce f = contact_force<false>(law, 0.01, Vec3::UnitY(), Vec3(3, -1, 2), 0.5, shear, 1e-4);
+  const ContactForce f = contact_force<false>(law, 0.01, Vec3::UnitY(), Vec3(3, -1, 2), 0.5, 0.5, shear, 1e-4);
   EXPECT_EQ(f.force.x(), 0.0);
   EXPECT_EQ(f.force.z(), 0.0);
   EXPECT_EQ(f.n_cross_ft, Vec3::Zero());
@@ -399,6 +399,19 @@ TEST(Friction, BranchFreeLawIsBitwiseTheReference) {
   EXPECT_GT(fresh, 5000);
 }
 
+// A grain against a surface as forces.cpp joins them: the surface's record, then the law's join.
+template <class Shape, class... Open>
+bool touch(const SpringDashpot& law, const Shape& s, const Vec3& x, double R, const Vec3& v, const Vec3& w, double m,
+           Vec3& shear, double dt, ContactForce& out, double& overlap, Open... open) {
+  SurfaceContact c;
+  if (!s.contact(x, R, open..., c)) return false;
+  const law::Contact k = law::join<true>(law, true, surface_record<true>(c, R, v, w, m), law::v3(shear), dt);
+  shear = law::eigen(k.shear);
+  out = {law::eigen(k.f.force), law::eigen(k.f.n_cross_ft)};
+  overlap = k.overlap;
+  return true;
+}
+
 // The same bound for the geometric wrappers (grain-grain, plane, edge), the forms the solver calls.
 TEST(Friction, CoulombCapOnGrainPlaneEdge) {
   std::mt19937_64 rng(99);
@@ -422,14 +435,14 @@ TEST(Friction, CoulombCapOnGrainPlaneEdge) {
       }
       case 1: {
         const Vec3 x(u(rng), R - 0.04 * pos(rng), u(rng));
-        t = touch<true>(law, Plane{Vec3::Zero(), Vec3::UnitY()}, x, R, v, w, 0.5, shear, 1e-4, f, overlap, false);
+        t = touch(law, Plane{Vec3::Zero(), Vec3::UnitY()}, x, R, v, w, 0.5, shear, 1e-4, f, overlap, false);
         n = Vec3::UnitY();
         break;
       }
       default: {
         const double a = M_PI * pos(rng);
         const Vec3 x = Vec3(2, 0, 0.6) + (R - 0.04 * pos(rng)) * Vec3(std::cos(a), std::sin(a), 0);
-        t = touch<true>(law, Line{Vec3(2, 0, 0), Vec3::UnitZ()}, x, R, v, w, 0.5, shear, 1e-4, f, overlap);
+        t = touch(law, Line{Vec3(2, 0, 0), Vec3::UnitZ()}, x, R, v, w, 0.5, shear, 1e-4, f, overlap);
         n = Vec3(x.x() - 2, x.y(), 0).normalized();
         break;
       }

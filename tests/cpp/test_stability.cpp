@@ -67,8 +67,8 @@ Energy energy(const Simulation& sim) {
   const double Ly = sc.recirculation.height();
   Energy e;
   const SpringDashpot grain_law = make_law<SpringDashpot>(sc.contact);
-  auto spring = [&](double delta) {
-    if (delta > 0) e.elastic += grain_law.stored_energy(delta, Vec3::Zero());
+  auto spring = [&](double delta, double R_e) {
+    if (delta > 0) e.elastic += grain_law.stored_energy(delta, R_e, Vec3::Zero());
   };
   for (size_t i = 0; i < n; ++i) {
     const double m = mass_of(s.diameter[i]) * sc.grains.density, R = 0.5 * s.diameter[i];
@@ -79,25 +79,26 @@ Energy energy(const Simulation& sim) {
       Vec3 r = x - s.position[j];
       if (r.y() > 0.5 * Ly) r.y() -= Ly;
       if (r.y() < -0.5 * Ly) r.y() += Ly;
-      spring(R + 0.5 * s.diameter[j] - r.norm());
+      const double Rj = 0.5 * s.diameter[j];
+      spring(R + Rj - r.norm(), R * Rj / (R + Rj));
     }
     const auto& b = sim.obstacle_grains();
     for (size_t k = 0; k < b.size(); ++k) {
       const double delta = R + b.radius - (x - b.pos.get(k)).norm();
-      if (delta > 0) e.elastic += make_law<SpringDashpot>(sc.obstacle->law).stored_energy(delta, Vec3::Zero());
+      if (delta > 0) e.elastic += make_law<SpringDashpot>(sc.obstacle->law).stored_energy(delta, R * b.radius / (R + b.radius), Vec3::Zero());
     }
     // The walls, the base and its aperture's rims: the solver's own surface objects.
     for (const Surface& w : sim.surfaces()) {
       SurfaceContact c;
       if (w.shape.contact(x, R, sim.outlet_open(), c))
-        e.elastic += make_law<SpringDashpot>(w.law).stored_energy(c.overlap, Vec3::Zero());
+        e.elastic += make_law<SpringDashpot>(w.law).stored_energy(c.overlap, R, Vec3::Zero());
     }
   }
   // A history with a bump (ids N + index) stores the obstacle's law's energy.
   for (const auto& p : sim.pair_histories())
-    e.tangential += (p.hi >= (int64_t)n ? make_law<SpringDashpot>(sc.obstacle->law) : grain_law).stored_energy(0, p.shear);
+    e.tangential += (p.hi >= (int64_t)n ? make_law<SpringDashpot>(sc.obstacle->law) : grain_law).stored_energy(0, 0, p.shear);
   for (const auto& [name, shear] : sim.surface_histories())
-    for (const auto& sh : shear) e.tangential += make_law<SpringDashpot>(sc.surface(name).law).stored_energy(0, sh);
+    for (const auto& sh : shear) e.tangential += make_law<SpringDashpot>(sc.surface(name).law).stored_energy(0, 0, sh);
   return e;
 }
 

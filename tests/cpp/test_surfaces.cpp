@@ -74,7 +74,7 @@ TEST(Surfaces, RefusalsNameTheKey) {
   EXPECT_NE(parse_error(with_surface(format2_text(), "front", "mu: 0.0, stiffness: 3")).find("surfaces.front.stiffness: unknown key"),
             std::string::npos);
   const std::string law = with(base_scene_text(), "k_n", "1.0e6\n  law: hertz_mindlin");
-  EXPECT_NE(parse_error(law).find("contact.law: expected one of linear_spring_dashpot, got 'hertz_mindlin'"), std::string::npos)
+  EXPECT_NE(parse_error(law).find("contact.law: expected one of " + law_names() + ", got 'hertz_mindlin'"), std::string::npos)
       << parse_error(law);
 }
 
@@ -370,7 +370,9 @@ TEST_P(SurfaceLaw, HeadOnBounceHasTheLawsCollisionTimeAndRestitution) {
   long steps = 0;
   bounce(sim, -kind().normal, [](Simulation&) {}, steps);
   const auto g = sim.grains_by_id();
-  const double m = mass_of(1.0), tc = collision_time(law, m), e = restitution(law, m);
+  const double m = mass_of(1.0);
+  const Impact wall{m, 0.5};  // a grain of d = 1 against a fixed surface
+  const double tc = collision_time(law, wall), e = restitution(law, wall);
   const double measured_tc = steps * 1e-6, measured_e = g.velocity[0].dot(kind().normal);
   std::printf("[measured] %s (%s): t_c %.6e (law %.6e, %+.3f%%), e_n %.6f (law %.6f, %+.3f%%)\n", kind().name,
               std::get<1>(GetParam()).keys, measured_tc, tc, 100 * (measured_tc / tc - 1), measured_e, e,
@@ -381,10 +383,10 @@ TEST_P(SurfaceLaw, HeadOnBounceHasTheLawsCollisionTimeAndRestitution) {
   EXPECT_LT(g.omega[0].norm(), 1e-12);
   for (const auto& i : sc.interactions(1.0))
     if (i.between == std::string("grain-") + kind().name) {
-      EXPECT_DOUBLE_EQ(collision_time(*i.law, i.m_e), tc);
+      EXPECT_DOUBLE_EQ(collision_time(*i.law, i.impact), tc);
     }
   if (law.get("k_n") != sc.contact.get("k_n") || law.get("gamma_n") != sc.contact.get("gamma_n")) {
-    const double tc_g = collision_time(sc.contact, m), e_g = restitution(sc.contact, m);
+    const double tc_g = collision_time(sc.contact, wall), e_g = restitution(sc.contact, wall);
     EXPECT_GT(std::max(std::abs(tc_g / tc - 1), std::abs(e_g / e - 1)), 0.05) << "the grains' law would pass too";
   }
 }

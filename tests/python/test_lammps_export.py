@@ -580,3 +580,79 @@ def test_sample_run_and_convert(tmp_path):
 
     prof, scal, _ = coarse_grain_set(sets[0], Kernel("heaviside", 1.0), 1.0, 1.0)
     assert scal["Q"] > 0 and np.isfinite(prof.phi).all()
+
+
+def hertz_scene(sc, impact_speed):
+    """The scene with the Hertzian law (contact.law: hertz_history) for the grains and every surface."""
+    sc = copy.deepcopy(sc)
+    sc["contact"] = {"law": "hertz_history", **sc["contact"], "impact_speed": impact_speed}
+    return sc
+
+
+def test_deck_takes_the_scenes_law(tmp_path):
+    """hertz_history is LAMMPS's gran/hertz/history: the pair style and every wall fix, the same
+    arguments (Kn Kt gamma_n gamma_t mu dampflag) as hooke/history."""
+    sc = hertz_scene(scene_dict(), 2.0)
+    sc.pop("obstacle")
+    p = write_scene(tmp_path / "s.yaml", sc)
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]])
+    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
+    lines = deck_lines(tmp_path / "d" / "in.silo")
+    pair = [ln for ln in lines if ln.startswith("pair_style")]
+    assert pair and pair[0].split()[1] == "gran/hertz/history"
+    walls = [ln for ln in lines if "wall/gran" in ln]
+    assert walls and all(" hertz/history " in ln for ln in walls) and not any("hooke" in ln for ln in lines)
+    assert ld.lammps_style({"law": "linear_spring_dashpot"}, "s") == "hooke/history"
+    with pytest.raises(ValueError, match="s: contact.law 'jkr' has no LAMMPS style"):
+        ld.lammps_style({"law": "jkr"}, "s")
+
+
+def run_ours(tmp_path, sc, pos, vel, steps, name="ours"):
+    """The same two-body run through our solver (silo sample from a hand-made state): final positions
+    and velocities in id order."""
+    sc = {**sc, "grains": {**sc["grains"], "count": len(pos)}}   # the solver checks the state's count
+    sp = write_scene(tmp_path / f"{name}.yaml", sc)
+    st = write_state(tmp_path / f"{name}.h5", sc, pos, vel, bumps=None)
+
+    def fixed(text):   # the solver's strings: fixed-length UTF-8 with their NUL (h5py writes variable-length ones)
+        b = (text.encode() if isinstance(text, str) else bytes(text)) + b"\0"
+        return np.array(b, dtype=h5py.string_dtype("utf-8", len(b)))
+
+    with h5py.File(st, "a") as f:
+        for key in ("format", "stage", "solver_version"):
+            f.attrs.create(key, fixed(f.attrs[key]))
+        text = f["scene"][()]
+        del f["scene"]
+        f.create_dataset("scene", data=fixed(text))
+        f["counters"].attrs["outflow_mass_fixed"] = np.int64(0)
+        f["rng"][...] = np.array([1, 2, 3, 4], dtype=np.uint64)   # any state but xoshiro's all-zero one
+        for name_, surface in sc["surfaces"].items():   # a frictional surface's history, zero: not touching
+            if surface["mu"] > 0:
+                f.create_dataset(f"surfaces/{name_}/shear", data=np.zeros((len(pos), 3)))
+    out = tmp_path / f"{name}.out.h5"
+    r = subprocess.run([SILO, "sample", "--scene", sp, "--state", st, "--out", str(out), "--frames-out",
+                        str(tmp_path / f"{name}.frames.h5"), "--frames", "1", "--frame-interval", str(steps),
+                        "--threads", "1"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    with h5py.File(out) as f:
+        return f["grains/position"][()], f["grains/velocity"][()]
+
+
+@needs_lmp
+@pytest.mark.parametrize("law", ["linear_spring_dashpot", "hertz_history"])
+def test_two_grains_agree_with_lammps_to_rounding(tmp_path, law):
+    """An oblique frictional collision of two grains (sliding and sticking, spin) run by LAMMPS from the
+    deck and by our solver from the same state: the same positions and velocities to rounding."""
+    sc = impact_scene(1e-5)
+    if law == "hertz_history":
+        sc = hertz_scene(sc, 2.0)
+    pos = [[-0.55, 20.0, 0.6], [0.55, 20.3, 0.6]]
+    vel = [[1.0, 0.1, 0.0], [-1.0, -0.2, 0.0]]
+    steps = 10000   # 0.1 time units: touching at t = 0.05 (a gap of 0.1 closing at 2), apart again by 0.07
+    p_l, v_l = run_two_body(tmp_path, sc, pos, vel, steps)
+    p_o, v_o = run_ours(tmp_path, sc, pos, vel, steps)
+    print(f"{law}: |dv| max {np.abs(v_o - v_l).max():.2e} of |v| {np.abs(v_l).max():.2f}; "
+          f"velocity change {np.abs(v_l - np.asarray(vel)).max():.3f}")
+    assert np.abs(v_l - np.asarray(vel)).max() > 0.1          # they collided
+    np.testing.assert_allclose(v_o, v_l, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(p_o, p_l, rtol=0, atol=1e-11)

@@ -84,14 +84,18 @@ def test_unknown_knob_refused(config):
 
 
 @needs_solver
-def test_k_n_knob_keeps_restitution_and_steps_per_collision(config, tmp_path):
-    """k x s and gamma x sqrt(s) for every law: the solver's own e_n is unchanged and its t_c falls
-    by sqrt(s), as dt does, for grain pairs, the obstacle's bumps and every surface."""
+@pytest.mark.parametrize("law, dt_factor", [("linear_spring_dashpot", 1 / 2), ("hertz_history", 4 ** -0.4)])
+def test_k_n_knob_keeps_restitution_and_steps_per_collision(config, tmp_path, law, dt_factor):
+    """k x s and gamma x s^b for every law, dt x s^-a: the solver's own e_n is unchanged and its t_c
+    falls as dt does, for grain pairs, the obstacle's bumps and every surface; the spring-dashpot
+    (a = b = 1/2) and the Hertzian law (a = 2/5, b = 3/5, at its impact speed)."""
+    if law == "hertz_history":
+        config["scene"]["contact"].update(law=law, impact_speed=3.0)
     ref = build_scene(config, *studies.accuracy_reference(config))
     k_ref = float(ref["contact"]["k_n"])
     var = studies.accuracy_scene(config, "k_n", repr(4 * k_ref))
     assert var["contact"]["k_n"] == 4 * k_ref
-    assert var["integration"]["dt"] == pytest.approx(ref["integration"]["dt"] / 2)
+    assert var["integration"]["dt"] == pytest.approx(ref["integration"]["dt"] * dt_factor)
 
     def check(scene, name):
         path = tmp_path / f"{name}.yaml"

@@ -270,6 +270,11 @@ properties:
         additionalProperties: false
         required: [k_n, gamma_n, k_t, gamma_t, mu]
         properties:
+          # the solver's registered laws (silo check --format json: laws; tests/python/test_laws.py)
+          law: {enum: [linear_spring_dashpot, hertz_history],
+                description: "optional; the contact law (docs/scene.md): linear_spring_dashpot (the paper's, when absent) or hertz_history (LAMMPS's gran/hertz/history)"}
+          impact_speed: {$ref: "#/definitions/positive",
+                         description: "hertz_history only (required there): the normal impact speed its collision time and restitution are quoted at (the dt check)"}
           k_n: {$ref: "#/definitions/positive"}
           gamma_n: {$ref: "#/definitions/nonneg"}
           k_t: {$ref: "#/definitions/nonneg"}

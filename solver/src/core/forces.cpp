@@ -2,8 +2,9 @@
 // (the pair forces gathered, gravity, the obstacle's bumps, the surfaces). Each grain's force is
 // summed in a fixed order (pairs by partner id, gravity, bumps by index, then the surfaces in the
 // scene's order), and every pass is a loop whose iterations are independent, so the result is
-// bitwise the same for any thread count. Where a surface is (surface.hpp) and what force a contact
-// gives (contact_law.hpp) are apart; surface_term joins them.
+// bitwise the same for any thread count. Where a contact is (the geometry: a record, contact_law.hpp)
+// and what force it gives (the law) are apart; law::join, one function, joins them for pairs, bumps
+// and surfaces alike. The laws are typed once, when the scene is assembled (LawsOf).
 #include <algorithm>
 #include <cmath>
 
@@ -19,7 +20,7 @@ namespace {
 // the pairs' forces and histories in place. Every lane does the scalar law's IEEE operations: the
 // same bits, whatever the vector width or the thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
-enum Lane { RX, RY, RZ, REACH, ME, DVX, DVY, DVZ, LX, LY, LZ, OVERLAP, lane_fields };
+enum Lane { RX, RY, RZ, REACH, ME, RE, DVX, DVY, DVZ, LX, LY, LZ, OVERLAP, lane_fields };
 struct alignas(64) PairLanes {
   double a[lane_fields][lanes];
 };
@@ -39,8 +40,11 @@ template <class Law, bool Friction>
   for (int l = 0; l < n; ++l) {
     const V3 s0 = Friction ? V3{shear[3 * l], shear[3 * l + 1], shear[3 * l + 2]} : V3{0, 0, 0};
     const V3 lever = Friction ? V3{a[LX][l], a[LY][l], a[LZ][l]} : V3{0, 0, 0};
-    const law::Contact c = law::grain_grain<Friction>(law, V3{a[RX][l], a[RY][l], a[RZ][l]}, a[REACH][l],
-                                                      V3{a[DVX][l], a[DVY][l], a[DVZ][l]}, lever, a[ME][l], s0, dt);
+    law::ContactPoint record;
+    const bool touch = law::sphere_sphere<Friction>(V3{a[RX][l], a[RY][l], a[RZ][l]}, a[REACH][l],
+                                                    V3{a[DVX][l], a[DVY][l], a[DVZ][l]}, lever, a[ME][l],
+                                                    Law::uses_radius ? a[RE][l] : 0.0, record);
+    const law::Contact c = law::join<Friction>(law, touch, record, s0, dt);
     touching += c.touching;
     force[3 * l] = c.f.force.x, force[3 * l + 1] = c.f.force.y, force[3 * l + 2] = c.f.force.z;
     if (Friction) {
@@ -52,10 +56,21 @@ template <class Law, bool Friction>
   return touching;
 }
 
+// What one contact adds to a grain: the force, the torque (-R n x F_t, R the grain's radius), and
+// the tallies (a contact counted, the worst overlap). Bumps and surfaces alike.
+template <bool Friction>
+[[gnu::always_inline]] inline void add_contact(const law::Contact& c, double R, Vec3& f, Vec3& t, long& contacts,
+                                               double& worst) {
+  f = f + law::eigen(c.f.force);
+  if (Friction) t = t - R * law::eigen(c.f.n_cross_ft);
+  ++contacts;
+  worst = std::max(worst, c.overlap);
+}
+
 // One grain (index k, centre x, radius R, mass m) against one surface: where they touch (the
-// surface's geometry), what force (the law), the history (zero while apart), the force and torque
-// added to f and t, the contact counted. Returns whether they touch. Grains not touching are the
-// most: the geometry first, the grain's motion only where there is a contact.
+// surface's geometry, the record), the law (the join), the history (zero while apart), the force,
+// torque and tallies added. Returns whether they touch. Grains not touching are the most: the
+// geometry first, the grain's motion only where there is a contact.
 template <class Law, class Kind>
 [[gnu::always_inline]] inline bool surface_term(const Law& law, const Kind& shape, bool friction, double* history,
                                                 const Grains& g, long k, const Vec3& x, double R, double m, bool open,
@@ -67,17 +82,15 @@ template <class Law, class Kind>
   }
   if (friction) {
     double* h = history + 3 * k;
-    Vec3 shear(h[0], h[1], h[2]);
-    const ContactForce cf = surface_force<true>(law, c, R, g.vel.get(k), g.omega.get(k), m, shear, dt);
-    h[0] = shear.x(), h[1] = shear.y(), h[2] = shear.z();
-    f = f + cf.force;
-    t = t - R * cf.n_cross_ft;
+    const law::Contact j =
+        law::join<true>(law, true, surface_record<true>(c, R, g.vel.get(k), g.omega.get(k), m), law::V3{h[0], h[1], h[2]}, dt);
+    h[0] = j.shear.x, h[1] = j.shear.y, h[2] = j.shear.z;
+    add_contact<true>(j, R, f, t, contacts, worst);
   } else {
-    Vec3 none = Vec3::Zero();
-    f = f + surface_force<false>(law, c, R, g.vel.get(k), Vec3::Zero(), m, none, dt).force;
+    const law::Contact j = law::join<false>(law, true, surface_record<false>(c, R, g.vel.get(k), Vec3::Zero(), m),
+                                            law::V3{0, 0, 0}, dt);
+    add_contact<false>(j, R, f, t, contacts, worst);
   }
-  ++contacts;
-  worst = std::max(worst, c.overlap);
   return true;
 }
 
@@ -92,7 +105,7 @@ template <class F, size_t... I>
 template <class Law, bool Friction>
 void Simulation::pair_pass(size_t) {
   const long np = (long)nl_.pair_i.size();
-  const Law law = make_law<Law>(scene_.contact);
+  const Law law = std::get<LawsOf<Law>>(laws_).grains;
   const double dt = scene_.integration.dt;
   const long nb = (np + lanes - 1) / lanes;
   long contacts = 0;
@@ -113,6 +126,7 @@ void Simulation::pair_pass(size_t) {
         a[RZ][l] = g_.pos.z(i) - g_.pos.z(j);
         a[REACH][l] = R_i + R_j;
         a[ME][l] = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
+        if (Law::uses_radius) a[RE][l] = R_i * R_j / (R_i + R_j);
         a[DVX][l] = g_.vel.x(i) - g_.vel.x(j);
         a[DVY][l] = g_.vel.y(i) - g_.vel.y(j);
         a[DVZ][l] = g_.vel.z(i) - g_.vel.z(j);
@@ -137,7 +151,8 @@ void Simulation::pair_pass(size_t) {
 // their order (front, rear, left, right, base), their kinds known to the compiler (SiloWalls).
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 void Simulation::grain_pass(size_t) {
-  const Law bump_law = Obstacle ? make_law<Law>(scene_.obstacle->law) : Law{};
+  const LawsOf<Law>& typed = std::get<LawsOf<Law>>(laws_);
+  const Law bump_law = Obstacle ? typed.bumps : Law{};
   // With Walls, the silo's five surfaces in this visit too (kinds known: SiloWalls), in their order.
   constexpr size_t S = std::tuple_size_v<SiloWalls>;
   Law laws[S];
@@ -147,7 +162,7 @@ void Simulation::grain_pass(size_t) {
   if (Walls) {
     walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
     for (size_t s = 0; s < S; ++s) {
-      laws[s] = make_law<Law>(surfaces_[s].law);
+      laws[s] = typed.surfaces[s];
       friction[s] = effects_.surface_friction[s];
       history[s] = friction[s] ? surface_shear_[s].v.data() : nullptr;
     }
@@ -180,16 +195,16 @@ void Simulation::grain_pass(size_t) {
         for (uint32_t e = b0; e < b1; ++e) {
           const uint32_t b = nl_.fixed_bump[e];
           const Vec3 r(x.x() - bumps_.pos.x(b), grid_.wrap_dy(x.y() - bumps_.pos.y(b)), x.z() - bumps_.pos.z(b));
-          Vec3 shear = ObstacleFriction ? fixed_shear_.get(e) : Vec3::Zero();
-          ContactForce cf;
-          double overlap;
-          if (grain_grain<ObstacleFriction>(bump_law, r, R, Rb, v, w, Vec3::Zero(), Vec3::Zero(), m, shear, dt, cf, overlap)) {
-            fb += cf.force;
-            if (ObstacleFriction) tb -= R * cf.n_cross_ft;
-            ++contacts;
-            worst = std::max(worst, overlap);
-          }
-          if (ObstacleFriction) fixed_shear_.set(e, shear);  // zero if the contact is open
+          // The bump neither moves nor spins (its terms kept: -0 + 0 is +0, the same bits as ever).
+          const law::V3 zero{0, 0, 0};
+          const law::V3 lever = ObstacleFriction ? R * law::v3(w) + Rb * zero : zero;
+          law::ContactPoint record;
+          const bool touch = law::sphere_sphere<ObstacleFriction>(law::v3(r), R + Rb, law::v3(v) - zero, lever, m,
+                                                                  Law::uses_radius ? R * Rb / (R + Rb) : 0.0, record);
+          const law::Contact c = law::join<ObstacleFriction>(
+              bump_law, touch, record, ObstacleFriction ? law::v3(fixed_shear_.get(e)) : law::V3{0, 0, 0}, dt);
+          if (touch) add_contact<ObstacleFriction>(c, R, fb, tb, contacts, worst);
+          if (ObstacleFriction) fixed_shear_.set(e, law::eigen(c.shear));  // zero if the contact is open
         }
         f = f + fb;
         if (ObstacleFriction) t = t + tb;
@@ -197,8 +212,8 @@ void Simulation::grain_pass(size_t) {
     }
     if constexpr (Walls) {
       const Vec3 x = g_.pos.get(k);
-      unrolled(
-          [&](auto s) {
+      unrolled(  // each surface's term inlined (GCC would otherwise call the largest, the base's)
+          [&](auto s) __attribute__((always_inline)) {
             surface_term(laws[s], std::get<s>(walls), friction[s], history[s], g_, k, x, R, m, open, dt, f, t, contacts, worst);
           },
           std::make_index_sequence<S>{});
@@ -217,7 +232,7 @@ template <class Law, class Kind, bool Friction>
 void Simulation::surface_pass(size_t index) {
   const Surface& surface = surfaces_[index];
   const Kind shape(surface.shape);
-  const Law law = make_law<Law>(surface.law);
+  const Law law = std::get<LawsOf<Law>>(laws_).surfaces[index];
   const long n = (long)g_.size();
   const double dt = scene_.integration.dt;
   const bool open = outlet_open_;
@@ -322,6 +337,10 @@ Simulation::SurfacePass Simulation::surface_pass_for(const Plane& p, bool fricti
 template <class Law>
 void Simulation::assemble_for() {
   const Effects& e = effects_;
+  // The laws, typed once: the grains', the bumps', each surface's.
+  LawsOf<Law> typed{make_law<Law>(scene_.contact), scene_.obstacle ? make_law<Law>(scene_.obstacle->law) : Law{}, {}};
+  for (const Surface& sf : surfaces_) typed.surfaces.push_back(make_law<Law>(sf.law));
+  laws_ = std::move(typed);
   force_passes_.clear();
   pass_names_ = {e.grain_friction ? "grain-grain (frictional)" : "grain-grain (frictionless)",
                  std::string("gather, gravity") +

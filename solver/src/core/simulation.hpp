@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <tuple>
+#include <variant>
 #include <vector>
 
 #include "particles/grains.hpp"
@@ -23,6 +25,20 @@ struct Effects {
   std::vector<std::string> surface_names;
   std::vector<bool> surface_friction;  // per surface, in the scene's order
   std::string describe() const;
+};
+
+// The laws of an assembled scene, typed once (forces.cpp: assemble_for): the grains', the bumps',
+// each surface's, all of the scene's one law type.
+template <class Law>
+struct LawsOf {
+  Law grains, bumps;
+  std::vector<Law> surfaces;  // the scene's order
+};
+template <class Registered>
+struct AssembledLaws;
+template <class... Law>
+struct AssembledLaws<std::tuple<Law...>> {
+  using type = std::variant<std::monostate, LawsOf<Law>...>;
 };
 
 // The tangential history of every grain against each frictional surface, by surface name, in id order.
@@ -159,6 +175,7 @@ class Simulation {
     void (Simulation::*run)(size_t);
     size_t arg;
   };
+  AssembledLaws<RegisteredLaws>::type laws_;
   std::vector<ForcePass> force_passes_;
   std::vector<std::string> pass_names_;
   std::vector<double> pass_seconds_;  // per force pass, then integration, then neighbour rebuilds

@@ -1,7 +1,7 @@
 // Surfaces: what a grain touches that is not another moving grain. A surface says where a contact
-// is (overlap and normal; it is fixed, so its contact point does not move); the law says what force
-// it gives (contact_law.hpp); touch() joins the two, and forces.cpp runs it for every surface in
-// one pass. The obstacle's bumps are the third kind: fixed grains, joined by the grain-grain law.
+// is (overlap and normal; it is fixed, so its contact point does not move) and makes the contact
+// record (surface_record); the law says what force it gives, law::join runs it (contact_law.hpp),
+// forces.cpp for every surface. The obstacle's bumps are the third kind: fixed grains.
 #pragma once
 
 #include <string>
@@ -154,24 +154,13 @@ struct WallSpan {
 WallSpan wall_span(const std::vector<Surface>& surfaces);
 
 
-// The law's force on a grain (radius R, velocity v, spin w, mass m) at a surface's contact c.
-// Against a fixed body m_e is the grain's own mass.
-template <bool Friction, class Law>
-[[gnu::always_inline]] inline ContactForce surface_force(const Law& law, const SurfaceContact& c, double R, const Vec3& v,
-                                                         const Vec3& w, double m, Vec3& shear, double dt) {
-  return contact_force<Friction>(law, c.overlap, c.normal, Friction ? Vec3(v - R * w.cross(c.normal)) : v, m, shear, dt);
-}
-
-// Both steps for one grain (centre x), if they touch.
-template <bool Friction, class Law, class Shape, class... Open>
-[[gnu::always_inline]] inline bool touch(const Law& law, const Shape& s, const Vec3& x, double R, const Vec3& v,
-                                         const Vec3& w, double m, Vec3& shear, double dt, ContactForce& out,
-                                         double& overlap, Open... aperture_open) {
-  SurfaceContact c;
-  if (!s.contact(x, R, aperture_open..., c)) return false;
-  overlap = c.overlap;
-  out = surface_force<Friction>(law, c, R, v, w, m, shear, dt);
-  return true;
+// The contact record of a grain (radius R, velocity v, spin w, mass m) at a surface's contact c:
+// the surface is fixed, so the relative velocity is the grain's contact point's, v - R w x n; the
+// effective mass is the grain's, the effective radius its own (a plane's is infinite).
+template <bool Friction>
+[[gnu::always_inline]] inline law::ContactPoint surface_record(const SurfaceContact& c, double R, const Vec3& v,
+                                                               const Vec3& w, double m) {
+  return {c.overlap, law::v3(c.normal), law::v3(Friction ? Vec3(v - R * w.cross(c.normal)) : v), m, R};
 }
 
 }  // namespace silo

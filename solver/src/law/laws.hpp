@@ -1,6 +1,6 @@
 // The contact laws a scene can name (`contact.law`), and a law's parameters as the scene gives them.
-// Registering a law: its type (contact_law.hpp shows the members one needs) and one line in
-// with_law_type. The passes are templated on the law; nothing else changes.
+// Registering a law: its file (contact_law.hpp says what a law answers; spring_dashpot.hpp is the
+// paper's) and its type in RegisteredLaws. The passes are templated on the law; nothing else changes.
 #pragma once
 
 #include <string>
@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "law/contact_law.hpp"
+#include "law/hertz_history.hpp"
+#include "law/spring_dashpot.hpp"
 
 namespace silo {
 
@@ -17,8 +19,8 @@ struct LawTag {
   using type = Law;
 };
 
-// The registered laws: a second one is one more type in this list (e.g. HertzMindlin).
-using RegisteredLaws = std::tuple<SpringDashpot>;
+// The registered laws, by the name a scene gives (`contact.law`).
+using RegisteredLaws = std::tuple<SpringDashpot, HertzHistory>;
 
 // Calls f(LawTag<Law>{}) for the registered law called `name`; returns false if none has that name.
 template <class F>
@@ -64,14 +66,14 @@ Law make_law(const LawSpec& s) {
 }
 
 // The law's own answers for a spec whose type is known only by name.
-inline double collision_time(const LawSpec& s, double m_e) {
+inline double collision_time(const LawSpec& s, const Impact& i) {
   double t = NAN;
-  with_law_type(s.law, [&](auto tag) { t = make_law<typename decltype(tag)::type>(s).collision_time(m_e); });
+  with_law_type(s.law, [&](auto tag) { t = make_law<typename decltype(tag)::type>(s).collision_time(i); });
   return t;
 }
-inline double restitution(const LawSpec& s, double m_e) {
+inline double restitution(const LawSpec& s, const Impact& i) {
   double e = NAN;
-  with_law_type(s.law, [&](auto tag) { e = make_law<typename decltype(tag)::type>(s).restitution(m_e); });
+  with_law_type(s.law, [&](auto tag) { e = make_law<typename decltype(tag)::type>(s).restitution(i); });
   return e;
 }
 inline bool frictional(const LawSpec& s) {

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "law/contact_law.hpp"
+#include "law/vec.hpp"
 
 namespace silo {
 

@@ -356,17 +356,20 @@ const SurfaceSpec& Scene::surface(const std::string& name) const {
 }
 
 std::vector<Scene::Interaction> Scene::interactions(double d) const {
-  const double m = grain_mass(d, grains.density);
-  std::vector<Interaction> out{{"grain-grain", &contact, 0.5 * m}};
-  for (const auto& sp : surfaces) out.push_back({"grain-" + sp.name, &sp.law, m});
-  if (obstacle) out.push_back({"grain-obstacle", &obstacle->law, m});
+  const double m = grain_mass(d, grains.density), R = 0.5 * d;
+  std::vector<Interaction> out{{"grain-grain", &contact, {0.5 * m, 0.5 * R}}};
+  for (const auto& sp : surfaces) out.push_back({"grain-" + sp.name, &sp.law, {m, R}});
+  if (obstacle) {
+    const double b = 0.5 * obstacle->bump_diameter;
+    out.push_back({"grain-obstacle", &obstacle->law, {m, R * b / (R + b)}});
+  }
   return out;
 }
 
 Scene::Collision Scene::stiffest_collision() const {
   Collision c{"", INFINITY};
   for (const auto& i : interactions(grains.diameter_min)) {
-    const double t = collision_time(*i.law, i.m_e);
+    const double t = collision_time(*i.law, i.impact);
     if (t < c.t_c) c = {i.between, t};
   }
   return c;

@@ -94,12 +94,13 @@ struct Scene {
   static Scene from_file(const std::string& path);
 
   const SurfaceSpec& surface(const std::string& name) const;
-  // Every kind of contact the scene has, with its law and its effective mass for grains of diameter
-  // d: grain-grain (m_e = m/2), grain-<surface> and grain-obstacle (m_e = m, the other body fixed).
+  // Every kind of contact the scene has, with its law and its head-on impact for grains of diameter
+  // d: grain-grain (m_e = m/2, R_e = d/4), grain-<surface> (m_e = m, R_e = d/2) and grain-obstacle
+  // (m_e = m, the bump fixed; R_e of the grain and a bump).
   struct Interaction {
     std::string between;
     const LawSpec* law;
-    double m_e;
+    Impact impact;
   };
   std::vector<Interaction> interactions(double d) const;
   // The stiffest of them for the smallest grains: the shortest collision time (the law's own).
