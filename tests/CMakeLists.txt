@@ -11,6 +11,7 @@ endfunction()
 
 silo_test(test_physics physics)
 silo_test(test_hertz physics)
+silo_test(test_vibration physics)
 silo_test(test_stability stability)
 silo_test(test_determinism stability)
 silo_test(test_governor stability)

@@ -125,6 +125,8 @@ class Plane:
     half_aperture: float = 0.0
     across: str = ""
     centre: float = 0.0
+    amplitude: float = 0.0    # its oscillation along the normal, amplitude sin(2 pi frequency t) (the base's)
+    frequency: float = 0.0
 
 
 def _axis_of(vector, what, where):
@@ -156,6 +158,11 @@ def silo_planes(check, where):
             across, _ = _axis_of(s["across"], f"surfaces {n}: across", where)
             extra = dict(half_aperture=float(s["half_aperture"]), across=across,
                          centre=float(s["point"][AXES.index(across)]))
+        motion = s.get("motion") or {}
+        if float(motion.get("amplitude", 0.0)) > 0.0:
+            if n != "base":
+                raise ValueError(f"{where}: the solver's {n} surface moves: the deck moves only the base's blocks")
+            extra.update(amplitude=float(motion["amplitude"]), frequency=float(motion["frequency"]))
         planes[n] = Plane(n, axis, sign, at, solver_law(check, f"grain-{n}", where), **extra)
     base = planes["base"]
     if (base.axis, base.sign) != ("y", 1) or base.across != "x":
@@ -511,14 +518,28 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
     base, y0 = base_plane.law, base_plane.at
     edge_lo, edge_hi = base_plane.centre - base_plane.half_aperture, base_plane.centre + base_plane.half_aperture
 
+    # A vibrating base: its blocks move as one region displacement along y, the solver's u(t) =
+    # A sin(2 pi f t) on the solver's clock (the state's time plus LAMMPS' elapsed steps); fix
+    # wall/gran/region takes a moving region's velocity at the contact into the force.
+    move = ""
+    if base_plane.amplitude > 0:
+        if opts.mode == "full":
+            raise NotImplementedError(f"{scene_path}: surfaces.base.motion in mode full: the solver pours on a still "
+                                      "base and a LAMMPS region moves from its first run; export a state instead "
+                                      "(mode run or sample)")
+        t0 = grains.time
+        a(f"variable base_dy equal \"{_f(base_plane.amplitude)}*sin(2*PI*{_f(base_plane.frequency)}*"
+          f"({_f(t0)}+elaplong*dt))\"   # the vibrating base (surfaces.base.motion)")
+        move = " move NULL v_base_dy NULL"
+
     def base_open():
         a("# base y = 0 for |x| >= D/2: two thin blocks whose top faces are the base and whose inner top")
         a("# edges are the aperture edges (the base's, with its law); particles are outside them")
         a("# (side out -> exterior surface)")
         a(f"region base_left  block {_f(bxlo - 1)} {_f(edge_lo)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
-          "side out units box")
+          f"side out{move} units box")
         a(f"region base_right block {_f(edge_hi)} {_f(bxhi + 1)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
-          "side out units box")
+          f"side out{move} units box")
         for side in ("left", "right"):
             a(f"fix base_{side} mobile wall/gran/region {style} {base.args()} 1 region base_{side}")
 
@@ -528,7 +549,7 @@ def write_deck(path, scene, grains, opts: DeckOptions, n_obstacle: int, check: d
         a("# outlet closed (state before `silo equilibrate`): the base is one block over the whole width")
         a("# (fix wall/gran yplane is refused in a periodic dimension)")
         a(f"region base_closed block {_f(bxlo - 1)} {_f(bxhi + 1)} {_f(y0 - h)} {_f(y0)} {_f(bzlo)} {_f(bzhi)} "
-          "side out units box")
+          f"side out{move} units box")
         a(f"fix base_closed mobile wall/gran/region {style} {base.args()} 1 region base_closed")
     if opts.balance:
         a("fix balance all balance 1000 1.1 shift y 10 1.05   # no-op on one rank")

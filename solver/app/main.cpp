@@ -339,6 +339,8 @@ std::string check_json(const Scene& s) {
     o["normal"] = v(sf.shape.normal);
     o["half_aperture"] = sf.shape.half_aperture;
     if (sf.shape.half_aperture > 0) o["across"] = v(sf.shape.across), o["rim_axis"] = v(sf.shape.rim_axis);
+    // Its motion along the normal (zero amplitude: still): u(t) = amplitude sin(2 pi frequency t).
+    o["motion"] = {{"amplitude", sf.motion.amplitude}, {"frequency", sf.motion.frequency}};
     j["surfaces"].push_back(o);
   }
   // The registered laws and their scene keys (law/laws.hpp): the one list the pipeline's schema and

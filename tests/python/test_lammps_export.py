@@ -656,3 +656,59 @@ def test_two_grains_agree_with_lammps_to_rounding(tmp_path, law):
     assert np.abs(v_l - np.asarray(vel)).max() > 0.1          # they collided
     np.testing.assert_allclose(v_o, v_l, rtol=0, atol=1e-9)
     np.testing.assert_allclose(p_o, p_l, rtol=0, atol=1e-11)
+
+
+def vibrating_scene(sc, amplitude, frequency):
+    sc = copy.deepcopy(sc)
+    sc["surfaces"]["base"] = {**sc["surfaces"]["base"], "motion": {"amplitude": amplitude, "frequency": frequency}}
+    return sc
+
+
+def test_a_vibrating_base_moves_its_blocks_on_the_solvers_clock(tmp_path):
+    """surfaces.base.motion: the base's region blocks move by u(t) = A sin(2 pi f t), t the solver's
+    time (the state's plus LAMMPS' elapsed steps); a still base is written as before; mode full refused."""
+    sc = vibrating_scene(scene_dict(), 0.05, 4.0)
+    sc.pop("obstacle")
+    p = write_scene(tmp_path / "s.yaml", sc)
+    st = write_state(tmp_path / "s.h5", sc, [[0.0, 30.0, 0.6]], time=12.5)
+    ld.export(p, str(tmp_path / "d"), st, opts=ld.DeckOptions(mode="run"), solver=SILO)
+    text = (tmp_path / "d" / "in.silo").read_text()
+    assert 'variable base_dy equal "0.05*sin(2*PI*4.0*(12.5+elaplong*dt))"' in text
+    blocks = [ln for ln in deck_lines(tmp_path / "d" / "in.silo") if ln.startswith("region base_")]
+    assert len(blocks) == 2 and all(" move NULL v_base_dy NULL " in ln for ln in blocks)
+    still = scene_dict()
+    still.pop("obstacle")
+    ps = write_scene(tmp_path / "still.yaml", still)
+    ld.export(ps, str(tmp_path / "e"), write_state(tmp_path / "e.h5", still, [[0.0, 30.0, 0.6]]),
+              opts=ld.DeckOptions(mode="run"), solver=SILO)
+    assert "move" not in (tmp_path / "e" / "in.silo").read_text() and "base_dy" not in (tmp_path / "e" / "in.silo").read_text()
+    with pytest.raises(NotImplementedError, match="surfaces.base.motion in mode full"):
+        ld.export(p, str(tmp_path / "f"), None, opts=ld.DeckOptions(mode="full"), solver=SILO)
+
+
+@needs_lmp
+@pytest.mark.parametrize("gamma", [0.8, 2.0])
+def test_a_grain_on_the_vibrating_base_agrees_with_lammps(tmp_path, gamma):
+    """A grain resting on the vibrating base, away from the aperture, through LAMMPS and our solver from
+    the same state: Gamma = 0.8 it rides the base (both), 2.0 it is thrown (both), and the two engines'
+    heights and velocities agree over a period."""
+    sc = impact_scene(1e-5)
+    sc["gravity"] = 1.0
+    A = 0.02
+    f = math.sqrt(gamma / A) / (2 * math.pi)
+    sc = vibrating_scene(sc, A, f)
+    m, kn = math.pi / 6, float(sc["contact"]["k_n"])
+    pos, vel = [[4.0, 0.5 - m / kn, 0.6]], [[0.0, 2 * math.pi * f * A, 0.0]]   # at rest on the base, co-moving
+    steps = int(round(0.7 / f / 1e-5))
+    p_l, v_l = run_two_body(tmp_path, sc, pos, vel, steps)
+    p_o, v_o = run_ours(tmp_path, sc, pos, vel, steps)
+    t = steps * 1e-5
+    plate = A * math.sin(2 * math.pi * f * t)
+    print(f"Gamma {gamma}: heights above the plate LAMMPS {p_l[0, 1] - plate:.6f}, ours {p_o[0, 1] - plate:.6f}; "
+          f"v_y {v_l[0, 1]:.6f} / {v_o[0, 1]:.6f}")
+    if gamma < 1:
+        assert abs(p_o[0, 1] - plate - 0.5) < 1e-4 and abs(p_l[0, 1] - plate - 0.5) < 1e-4   # still on it
+    else:
+        assert p_o[0, 1] - plate - 0.5 > 1e-3 and p_l[0, 1] - plate - 0.5 > 1e-3           # in flight
+    np.testing.assert_allclose(p_o, p_l, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(v_o, v_l, rtol=0, atol=1e-5)

@@ -122,3 +122,22 @@ def test_accuracy_checks_each_variant_and_its_fill(config):
     assert "obstacle" not in checks[1].scene and "obstacle" in checks[0].scene
     kn = next(c for c in checks if c.label.startswith("A/scenes/knob=k_n"))
     assert config_key(kn, "contact.gamma_n") == "accuracy_cost.k_n[0] (scene.contact.gamma_n scaled with it)"
+
+
+def test_a_vibrating_base_from_the_config_reaches_the_solver(config, tmp_path):
+    """scene.surfaces.base.motion in a pipeline config: in every scene the DAG writes, and the solver
+    takes it (silo check --format json gives the base's motion)."""
+    config["scene"]["surfaces"]["base"]["motion"] = {"amplitude": 0.02, "frequency": 3.0}
+    validate(config, str(REPO / "workflow/schemas/config.schema.yaml"), set_default=True)
+    scene = build_scene(config, "smooth", "3")
+    assert scene["surfaces"]["base"]["motion"] == {"amplitude": 0.02, "frequency": 3.0}
+    path = tmp_path / "s.yaml"
+    path.write_text(dump_scene(scene))
+    r = subprocess.run([SILO, "check", "--scene", str(path), "--format", "json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    base = next(s for s in yaml.safe_load(r.stdout)["surfaces"] if s["name"] == "base")
+    assert base["motion"] == {"amplitude": 0.02, "frequency": 3.0}
+    config["scene"]["surfaces"]["left"]["motion"] = {"amplitude": 0.02, "frequency": 3.0}
+    path.write_text(dump_scene(build_scene(config, "smooth", "3")))
+    r = subprocess.run([SILO, "check", "--scene", str(path)], capture_output=True, text=True)
+    assert r.returncode == 2 and "surfaces.left.motion: only the base moves" in r.stderr

@@ -29,6 +29,14 @@ definitions:
       gamma_n: {$ref: "#/definitions/gamma_n"}
       k_t: {$ref: "#/definitions/k_t"}
       gamma_t: {$ref: "#/definitions/gamma_t"}
+      motion:
+        type: object
+        additionalProperties: false
+        required: [amplitude, frequency]
+        description: "optional, the base only (the solver refuses it elsewhere): a vibrating base, u(t) = amplitude sin(2 pi frequency t) along its normal (docs/scene.md)"
+        properties:
+          amplitude: {$ref: "#/definitions/nonneg"}
+          frequency: {$ref: "#/definitions/positive"}
   front_rear:
     type: object
     additionalProperties: false

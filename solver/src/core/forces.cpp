@@ -71,23 +71,27 @@ template <bool Friction>
 // surface's geometry, the record), the law (the join), the history (zero while apart), the force,
 // torque and tallies added. Returns whether they touch. Grains not touching are the most: the
 // geometry first, the grain's motion only where there is a contact.
-template <class Law, class Kind>
+// With Moving, the surface moves at `surface_velocity`: the grain's velocity relative to it is what
+// the record takes (a still surface: the grain's own, untouched).
+template <class Law, class Kind, bool Moving = false>
 [[gnu::always_inline]] inline bool surface_term(const Law& law, const Kind& shape, bool friction, double* history,
                                                 const Grains& g, long k, const Vec3& x, double R, double m, bool open,
-                                                double dt, Vec3& f, Vec3& t, long& contacts, double& worst) {
+                                                double dt, Vec3& f, Vec3& t, long& contacts, double& worst,
+                                                const Vec3& surface_velocity = Vec3::Zero()) {
   SurfaceContact c;
   if (!shape.contact(x, R, open, c)) {
     if (friction) history[3 * k] = history[3 * k + 1] = history[3 * k + 2] = 0;
     return false;
   }
+  const Vec3 v = Moving ? Vec3(g.vel.get(k) - surface_velocity) : g.vel.get(k);
   if (friction) {
     double* h = history + 3 * k;
     const law::Contact j =
-        law::join<true>(law, true, surface_record<true>(c, R, g.vel.get(k), g.omega.get(k), m), law::V3{h[0], h[1], h[2]}, dt);
+        law::join<true>(law, true, surface_record<true>(c, R, v, g.omega.get(k), m), law::V3{h[0], h[1], h[2]}, dt);
     h[0] = j.shear.x, h[1] = j.shear.y, h[2] = j.shear.z;
     add_contact<true>(j, R, f, t, contacts, worst);
   } else {
-    const law::Contact j = law::join<false>(law, true, surface_record<false>(c, R, g.vel.get(k), Vec3::Zero(), m),
+    const law::Contact j = law::join<false>(law, true, surface_record<false>(c, R, v, Vec3::Zero(), m),
                                             law::V3{0, 0, 0}, dt);
     add_contact<false>(j, R, f, t, contacts, worst);
   }
@@ -228,10 +232,12 @@ void Simulation::grain_pass(size_t) {
 // One surface against every grain: the generic pass, for any surface kind and law, where the
 // surfaces are not the silo's five (grain_pass takes those). A frictional surface keeps one history
 // per grain (zero while they do not touch); a frictionless one none.
-template <class Law, class Kind, bool Friction>
+template <class Law, class Kind, bool Friction, bool Moving>
 void Simulation::surface_pass(size_t index) {
   const Surface& surface = surfaces_[index];
-  const Kind shape(surface.shape);
+  // A moving surface where it is now, at the time of this force evaluation (after the drift).
+  const Kind shape(Moving ? surface.at(time()) : surface.shape);
+  const Vec3 velocity = Moving ? surface.velocity(time()) : Vec3::Zero();
   const Law law = std::get<LawsOf<Law>>(laws_).surfaces[index];
   const long n = (long)g_.size();
   const double dt = scene_.integration.dt;
@@ -242,8 +248,8 @@ void Simulation::surface_pass(size_t index) {
 #pragma omp parallel for schedule(static) if (parallel_) reduction(+ : contacts) reduction(max : worst)
   for (long k = 0; k < n; ++k) {
     Vec3 f = g_.force.get(k), t = Friction ? g_.torque.get(k) : Vec3::Zero();
-    if (surface_term(law, shape, Friction, history, g_, k, g_.pos.get(k), g_.radius[k], g_.mass[k], open, dt, f, t, contacts,
-                     worst)) {
+    if (surface_term<Law, Kind, Moving>(law, shape, Friction, history, g_, k, g_.pos.get(k), g_.radius[k], g_.mass[k],
+                                        open, dt, f, t, contacts, worst, velocity)) {
       g_.force.set(k, f);
       if (Friction) g_.torque.set(k, t);
     }
@@ -322,10 +328,11 @@ void Simulation::kick() {
 // The pass for one surface: specialised on its orientation where it is a coordinate plane (the
 // silo's walls and base), the generic Plane otherwise.
 template <class Law>
-Simulation::SurfacePass Simulation::surface_pass_for(const Plane& p, bool friction) {
+Simulation::SurfacePass Simulation::surface_pass_for(const Plane& p, bool friction, bool moving) {
   auto pass = [&](auto kind) -> SurfacePass {
     using Kind = typename decltype(kind)::type;
-    return friction ? &Simulation::surface_pass<Law, Kind, true> : &Simulation::surface_pass<Law, Kind, false>;
+    if (moving) return friction ? &Simulation::surface_pass<Law, Kind, true, true> : &Simulation::surface_pass<Law, Kind, false, true>;
+    return friction ? &Simulation::surface_pass<Law, Kind, true, false> : &Simulation::surface_pass<Law, Kind, false, false>;
   };
   // The first of the silo's kinds that is this plane, else the generic Plane.
   SurfacePass found = nullptr;
@@ -347,8 +354,11 @@ void Simulation::assemble_for() {
                      (e.obstacle ? (e.obstacle_friction ? ", obstacle (frictional)" : ", obstacle (frictionless)") : "")};
   force_passes_.push_back({e.grain_friction ? &Simulation::pair_pass<Law, true> : &Simulation::pair_pass<Law, false>, 0});
   // The silo's own walls and base are folded into the per-grain visit; any other surfaces get a pass each.
-  const bool silo_walls =
-      fold_silo_walls() && are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
+  // A moving surface (a vibrating base) takes the generic passes: the still silo's folded visit is
+  // left exactly as it is (a still base costs nothing).
+  const bool any_moving = std::any_of(e.surface_moving.begin(), e.surface_moving.end(), [](bool b) { return b; });
+  const bool silo_walls = fold_silo_walls() && !any_moving &&
+                          are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
   // The grain pass this scene needs: PairTorque, Rotation, Obstacle, ObstacleFriction, Walls.
 #define SILO_GRAIN_PASS(pt, rot)                                                                                       \
   (silo_walls ? (!e.obstacle            ? &Simulation::grain_pass<Law, pt, rot, false, false, true>                   \
@@ -369,7 +379,7 @@ void Simulation::assemble_for() {
       continue;
     }
     pass_names_.push_back("surface " + name);
-    force_passes_.push_back({surface_pass_for<Law>(surfaces_[k].shape, e.surface_friction[k]), k});
+    force_passes_.push_back({surface_pass_for<Law>(surfaces_[k].shape, e.surface_friction[k], e.surface_moving[k]), k});
   }
   pass_seconds_.assign(force_passes_.size(), 0.0);
   if (e.rotation) {

@@ -19,7 +19,8 @@ std::string Effects::describe() const {
     << (obstacle ? onoff(obstacle_friction) : "absent (no obstacle grains in the neighbour search)")
     << "; surfaces:";
   for (size_t k = 0; k < surface_names.size(); ++k)
-    s << " " << surface_names[k] << " " << (surface_friction[k] ? "frictional" : "frictionless");
+    s << " " << surface_names[k] << " " << (surface_friction[k] ? "frictional" : "frictionless")
+      << (surface_moving[k] ? " vibrating" : "");
   s << "; rotation " << (rotation ? "integrated" : "not integrated (no friction anywhere)");
   return s.str();
 }
@@ -60,6 +61,7 @@ Simulation::Simulation(const Scene& scene, double top_y) : scene_(scene) {
   for (const Surface& s : surfaces_) {
     effects_.surface_names.push_back(s.name);
     effects_.surface_friction.push_back(frictional(s.law));
+    effects_.surface_moving.push_back(s.motion.moving());
   }
   effects_.rotation = effects_.grain_friction || effects_.obstacle_friction ||
                       std::any_of(effects_.surface_friction.begin(), effects_.surface_friction.end(), [](bool b) { return b; });
@@ -397,7 +399,7 @@ Simulation::ContactSnapshot Simulation::contact_snapshot() const {
         c += r.squaredNorm() < (R + bumps_.radius) * (R + bumps_.radius);
       }
     SurfaceContact sc;
-    for (const Surface& s : surfaces_) c += s.shape.contact(x, R, outlet_open_, sc);
+    for (const Surface& s : surfaces_) c += s.at(time()).contact(x, R, outlet_open_, sc);
   }
   return out;
 }
@@ -446,7 +448,7 @@ void Simulation::check_stability() const {
   for (size_t k = 0; k < g_.size() && what == "a surface contact"; ++k)
     for (const Surface& s : surfaces_) {
       SurfaceContact c;
-      if (s.shape.contact(g_.pos.get(k), g_.radius[k], outlet_open_, c) && c.overlap >= max_overlap_ * (1 - 1e-9)) {
+      if (s.at(time()).contact(g_.pos.get(k), g_.radius[k], outlet_open_, c) && c.overlap >= max_overlap_ * (1 - 1e-9)) {
         what = "contact with the " + s.name + " surface of " + where(g_, k);
         break;
       }

@@ -24,6 +24,7 @@ struct Effects {
   bool grain_friction, obstacle, obstacle_friction, rotation;
   std::vector<std::string> surface_names;
   std::vector<bool> surface_friction;  // per surface, in the scene's order
+  std::vector<bool> surface_moving;    // per surface: it vibrates (surfaces.<name>.motion)
   std::string describe() const;
 };
 
@@ -165,9 +166,9 @@ class Simulation {
   // Per grain, once: the pair forces gathered, gravity, the obstacle's bumps.
   template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
   void grain_pass(size_t);
-  template <class Law, class Kind, bool Friction> void surface_pass(size_t surface);
+  template <class Law, class Kind, bool Friction, bool Moving> void surface_pass(size_t surface);
   using SurfacePass = void (Simulation::*)(size_t);
-  template <class Law> static SurfacePass surface_pass_for(const Plane& p, bool friction);
+  template <class Law> static SurfacePass surface_pass_for(const Plane& p, bool friction, bool moving);
   template <bool Rotation, bool Carry> bool kick_drift();
   template <bool Rotation> void kick();
   using Pass = void (Simulation::*)();

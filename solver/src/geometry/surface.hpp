@@ -127,11 +127,31 @@ bool is_kind(const Plane& p) {
 // The silo's walls and base as the compiler knows them: front, rear, left, right, base.
 using SiloWalls = std::tuple<AxisPlane<2, 1>, AxisPlane<2, -1>, AxisPlane<0, 1>, AxisPlane<0, -1>, AxisPlane<1, 1, 0>>;
 
-// A surface of the scene: its name (the scene's key, the state file's), where it is, and its law.
+// How a surface moves: an oscillation along its own normal, u(t) = A sin(2 pi f t), its velocity
+// u'(t) = 2 pi f A cos(2 pi f t) (a vibrating base: Gamma = A (2 pi f)^2 / g). A = 0: still, the default.
+struct SurfaceMotion {
+  double amplitude = 0, frequency = 0;
+  bool moving() const { return amplitude > 0; }
+  double offset(double t) const { return amplitude * std::sin(2 * M_PI * frequency * t); }
+  double speed(double t) const { return 2 * M_PI * frequency * amplitude * std::cos(2 * M_PI * frequency * t); }
+  bool operator==(const SurfaceMotion& o) const { return amplitude == o.amplitude && frequency == o.frequency; }
+};
+
+// A surface of the scene: its name (the scene's key, the state file's), where it is (at rest), its
+// law and its motion.
 struct Surface {
   std::string name;
   Plane shape;
   LawSpec law;
+  SurfaceMotion motion;
+  // Where it is at time t: moved along its normal by the motion's offset (itself if still).
+  Plane at(double t) const {
+    Plane p = shape;
+    if (motion.moving()) p.point = shape.point + motion.offset(t) * shape.normal;
+    return p;
+  }
+  // Its velocity at time t (zero if still): the contact point's, for the relative velocity.
+  Vec3 velocity(double t) const { return motion.moving() ? Vec3(motion.speed(t) * shape.normal) : Vec3::Zero(); }
 };
 
 // The kinds of a tuple built from the surfaces' planes, and whether the planes are of those kinds.

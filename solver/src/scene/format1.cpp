@@ -12,7 +12,7 @@ std::vector<SurfaceSpec> format1_surfaces(Section& w, const LawSpec& contact) {
   w.finish();
   std::vector<SurfaceSpec> out;
   for (const char* name : surface_names) {
-    SurfaceSpec sp{name, contact};
+    SurfaceSpec sp{name, contact, {}};
     sp.law.set("mu", mu.at(name));
     out.push_back(sp);
   }

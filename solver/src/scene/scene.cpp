@@ -158,7 +158,16 @@ void parse_surfaces(Section& top, Scene& s) {
   Section w = top.sub("surfaces");
   for (const char* name : surface_names) {
     Section one = w.sub(name);
-    s.surfaces.push_back({name, parse_law(one, s.contact.law, &s.contact)});
+    SurfaceSpec sp{name, parse_law(one, s.contact.law, &s.contact), {}};
+    if (one.has("motion")) {
+      // A vibrating base: the oscillation along its normal (docs/scene.md).
+      if (sp.name != "base") one.fail(one.key("motion"), "only the base moves (an oscillation along its normal)");
+      Section m = one.sub("motion");
+      sp.motion.amplitude = m.non_negative("amplitude");
+      sp.motion.frequency = m.positive("frequency");
+      m.finish();
+    }
+    s.surfaces.push_back(sp);
     one.finish();
   }
   w.finish();
@@ -407,8 +416,12 @@ std::string Scene::physics_difference(const Scene& o, bool compare_obstacle) con
     for (const auto& [key, value] : a.values) cmp((where + "." + key).c_str(), value, b.get(key));
   };
   cmp_law("contact", contact, o.contact);
-  for (size_t k = 0; k < surfaces.size() && k < o.surfaces.size(); ++k)
+  for (size_t k = 0; k < surfaces.size() && k < o.surfaces.size(); ++k) {
     cmp_law("surfaces." + surfaces[k].name, surfaces[k].law, o.surfaces[k].law);
+    const std::string m = "surfaces." + surfaces[k].name + ".motion.";
+    cmp((m + "amplitude").c_str(), surfaces[k].motion.amplitude, o.surfaces[k].motion.amplitude);
+    cmp((m + "frequency").c_str(), surfaces[k].motion.frequency, o.surfaces[k].motion.frequency);
+  }
   cmp("gravity", gravity, o.gravity);
   // time = step x dt: another dt would rescale the clock of everything the state has done.
   cmp("integration.dt", integration.dt, o.integration.dt);

@@ -35,6 +35,7 @@ struct Recirculation {
 struct SurfaceSpec {
   std::string name;
   LawSpec law;
+  SurfaceMotion motion;  // surfaces.<name>.motion (the base only): still unless given
 };
 // The silo's surfaces, in the order their forces are summed: the front wall z = 0, the rear wall
 // z = thickness, the left and right walls x = -+width/2, the base y = 0 with the aperture.

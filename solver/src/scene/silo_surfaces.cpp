@@ -41,7 +41,7 @@ std::vector<Surface> silo_surfaces(const Scene& sc) {
     int k = 0;
     while (k < surface_count && sp.name != surface_names[k]) ++k;
     if (k == surface_count) throw InputError(sc.source + ": surfaces." + sp.name + ": not a surface of the silo");
-    out.push_back({sp.name, placements[k].place(sc.silo), sp.law});
+    out.push_back({sp.name, placements[k].place(sc.silo), sp.law, sp.motion});
   }
   return out;
 }

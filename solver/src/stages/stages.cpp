@@ -321,7 +321,10 @@ FillReport run_fill(const Scene& sc, const std::string& out) {
   // The loose lattice may stand taller than the flow's periodic box; the outlet is closed, so the
   // fill runs in a box tall enough to hold it.
   const double top = std::max(sc.recirculation.top_y, lattice_top + sc.grains.diameter_max);
-  Simulation sim(sc, top);
+  // The pour settles on a still base (a vibrating one starts with the equilibration).
+  Scene still = sc;
+  for (SurfaceSpec& sp : still.surfaces) sp.motion = {};
+  Simulation sim(still, top);
   log("[fill] " + std::to_string(n) + " grains on a lattice up to y = " + std::to_string(lattice_top) +
       "; effects: " + sim.effects().describe());
   sim.set_outlet_open(false);
