@@ -48,6 +48,32 @@ struct Force {
   V3 force, n_cross_ft;  // n x F_t: the torque on a body touching at distance R along -n is -R (n x F_t)
 };
 
+// The tangential history of the laws with history (Eq. 2's delta_t): carried into the current tangent
+// plane keeping its length (the contact rolled), then grown by the slip v_t dt. Divisions and roots
+// are done on every path and selected after (x * 1.0 == x exactly): a loop cannot be vectorised over
+// an operation that might trap on some paths only.
+[[gnu::always_inline]] inline V3 carried_history(V3 shear, V3 n, V3 v_t, double dt) {
+  const double len0_2 = dot(shear, shear);
+  shear = shear - dot(shear, n) * n;
+  const double len1_2 = dot(shear, shear);
+  const double keep_length = std::sqrt(len0_2 / len1_2);
+  shear = shear * (len1_2 > 0 ? keep_length : 1.0);
+  return shear + v_t * dt;
+}
+
+// Coulomb's cap: a tangential force f_t larger than mu |F_n| scaled down to it; whether it slides.
+struct Capped {
+  V3 f_t;
+  bool sliding;
+};
+[[gnu::always_inline]] inline Capped coulomb_cap(V3 f_t, double f_n, double mu) {
+  const double cap = mu * std::abs(f_n);
+  const double ft2 = dot(f_t, f_t);
+  const bool sliding = ft2 > cap * cap;
+  const double to_cap = cap / std::sqrt(ft2);
+  return {f_t * (sliding ? to_cap : 1.0), sliding};
+}
+
 // A contact's outcome: the force and torque lever (zero while apart), the history carried (zero while
 // apart), the overlap for the tallies (zero while apart).
 struct Contact {

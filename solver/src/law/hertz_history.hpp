@@ -85,23 +85,13 @@ struct HertzHistory {
     Force out{f_n * n, {0, 0, 0}};
     if constexpr (Friction) {
       const V3 v_t = v_rel - v_n * n;
-      // The history carried into the tangent plane, its length kept, as the spring-dashpot's.
-      const double len0_2 = dot(shear, shear);
-      shear = shear - dot(shear, n) * n;
-      const double len1_2 = dot(shear, shear);
-      const double keep_length = std::sqrt(len0_2 / len1_2);
-      shear = shear * (len1_2 > 0 ? keep_length : 1.0);
-      shear = shear + v_t * dt;
-      V3 f_t = -p * (k_t * shear + m_e * gamma_t * v_t);
-      const double cap = mu * std::abs(f_n);
-      const double ft2 = dot(f_t, f_t);
-      const bool sliding = ft2 > cap * cap;
-      const double to_cap = cap / std::sqrt(ft2);
-      f_t = f_t * (sliding ? to_cap : 1.0);
+      shear = carried_history(shear, n, v_t, dt);
+      const Capped capped = coulomb_cap(-p * (k_t * shear + m_e * gamma_t * v_t), f_n, mu);
+      const V3 f_t = capped.f_t;
       // Sliding: the stretch whose scaled spring gives the capped force (LAMMPS: the same rescaling).
       const double inv_p = p > 0 ? 1.0 / p : 0.0;
       const V3 stretch = select(k_t > 0, -(f_t * inv_p + m_e * gamma_t * v_t) / k_t, {0, 0, 0});
-      shear = select(sliding, stretch, shear);
+      shear = select(capped.sliding, stretch, shear);
       out.force = out.force + f_t;
       out.n_cross_ft = cross(n, f_t);
     }

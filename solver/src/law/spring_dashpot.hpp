@@ -46,25 +46,13 @@ struct SpringDashpot {
     Force out{f_n * n, {0, 0, 0}};
     if constexpr (Friction) {
       const V3 v_t = v_rel - v_n * n;
-      // Carry the history into the current tangent plane, keeping its length (the contact rolled).
-      const double len0_2 = dot(shear, shear);
-      shear = shear - dot(shear, n) * n;
-      const double len1_2 = dot(shear, shear);
-      // Divisions and roots are done on every path and selected after (x * 1.0 == x exactly): a
-      // loop cannot be vectorised over an operation that might trap on some paths only.
-      const double keep_length = std::sqrt(len0_2 / len1_2);
-      shear = shear * (len1_2 > 0 ? keep_length : 1.0);
-      shear = shear + v_t * dt;
+      shear = carried_history(shear, n, v_t, dt);
       // Eq. (2): F_t = -k_t delta_t - m_e gamma_t v_t, capped at mu |F_n| (Coulomb).
-      V3 f_t = -k_t * shear - m_e * gamma_t * v_t;
-      const double cap = mu * std::abs(f_n);
-      const double ft2 = dot(f_t, f_t);
-      const bool sliding = ft2 > cap * cap;
-      const double to_cap = cap / std::sqrt(ft2);
-      f_t = f_t * (sliding ? to_cap : 1.0);
+      const Capped capped = coulomb_cap(-k_t * shear - m_e * gamma_t * v_t, f_n, mu);
+      const V3 f_t = capped.f_t;
       // Sliding: the spring stretch consistent with the capped force.
       const V3 stretch = select(k_t > 0, -(f_t + m_e * gamma_t * v_t) / k_t, {0, 0, 0});
-      shear = select(sliding, stretch, shear);
+      shear = select(capped.sliding, stretch, shear);
       out.force = out.force + f_t;
       out.n_cross_ft = cross(n, f_t);
     }
