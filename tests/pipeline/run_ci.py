@@ -9,7 +9,10 @@ three sets, run on a copy of the finished folder (the same run name: the smooth 
 only mu02's simulations run), checking its rows in the tables, its curves and panels in the figures,
 REPORT.md, the claims (unchanged roles) and the author of its sample sets. Then, on the first finished
 DAG, what reruns when something changes (docs/pipeline.md): nothing for docs or tests, the scenes and
-what follows for analysis/scene.py, the build and every simulation for a solver source.
+what follows for analysis/scene.py, the build and every simulation for a solver source. Last, the
+other physics: the Hertzian law and a vibrating base from a derived config to the LAMMPS validation
+of the smooth silo (its own run): the scenes and the deck carry both, and Q, v_c and phi_c agree with
+LAMMPS within error.
 
     /usr/bin/python3 tests/pipeline/run_ci.py [--keep] [--workdir DIR] [--cores N]
 
@@ -236,7 +239,7 @@ def check_stale(check, copy, run, cfg, logs):
     back = planned(copy, run, logs / "dry-scene-back.log")
     check(back == {}, f"analysis/scene.py with its old content (a newer mtime) plans {back}")
     # a solver source: the build and every simulation, in this one invocation
-    source = sorted((copy / "solver" / "src").glob("*.cpp"))[0]
+    source = sorted((copy / "solver" / "src").rglob("*.cpp"))[0]
     append(source, "\n// an edit\n")
     solver = planned(copy, run, logs / "dry-solver.log")
     want = {"build_solver": 1, "fill": systems, "equilibrate": runs, "sample": sets, "snapshot": len(cfg["snapshot"]["runs"]),
@@ -325,6 +328,46 @@ def third_config(cfg):
     third.pop("accuracy_cost", None)
     third["author"] = f"{THIRD_AUTHOR[0]} <{THIRD_AUTHOR[1]}>"
     return third
+
+
+def other_physics_config(cfg):
+    """config/ci.yaml with the Hertzian law and a vibrating base (issue 18's two proofs), its own run,
+    only the LAMMPS validation's smooth silo without obstacle: the same scene through both engines."""
+    other = deepcopy(cfg)
+    other["run"] = f"{cfg['run']}-hertz-vibrating"
+    other["scene"]["contact"] = {"law": "hertz_history", "impact_speed": 3.0, **cfg["scene"]["contact"]}
+    other["scene"]["surfaces"]["base"] = {**cfg["scene"]["surfaces"]["base"],
+                                          "motion": {"amplitude": 0.02, "frequency": 3.0}}   # Gamma = 7.1
+    other["validation"]["runs"] = [["smooth", "none"]]
+    return other
+
+
+def check_other_physics(check, copy, work, cores):
+    """The Hertzian law and the vibrating base from a pipeline config to the LAMMPS route: its scenes
+    carry both, LAMMPS's deck takes both, and the small silo's steady Q, v_c and phi_c agree with
+    LAMMPS within error."""
+    other = other_physics_config(yaml.safe_load((copy / "config" / CONFIG.name).read_text()))
+    path = work / "ci-other-physics.yaml"
+    path.write_text(yaml.safe_dump(other, sort_keys=False))
+    run = work / "run-other-physics"
+    res = run / "results" / other["run"]
+    log = work / "snakemake-other-physics.log"
+    t0 = time.time()
+    rc = snakemake(copy, run, f"-c{cores}", f"results/{other['run']}/validation/lammps.csv", log=log, config=path)
+    print(f"pipeline: Hertzian law and vibrating base: snakemake exited {rc} after {time.time() - t0:.0f} s")
+    if not check(rc == 0, f"other physics: snakemake failed (exit {rc}); see {log}"):
+        print(log.read_text()[-6000:])
+        return
+    scene = yaml.safe_load(next((res / "validation" / "scenes").rglob("h_o=none.yaml")).read_text())
+    check(scene["contact"]["law"] == "hertz_history" and scene["surfaces"]["base"]["motion"]["amplitude"] == 0.02,
+          f"other physics: the validation scene {scene['contact']}, base {scene['surfaces']['base']}")
+    deck = next((res / "validation").rglob("in.silo")).read_text()
+    check("gran/hertz/history" in deck and "move NULL v_base_dy NULL" in deck,
+          "other physics: the LAMMPS deck lacks gran/hertz/history or the moving base")
+    table = pd.read_csv(res / "validation" / "lammps.csv")
+    main = table[table["quantity"].isin(["Q", "v_c", "phi_c"])]
+    check(len(main) == 3 and main["agree"].all(),
+          f"other physics: ours and LAMMPS disagree: {main[['quantity', 'ours', 'ours_err', 'lammps', 'lammps_err', 'z']].to_dict('records')}")
 
 
 def check_third_system(check, copy, work, run, cfg, cores):
@@ -553,6 +596,8 @@ def main():
             check_third_system(check, copy, work, run, cfg, args.cores)
         if not check.failures:
             check_stale(check, copy, run, cfg, work)
+        if not check.failures and cfg["report"]["validation"]:
+            check_other_physics(check, copy, work, args.cores)
 
     print(f"pipeline: {check.passed} checks passed, {len(check.failures)} failed")
     for f in check.failures:
