@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "fixture.hpp"
 #include "core/neighbour.hpp"
@@ -141,4 +142,34 @@ TEST_F(Determinism, SwitchingThreadCountsBetweenStepsGivesTheSameBits) {
   EXPECT_EQ(a.velocity, b.velocity);
   EXPECT_EQ(a.omega, b.omega);
   EXPECT_EQ(steady.outflow_count(), switching.outflow_count());
+}
+
+TEST_F(Determinism, AVibratingBaseContinuesAndThreadsBitForBit) {
+  // The base's phase is the scene's clock (step x dt), so a continued run meets it where one long run
+  // does; the moving pass is thread-independent like every other.
+  std::string t;
+  {
+    std::ifstream in(scene_path);
+    t.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const Scene vib = scene_from(with_surface(t, "base", "mu: 0.4, motion: {amplitude: 0.02, frequency: 3.0}"));
+  ASSERT_TRUE(vib.surfaces.back().motion.moving());
+  run_fill(vib, *dir / "vfill.h5");
+  run_equilibrate(vib, *dir / "vfill.h5", *dir / "veq.h5");
+  Scene longer = vib;
+  longer.sample.frames = 2 * vib.sample.frames;
+  run_sample(longer, *dir / "veq.h5", *dir / "vlong.h5", *dir / "vflong.h5");
+  run_sample(vib, *dir / "veq.h5", *dir / "va.h5", *dir / "vfa.h5");
+  run_sample(vib, *dir / "va.h5", *dir / "vb.h5", *dir / "vfb.h5");
+  expect_same_state(*dir / "vlong.h5", *dir / "vb.h5");
+  set_parallel_threshold(1);
+  set_adaptive_threads(false);
+  omp_set_num_threads(1);
+  run_sample(vib, *dir / "veq.h5", *dir / "v1.h5", *dir / "vf1.h5");
+  omp_set_num_threads(2);
+  run_sample(vib, *dir / "veq.h5", *dir / "v2.h5", *dir / "vf2.h5");
+  expect_same_state(*dir / "v1.h5", *dir / "v2.h5");
+  // and the vibration changed the flow: not the still base's state
+  run_sample(scene, *dir / "eq.h5", *dir / "still.h5", *dir / "fstill.h5");
+  EXPECT_NE(read_state(*dir / "v1.h5").grains.position[0], read_state(*dir / "still.h5").grains.position[0]);
 }
