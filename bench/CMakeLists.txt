@@ -3,3 +3,6 @@ find_package(benchmark REQUIRED)
 add_executable(bench_effects effects.cpp)
 target_link_libraries(bench_effects PRIVATE silo_core benchmark::benchmark)
 target_include_directories(bench_effects PRIVATE ${CMAKE_SOURCE_DIR}/tests/cpp)
+# The machine's ceilings for the step's roofline: bandwidth per working set, latency, arithmetic peak.
+add_executable(bench_machine machine.cpp)
+target_link_libraries(bench_machine PRIVATE OpenMP::OpenMP_CXX)
