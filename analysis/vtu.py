@@ -106,13 +106,14 @@ def export_set(frames_path, out_dir, contact_network: bool = False) -> list[Path
     s = SampleSet(frames_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written, entries = [], []
+    written, entries, times = [], [], []
     box_height = float(s.parameters["top_y"]) - float(s.parameters["exit_y"])
     for i in range(s.snapshot_count()):
         snap = s.snapshot(i)
         name = f"frame_{i:04d}.vtu"
         _points_mesh(snap["position"], grain_data(snap)).write(out / name)
         entries.append((snap["time"], name))
+        times.append(snap["time"])
         written.append(out / name)
         if contact_network:
             network = s.contact_network(i)
@@ -125,7 +126,6 @@ def export_set(frames_path, out_dir, contact_network: bool = False) -> list[Path
             written.append(out / name)
     if not entries:
         raise ValueError(f"{frames_path} has no full snapshots to export")
-    times = [e[0] for e in entries if len(e) == 2]
     obstacle = s.obstacle()
     if obstacle is not None:
         _points_mesh(obstacle["position"], {"diameter": obstacle["diameter"],

@@ -195,6 +195,7 @@ void Simulation::grain_pass(size_t) {
       const uint32_t b0 = nl_.fixed_start[k], b1 = nl_.fixed_start[k + 1];
       if (b0 != b1) {
         const Vec3 x = g_.pos.get(k), v = g_.vel.get(k), w = ObstacleFriction ? g_.omega.get(k) : Vec3::Zero();
+        const double R_e = Law::uses_radius ? R * Rb / (R + Rb) : 0.0;  // the grain and any bump
         Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
         for (uint32_t e = b0; e < b1; ++e) {
           const uint32_t b = nl_.fixed_bump[e];
@@ -203,8 +204,7 @@ void Simulation::grain_pass(size_t) {
           const law::V3 zero{0, 0, 0};
           const law::V3 lever = ObstacleFriction ? R * law::v3(w) + Rb * zero : zero;
           law::ContactPoint record;
-          const bool touch = law::sphere_sphere<ObstacleFriction>(law::v3(r), R + Rb, law::v3(v) - zero, lever, m,
-                                                                  Law::uses_radius ? R * Rb / (R + Rb) : 0.0, record);
+          const bool touch = law::sphere_sphere<ObstacleFriction>(law::v3(r), R + Rb, law::v3(v) - zero, lever, m, R_e, record);
           const law::Contact c = law::join<ObstacleFriction>(
               bump_law, touch, record, ObstacleFriction ? law::v3(fixed_shear_.get(e)) : law::V3{0, 0, 0}, dt);
           if (touch) add_contact<ObstacleFriction>(c, R, fb, tb, contacts, worst);

@@ -372,7 +372,9 @@ Simulation::ContactSnapshot Simulation::contact_snapshot() const {
   const size_t n = g_.size();
   ContactSnapshot out;
   out.count.assign(n, 0);
-  // The same touching test as the law's (r^2 < reach^2), on the same wrapped separation.
+  // The same touching test as the law's (law::sphere_sphere: r^2 < reach^2, r^2 by law::dot), on the
+  // same wrapped separation, so the counts are the step's tally exactly.
+  auto touches = [](const Vec3& r, double reach) { return law::dot(law::v3(r), law::v3(r)) < reach * reach; };
   struct Touch {
     int64_t lo, hi;
     double fn;
@@ -382,12 +384,14 @@ Simulation::ContactSnapshot Simulation::contact_snapshot() const {
     const uint32_t i = nl_.pair_i[p], j = nl_.pair_j[p];
     const Vec3 r(g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j));
     const double reach = g_.radius[i] + g_.radius[j];
-    if (!(r.squaredNorm() < reach * reach)) continue;
+    if (!touches(r, reach)) continue;
     ++out.count[g_.id[i]], ++out.count[g_.id[j]];
     touch.push_back({std::min(g_.id[i], g_.id[j]), std::max(g_.id[i], g_.id[j]), pair_force_.get(p).dot(r) / r.norm()});
   }
   std::sort(touch.begin(), touch.end(), [](const Touch& a, const Touch& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
   for (const Touch& t : touch) out.pairs.insert(out.pairs.end(), {t.lo, t.hi}), out.normal_force.push_back(t.fn);
+  std::vector<Plane> planes;  // the surfaces where they are now (a vibrating base moved)
+  for (const Surface& s : surfaces_) planes.push_back(s.at(time()));
   for (size_t k = 0; k < n; ++k) {
     const Vec3 x = g_.pos.get(k);
     const double R = g_.radius[k];
@@ -396,10 +400,10 @@ Simulation::ContactSnapshot Simulation::contact_snapshot() const {
       for (uint32_t e = nl_.fixed_start[k]; e < nl_.fixed_start[k + 1]; ++e) {
         const uint32_t b = nl_.fixed_bump[e];
         const Vec3 r(x.x() - bumps_.pos.x(b), grid_.wrap_dy(x.y() - bumps_.pos.y(b)), x.z() - bumps_.pos.z(b));
-        c += r.squaredNorm() < (R + bumps_.radius) * (R + bumps_.radius);
+        c += touches(r, R + bumps_.radius);
       }
     SurfaceContact sc;
-    for (const Surface& s : surfaces_) c += s.at(time()).contact(x, R, outlet_open_, sc);
+    for (const Plane& p : planes) c += p.contact(x, R, outlet_open_, sc);
   }
   return out;
 }

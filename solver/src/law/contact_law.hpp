@@ -114,7 +114,7 @@ template <bool Friction>
 
 }  // namespace law
 
-// The same on Eigen vectors, for the per-grain passes (obstacle, surfaces) and the tests.
+// The same on Eigen vectors, for the tests and benchmarks (the passes call law::join themselves).
 struct ContactForce {
   Vec3 force;       // on grain i
   Vec3 n_cross_ft;  // n x F_t
