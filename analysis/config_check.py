@@ -46,6 +46,7 @@ import yaml
 
 from . import scene as _scene_module
 from .scene import SET_ELSEWHERE, dump_scene, h_o_label, h_o_value, system_scene
+from .sampling import sets_per_fill
 
 # h_o path labels (results/.../h_o=<label>/...): the Snakefile's wildcard constraint is "none|" + this.
 H_O_LABEL_PATTERN = r"\d+(\.\d+)?"
@@ -450,6 +451,11 @@ def check_config(config, given_roles=None):
             raise ConfigError(f"config snapshot.runs[{i}].h_o: h_o={label} is not one of the runs "
                               f"(none and h_o: {', '.join(labels)})")
     check_system_overrides(config)
+    smp = config["sampling"]
+    try:
+        sets_per_fill(int(smp["sets"]), int(smp["fills"]))
+    except ValueError as e:
+        raise ConfigError(f"config sampling.fills: {e}: expected fills dividing sets") from None
     resolve_roles(config, given_roles)
     author_env(config.get("author"))
     cg = config["coarse_graining"]

@@ -41,7 +41,9 @@ sqrt((1 + rho) / (1 - rho)), rho the larger of rho_expected and (where it is sig
 correlation; the alternative, block averages of two sets, is equivalent for correlations confined to
 neighbouring sets. Fewer than MIN_INDEPENDENT = 10 independent samples per set (2 tau_int > set_length / 10)
 is reported as `short_sets`: a concern for the normality of a set mean, not a correlation between sets,
-so no reason to widen. A run whose tau_int is undefined (constant or empty series) or only a lower bound
+so no reason to widen. With several fills (analysis/sampling.py) a run is one chain of consecutive sets
+per fill: (a) and (b) read each chain alone (the table has a row per chain, `fill`), and a run's factor
+is the largest of its chains'. A run whose tau_int is undefined (constant or empty series) or only a lower bound
 (Sokal's window not reached) says so in `note`: it is never silently "independent". The claims
 (workflow/scripts/claims.py) always apply the factors, through `widen`, per run and quantity.
 """
@@ -60,9 +62,10 @@ MIN_INDEPENDENT = 10   # short_sets: a set holds fewer independent samples (2 ta
 RHO_EXPECTED_MAX = 0.1  # correlated if rho_expected exceeds it: naive errors too small by sqrt(1.1/0.9) = 1.105
 RHO_CAP = 0.9          # inflation at most sqrt(1.9 / 0.1) = 4.4: beyond it the sets are far too short to fix
 RUN_KEYS = ["walls", "h_o_label"]
+CHAIN_KEYS = RUN_KEYS + ["fill"]   # one chain of consecutive sets per run and fill
 POOLED = "all"         # walls and h_o_label of the pooled summary rows
 
-COLUMNS = ["scope", "walls", "h_o_label", "h_o", "quantity", "frames", "frame_interval", "tau_int",
+COLUMNS = ["scope", "walls", "h_o_label", "h_o", "fill", "quantity", "frames", "frame_interval", "tau_int",
            "tau_int_err", "window", "window_frames", "window_ok", "set_length", "n_eff", "rho_expected",
            "underestimate", "n_sets", "rho_sets", "rho_sets_err", "n_pairs", "short_sets",
            "criterion_sets", "correlated", "inflation", "note"]
@@ -215,8 +218,9 @@ def check_series_reproduce_sets(series: pd.DataFrame, sets: pd.DataFrame, run) -
 
 
 def run_rows(series: pd.DataFrame, sets: pd.DataFrame, run) -> list[dict]:
-    """One row per quantity for one run: tau_int over the concatenated sets, n_eff, rho_expected,
-    the run's own lag-1 correlation of set means, short_sets and the note (NOTE_NO_TAU, NOTE_WINDOW)."""
+    """One row per quantity for one chain (run = (walls, h_o_label, fill)): tau_int over its concatenated
+    sets, n_eff, rho_expected, the chain's own lag-1 correlation of set means, short_sets and the note
+    (NOTE_NO_TAU, NOTE_WINDOW)."""
     sets = sets.sort_values("set")
     series = series.sort_values(["set", "frame"])
     check_consecutive(sets, run)
@@ -237,7 +241,7 @@ def run_rows(series: pd.DataFrame, sets: pd.DataFrame, run) -> list[dict]:
         rho_exp = expected_set_correlation(it.acf, frames_per_set) if np.isfinite(it.tau) else math.nan
         rows.append({
             "scope": "run", "walls": run[0], "h_o_label": run[1],
-            "h_o": math.nan if run[1] == "none" else float(run[1]), "quantity": q,
+            "h_o": math.nan if run[1] == "none" else float(run[1]), "fill": int(run[2]) if len(run) > 2 else 0, "quantity": q,
             "frames": it.samples, "frame_interval": interval, "tau_int": tau, "tau_int_err": it.err * interval,
             "window": it.window * interval, "window_frames": it.window, "window_ok": it.window_ok,
             "set_length": t_set, "n_eff": t_set / (2.0 * tau) if tau > 0 else math.nan,
@@ -264,19 +268,21 @@ def pooled_note(notes) -> str:
 
 
 def independence_table(series: pd.DataFrame, sets: pd.DataFrame) -> pd.DataFrame:
-    """independence.csv: a row per run and quantity, then a pooled row per quantity (scope 'pooled',
-    walls = h_o_label = 'all'); columns COLUMNS, docs/tables.md."""
+    """independence.csv: a row per chain (run and fill) and quantity, then a pooled row per quantity
+    (scope 'pooled', walls = h_o_label = 'all', fill empty); columns COLUMNS, docs/tables.md. Tables
+    without a `fill` column (one fill) are fill 0."""
+    sets, series = with_fill(sets), with_fill(series)
     rows = []
-    frames = dict(tuple(series.groupby(RUN_KEYS, sort=False)))
-    for run, s in sets.groupby(RUN_KEYS, sort=False):
+    frames = dict(tuple(series.groupby(CHAIN_KEYS, sort=False)))
+    for run, s in sets.groupby(CHAIN_KEYS, sort=False):
         if run not in frames:
-            raise ValueError(f"run walls={run[0]} h_o={run[1]}: no per-frame series (tables/series.csv)")
+            raise ValueError(f"run walls={run[0]} h_o={run[1]} fill {run[2]}: no per-frame series (tables/series.csv)")
         rows += run_rows(frames[run], s, tuple(run))
     runs = pd.DataFrame(rows)
     runs["criterion_sets"] = False
     pooled_rows = []
     for q in QUANTITIES:
-        groups = [g.sort_values("set")[q].to_numpy(dtype=float) for _, g in sets.groupby(RUN_KEYS, sort=False)]
+        groups = [g.sort_values("set")[q].to_numpy(dtype=float) for _, g in sets.groupby(CHAIN_KEYS, sort=False)]
         p = pooled_lag1(groups)
         significant = bool(p["rho"] > N_SIGMA * p["err"]) if np.isfinite(p["rho"]) else False
         mine = runs.index[runs.quantity == q]
@@ -284,7 +290,7 @@ def independence_table(series: pd.DataFrame, sets: pd.DataFrame) -> pd.DataFrame
         r = runs.loc[mine]
         worst = r.loc[r["tau_int"].idxmax()] if r["tau_int"].notna().any() else r.iloc[0]
         pooled_rows.append({
-            "scope": "pooled", "walls": POOLED, "h_o_label": POOLED, "h_o": math.nan, "quantity": q,
+            "scope": "pooled", "walls": POOLED, "h_o_label": POOLED, "h_o": math.nan, "fill": math.nan, "quantity": q,
             "frames": int(r["frames"].sum()), "frame_interval": float(r["frame_interval"].median()),
             "tau_int": worst["tau_int"], "tau_int_err": worst["tau_int_err"], "window": worst["window"],
             "window_frames": worst["window_frames"], "window_ok": bool(r["window_ok"].all()),
@@ -310,6 +316,11 @@ def independence_table(series: pd.DataFrame, sets: pd.DataFrame) -> pd.DataFrame
     return table[COLUMNS]
 
 
+def with_fill(table: pd.DataFrame) -> pd.DataFrame:
+    """The table with its `fill` column (fill 0 where it has none: one fill)."""
+    return table if "fill" in table else table.assign(fill=0)
+
+
 def inflation_factor(correlated: bool, rho_expected: float, rho_pooled: float, pooled_significant: bool) -> float:
     """1 where independent; else sqrt((1 + rho) / (1 - rho)), rho the larger of the correlation the
     run's rho(t) implies and the pooled measured one where that is significant (never below 0)."""
@@ -323,7 +334,8 @@ def inflation_factor(correlated: bool, rho_expected: float, rho_pooled: float, p
 
 def inflation(table: pd.DataFrame, run, quantity: str | None = None) -> float:
     """The factor by which the error bars of `run` ((walls, h_o_label)) are widened: that of
-    `quantity`, or the largest over Q, v_c and phi_c (1.0: the sets are independent)."""
+    `quantity`, or the largest over Q, v_c and phi_c, and over the run's chains (1.0: the sets are
+    independent)."""
     walls, h_o = run
     r = table[(table.scope == "run") & (table.walls == walls) & (table.h_o_label == str(h_o))]
     if quantity is not None:
@@ -339,11 +351,13 @@ def verdict(table: pd.DataFrame) -> bool:
     return bool(table.loc[table.scope == "pooled", "correlated"].any())
 
 
-def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tables/independence.csv") -> str:
+def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tables/independence.csv",
+                     over_fills: bool = False) -> str:
     """REPORT.md's "Are consecutive sets independent?": tau_int of each quantity (range over runs)
     against the set length, the pooled correlation, the verdict in one sentence, short sets and notes.
     `widened`: whether the claims' error bars carry the factors (they always do, workflow/scripts/claims.py
-    through `widen`; False only for a report made without the claims)."""
+    through `widen`; False only for a report made without the claims); `over_fills`: the errors are over
+    several fills' means (analysis/claims.py Data.two_level), which need no factor."""
     runs, pooled = table[table.scope == "run"], table[table.scope == "pooled"].set_index("quantity")
     has_note = lambda x: isinstance(x, str) and bool(x)  # noqa: E731  (an empty note reads back as NaN)
     rows = []
@@ -372,7 +386,10 @@ def markdown_section(table: pd.DataFrame, widened: bool = True, path: str = "tab
         sentence = (f"Consecutive sets are **correlated** for {'; '.join(why)}: the correlation of consecutive "
                     f"set means this implies is at most {hit.rho_expected.max():+.2f}, so the naive errors of those "
                     f"quantities are too small by up to x{hit.inflation.max():.2f}, "
-                    + ("and the claims' error bars are widened by the factor of each run and quantity (column "
+                    + ("but the claims' and figures' error bars are over the fills' means, which hold this "
+                       "correlation within each fill's chain: no factor is applied (column `inflation` gives it)."
+                       if over_fills else
+                       "and the claims' error bars are widened by the factor of each run and quantity (column "
                        "`inflation`; a ratio to the no-obstacle run: the larger of the two runs'); the figures and "
                        "runs.csv show the plain standard errors."
                        if widened else "and the error bars of this report were **not** widened (column `inflation` "

@@ -58,9 +58,15 @@ COST_COLUMNS = ["walls", "runs", "sets", "set_length", "frames", "sample_jobs", 
                 "cpu_s_per_time_unit", "coarse_grain_cpu_s_per_set", "fill_cpu_s", "equilibrate_cpu_s"]
 BENCH_COLUMNS = ["s", "cpu_time"]    # Snakemake's benchmark columns the cost reads (docs/tables.md)
 SAMPLE_PATH = re.compile(r"walls=(?P<walls>[^/]+)/h_o=(?P<h_o>[^/]+)/set=(?P<set>\d+)\.tsv$")
-FILL_PATH = re.compile(r"walls=(?P<walls>[^/]+)\.tsv$")
-RUN_PATH = re.compile(r"walls=(?P<walls>[^/]+)/h_o=(?P<h_o>[^/]+)(?:/set=\d+)?\.tsv$")
+FILL_PATH = re.compile(r"walls=(?P<walls>[^/]+)/fill=\d+\.tsv$")     # one file per system and fill
+RUN_PATH = re.compile(r"walls=(?P<walls>[^/]+)/h_o=(?P<h_o>[^/]+)(?:/set=\d+|/fill=\d+)?\.tsv$")
 K_MIN, K_MAX = 1e-6, 1e8           # the bisection's bracket; beyond K_MAX: inf
+# Several fills: the errors are over the fills' means (analysis/inference.py), which this model of longer sets
+# does not describe; said beside the table rather than modelled (docs/statistics.md, "Two levels").
+FILLS_CAVEAT = ("**With {fills} fills this sizing is indicative only.** Each error is over the fills' means and holds "
+                "the fill-to-fill spread, which longer sets do not shrink (so k understates what a large share of it "
+                "needs: \"Fill to fill\"), and its degrees of freedom are those of the fills, which longer sets do not "
+                "raise either. Where the fill-to-fill share is large, more fills, not longer sets, resolve a claim.\n\n")
 UNCERTAIN = "an edge of the criterion lies within one error of the estimate: the expected verdict is uncertain"
 
 
@@ -339,10 +345,10 @@ def _hours(h) -> str:
     return f"{60 * h:.0f} min" if h < 1 else f"{h:.1f} h" if h < 48 else f"{h / 24:.0f} days"
 
 
-def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, cores=MACHINE_CORES) -> str:
+def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, cores=MACHINE_CORES, fills=1) -> str:
     """REPORT.md's "Statistics sized for the claims": per claim the verdict now, the set length it needs
     and its time on this machine, the cost model's numbers, and one sentence on what the run cannot
-    resolve."""
+    resolve. fills: the config's sampling.fills (several: the model's limits are said)."""
     if claims is None or claims.empty or cost is None or cost.empty:
         raise ValueError("the power tables are empty: nothing to report")
     claims = claims.assign(note=claims.note.fillna(""), deciding_tests=claims.deciding_tests.fillna(""))
@@ -392,6 +398,6 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
             f"and equilibrate {fixed:.0f} CPU s. CPU hours are the whole config's "
             f"main DAG (fill, equilibrate, sampling and coarse graining) at that set length; wall hours = CPU / {cores} "
             f"({cores} cores, one job per core).\n\n"
-            + "\n".join(rows) + f"\n\n{sentence}\n\n"
-            "Tables: `tables/power.csv` (per test), `tables/power_claims.csv` (per claim), `tables/power_cost.csv` "
+            + "\n".join(rows) + f"\n\n{sentence}\n\n" + (FILLS_CAVEAT.format(fills=fills) if fills > 1 else "")
+            + "Tables: `tables/power.csv` (per test), `tables/power_claims.csv` (per claim), `tables/power_cost.csv` "
             "(cost per system).\n")

@@ -15,6 +15,8 @@ import copy
 
 import yaml
 
+from .sampling import fill_seed
+
 # Key order of docs/scene.md, so that a scene file reads like the contract.
 SECTIONS = ("name", "grains", "silo", "recirculation", "surfaces", "obstacle", "contact", "gravity",
             "integration", "fill", "equilibrate", "sample", "output")
@@ -61,11 +63,14 @@ def system_scene(config: dict, walls: str) -> dict:
     return deep_merge(config["scene"], config["systems"][walls].get("scene") or {})
 
 
-def build_scene(config: dict, walls: str, h_o) -> dict:
+def build_scene(config: dict, walls: str, h_o, fill: int = 0) -> dict:
+    """The scene of run (walls, h_o) on fill `fill` (analysis/sampling.py): fill 0 is the config's
+    seed and name, fill f > 0 the seed grains.seed + f and the name's suffix -fill=f."""
     base = system_scene(config, walls)
     system = config["systems"][walls]
     h_o = h_o_value(h_o) if isinstance(h_o, str) else h_o
-    scene = {"name": f"{config['run']}-{walls}-h_o={h_o_label(h_o)}"}
+    fill = int(fill)
+    scene = {"name": f"{config['run']}-{walls}-h_o={h_o_label(h_o)}" + (f"-fill={fill}" if fill else "")}
     for key in SECTIONS[1:]:
         if key == "obstacle":
             if h_o is not None:
@@ -76,6 +81,8 @@ def build_scene(config: dict, walls: str, h_o) -> dict:
     scene.update({k: copy.deepcopy(v) for k, v in base.items() if k not in SECTIONS})
     # what the system and h_o set comes first and wins (check_config refuses an override of it)
     scene["grains"] = {"count": system["count"], **_without(scene["grains"], "count")}
+    if fill:   # grains.seed is required (the schema)
+        scene["grains"]["seed"] = fill_seed(scene["grains"]["seed"], fill)
     scene["surfaces"] = surfaces_section(scene["surfaces"], system)
     return scene
 

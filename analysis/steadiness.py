@@ -45,7 +45,7 @@ MIN_EQUIL_WINDOWS = 5
 MIN_WINDOWS = 20
 MSER_MAX_FRACTION = 0.5    # MSER's truncation point is searched in the first half of the windows (White 1997)
 
-COLUMNS = ["walls", "h_o_label", "h_o", "t_open", "equilibration_time", "sets", "sampled_time", "window",
+COLUMNS = ["walls", "h_o_label", "h_o", "fill", "t_open", "equilibration_time", "sets", "sampled_time", "window",
            "windows", "equilibration_windows", "transient_time", "transient_windows", "transient_at_search_limit", "set_windows_cut",
            "cut_shift_sigma", "transient_ended_before_sets", "Q_steady", "Q_window_sd", "Q_transient_mean", "window_fallback"]
 
@@ -272,6 +272,7 @@ class Steadiness:
     sources: list = field(default_factory=list)
     search_limit: int = -1           # the largest d MSER searched (-1: unknown)
     window_fallback: str = ""        # window_choice's note where its rule could not hold
+    fill: int = 0                    # the fill whose chain this is (analysis/sampling.py)
 
     @property
     def at_search_limit(self) -> bool:
@@ -315,15 +316,16 @@ class Steadiness:
 
 
 def steadiness(walls, h_o_label, record: Record, window: float, n_sigma: float, sources=(),
-               window_fallback="") -> Steadiness:
+               window_fallback="", fill=0) -> Steadiness:
     edges, q, n_eq = windowed_rates(record, window)
     d, stat = mser(q)
     return Steadiness(str(walls), str(h_o_label), record, float(window), edges, q, n_eq, d, float(n_sigma),
-                      list(sources), len(stat) - 1, str(window_fallback))
+                      list(sources), len(stat) - 1, str(window_fallback), int(fill))
 
 
-def analyse_run(walls, h_o_label, equilibrated, set_files, n_sigma, window=None) -> Steadiness:
-    """Read one run's equilibrated state and sample sets, join them, and find its transient. The
+def analyse_run(walls, h_o_label, equilibrated, set_files, n_sigma, window=None, fill=0) -> Steadiness:
+    """Read one chain of a run (its fill's equilibrated state and that fill's sample sets, in order),
+    join them, and find its transient. The
     window (None: choose_window from the run's own layout: the same for every run of a config with a
     fixed equilibration time; with `criterion: steady_flow` each run's own equilibration sets it)."""
     eq = read_equilibration(equilibrated)
@@ -335,17 +337,17 @@ def analyse_run(walls, h_o_label, equilibrated, set_files, n_sigma, window=None)
         window, fallback = window_choice(record.equilibration_time, set_length, len(sets[0].time) - 1, len(sets),
                                          min_spacing=float(np.median(np.diff(eq.time))))
     return steadiness(walls, h_o_label, record, window, n_sigma, [eq.source] + [s.source for s in sets],
-                      window_fallback=fallback)
+                      window_fallback=fallback, fill=fill)
 
 
 def table(results) -> pd.DataFrame:
-    """One row per run (columns: docs/tables.md, `tables/steadiness.csv`)."""
+    """One row per run and fill (columns: docs/tables.md, `tables/steadiness.csv`)."""
     rows = []
     for r in results:
         rec = r.record
         rows.append({
             "walls": r.walls, "h_o_label": r.h_o_label,
-            "h_o": math.nan if r.h_o_label == "none" else float(r.h_o_label),
+            "h_o": math.nan if r.h_o_label == "none" else float(r.h_o_label), "fill": r.fill,
             "t_open": rec.t_open, "equilibration_time": rec.equilibration_time, "sets": len(rec.set_starts),
             "sampled_time": rec.t_end - rec.t_sets, "window": r.window, "windows": len(r.Q),
             "equilibration_windows": r.equilibration_windows, "transient_time": r.transient_time,
@@ -377,6 +379,7 @@ def markdown(tab: pd.DataFrame, figure, report_dir, csv=None, n_sigma=2.0) -> st
     fallback = (tab["window_fallback"].fillna("").astype(str) if "window_fallback" in tab
                 else pd.Series("", index=tab.index))
     at_least = lambda r: "at least " if limit.loc[r.Index] else ""  # noqa: E731
+    many = "fill" in tab and tab["fill"].nunique() > 1
     lines = [
         "## Steadiness",
         "",
@@ -391,31 +394,36 @@ def markdown(tab: pd.DataFrame, figure, report_dir, csv=None, n_sigma=2.0) -> st
         f"The start-up transient lasted {_span(tab['transient_time'])} time units after the opening (MSER on "
         f"windows of {w_text}: to within one window"
         + ("" if not limit.any() else
-           "; **at least** that in " + ", ".join(f"`{r.walls}` h_o = {r.h_o_label} ({r.transient_time:.3g})"
+           "; **at least** that in " + ", ".join(f"{_chain(r, many)} ({r.transient_time:.3g})"
                                                  for r in tab[limit].itertuples())
            + ", where MSER's truncation reached its search limit, the first half of the windows: their "
            "transient's end is not resolved")
         + f"), against {eq_text} time units of equilibration discarded before the first set"
         + (": it ended before sampling in every run." if flagged.empty else
-           f"; **it outlasted the equilibration in {len(flagged)} of {len(tab)} runs**: "
-           + ", ".join(f"`{r.walls}` h_o = {r.h_o_label} (transient {at_least(r)}{r.transient_time:.3g}, the first "
+           f"; **it outlasted the equilibration in {len(flagged)} of {len(tab)} chains**: "
+           + ", ".join(f"{_chain(r, many)} (transient {at_least(r)}{r.transient_time:.3g}, the first "
                        f"{r.set_windows_cut} sampled windows {r.cut_shift_sigma:+.1f} sigma off the rest)"
                        for r in flagged.itertuples())
            + ": their first sets are not in the steady state, and their means carry the transient."),
     ]
     if not loose.empty:
         lines += ["", "MSER also cut into the sets of " + ", ".join(
-            f"`{r.walls}` h_o = {r.h_o_label} ({r.set_windows_cut} window(s), {r.cut_shift_sigma:+.1f} sigma)"
+            f"{_chain(r, many)} ({r.set_windows_cut} window(s), {r.cut_shift_sigma:+.1f} sigma)"
             for r in loose.itertuples())
             + f", but the windows it cut agree with the rest within {n_sigma:g} standard errors: noise, not a "
             "transient (MSER over-cuts a stationary series now and then)."]
     if (fallback != "").any():
         lines += ["", "The window rule (docs/statistics.md) could not hold for " + "; ".join(
-            f"`{r.walls}` h_o = {r.h_o_label}: {fallback.loc[r.Index]}" for r in tab[fallback != ""].itertuples())
+            f"{_chain(r, many)}: {fallback.loc[r.Index]}" for r in tab[fallback != ""].itertuples())
             + "."]
     if csv is not None:
         lines += ["", f"Table: `{os.path.relpath(str(csv), str(report_dir))}` (docs/tables.md)."]
     return "\n".join(lines) + "\n"
+
+
+def _chain(r, many: bool) -> str:
+    """A row of the table as the report names it: the run, and its fill where the table has several."""
+    return f"`{r.walls}` h_o = {r.h_o_label}" + (f" fill {r.fill}" if many else "")
 
 
 def _span(values) -> str:
@@ -495,14 +503,21 @@ def _order(results, systems):
     styles = plotstyle.system_styles([r.walls for r in results], systems)
     by = {}
     for r in results:
-        by.setdefault(r.walls, []).append(r)
+        by.setdefault((r.walls, r.fill), []).append(r)
     key = lambda r: -1.0 if r.h_o_label == "none" else float(r.h_o_label)  # noqa: E731
-    return styles, {w: sorted(by[w], key=key) for w in styles}
+    return styles, {(w, f): sorted(by[(w, f)], key=key) for w in styles for f in sorted({f for v, f in by if v == w})}
+
+
+def _title(r: Steadiness, label: str, fills: int) -> str:
+    """The system, the placement and, where a system has several fills, the chain's fill."""
+    from . import plotstyle
+
+    return f"{label}, {plotstyle.h_o_text(_h(r))}" + (f", fill {r.fill}" if fills > 1 else "")
 
 
 def overview_figure(results, systems=None, n_sigma=None, width_each=2.7, height_pair=2.9):
-    """Every run: rows = systems (each a pair of rows, outflow over Q), columns = no obstacle and the
-    placements; one legend below."""
+    """Every run's chains: rows = systems and their fills (each a pair of rows, outflow over Q), columns =
+    no obstacle and the placements; one legend below."""
     import matplotlib.pyplot as plt
 
     from . import plotstyle
@@ -514,7 +529,8 @@ def overview_figure(results, systems=None, n_sigma=None, width_each=2.7, height_
     fig, axes = plt.subplots(nrow, ncol, figsize=(width_each * ncol + 0.6, height_pair * len(by)), squeeze=False,
                              sharex="col", constrained_layout=True,
                              gridspec_kw={"height_ratios": [1.15, 1.0] * len(by)})
-    for i, (walls, runs) in enumerate(by.items()):
+    fills = len({r.fill for r in results})
+    for i, ((walls, _), runs) in enumerate(by.items()):
         st = styles[walls]
         for j in range(ncol):
             ax_m, ax_q = axes[2 * i, j], axes[2 * i + 1, j]
@@ -523,7 +539,7 @@ def overview_figure(results, systems=None, n_sigma=None, width_each=2.7, height_
                 ax_q.set_visible(False)
                 continue
             r = runs[j]
-            plot_run(ax_m, ax_q, r, colour=st["color"], title=f"{st['label']}, {plotstyle.h_o_text(_h(r))}")
+            plot_run(ax_m, ax_q, r, colour=st["color"], title=_title(r, st["label"], fills))
             if j == 0:
                 ax_m.set_ylabel(MASS_LABEL)
                 ax_q.set_ylabel(Q_LABEL)
@@ -534,8 +550,8 @@ def overview_figure(results, systems=None, n_sigma=None, width_each=2.7, height_
     return fig
 
 
-def run_figure(r: Steadiness, systems=None):
-    """One run alone (results/<run>/figures/steadiness/<walls>_h_o=<h>.png)."""
+def run_figure(r: Steadiness, systems=None, fills=1):
+    """One chain alone (results/<run>/figures/steadiness/<walls>_h_o=<h>_fill=<f>.png)."""
     import matplotlib.pyplot as plt
 
     from . import plotstyle
@@ -545,7 +561,7 @@ def run_figure(r: Steadiness, systems=None):
     fig, (ax_m, ax_q) = plt.subplots(2, 1, figsize=(5.0, 4.2), sharex=True, constrained_layout=True,
                                      gridspec_kw={"height_ratios": [1.15, 1.0]})
     plot_run(ax_m, ax_q, r, colour=st["color"],
-             title=f"{st['label']}, {plotstyle.h_o_text(_h(r))}: transient {'at least ' if r.at_search_limit else ''}"
+             title=f"{_title(r, st['label'], fills)}: transient {'at least ' if r.at_search_limit else ''}"
              f"{r.transient_time:.3g}, equilibration "
              f"{r.record.equilibration_time:.3g};\nsteady Q = {r.Q_steady:.4g}, window spread {r.Q_window_sd:.2g} "
              f"(windows of {r.window:g})")

@@ -27,11 +27,14 @@ def main_runs(config):
 
 
 def main_checks(config, scene_pattern):
-    """The main DAG's scenes for the solver's check; scene_pattern: their path, with {system} and {h_o}."""
+    """The main DAG's scenes for the solver's check, every fill's; scene_pattern: their path, with
+    {system}, {h_o} and {fill}."""
     labels = [h_o_label(h) for h in config["h_o"]]
-    return [SceneCheck(scene_pattern.format(system=w, h_o=h), build_scene(config, w, h), w,
-                       "h_o" if h == "none" else f"h_o[{labels.index(h)}]", overrides=system_overrides(config, w))
-            for w, h in main_runs(config)]
+    return [SceneCheck(scene_pattern.format(system=w, h_o=h, fill=f), build_scene(config, w, h, f), w,
+                       "h_o" if h == "none" else f"h_o[{labels.index(h)}]",
+                       keys={"grains.seed": "scene.grains.seed (+ the fill's index, sampling.fills)"} if f else {},
+                       overrides=system_overrides(config, w))
+            for w, h in main_runs(config) for f in range(int(config["sampling"]["fills"]))]
 
 
 # ------------------------------------------------------------------ the cross-validation (LAMMPS)

@@ -31,7 +31,7 @@ scene:
     exit_region: {margin: 2.0, half_height: 2.0}
   output: {progress_seconds: 5}
 
-sampling: {sets: 10}
+sampling: {sets: 10, fills: 2}   # 2 fills of 5 sets: the two-level statistics run, too noisy to decide
 
 snapshot:
   frames: 3

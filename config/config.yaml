@@ -5,12 +5,12 @@
 # which says for each claim how long the sets must be to resolve it; config/claims.yaml is sized so.
 #
 # Cost model (what it simulates; dt = 1e-4, so one time unit is 1e4 steps of ~18 700 grains):
-#   fill         2 runs (one per wall type), settling ~25 time units each           50 time units
-#   equilibrate  12 runs x 10 time units                                           120
+#   fill         4 runs (2 fills per wall type), settling ~25 time units each      100 time units
+#   equilibrate  12 runs x 2 fills x 10 time units                                 240
 #   sample       12 runs x 10 sets x 4 time units (80 frames x 500 steps)          480
 #   snapshot     2 side runs x 20 frames x 200 steps                                  1
 #   analysis     coarse graining, tables, figures, report: 120 sets x 80 frames
-# ~ 650 time units = 6.5e6 steps ~ 1.2e11 grain-steps, 2 jobs at a time (snakemake -c2,
+# ~ 820 time units = 8.2e6 steps ~ 1.5e11 grain-steps, 2 jobs at a time (snakemake -c2,
 # solver.threads = 1); a cluster job's runtime prices them with the schema's `resources:` rates. The
 # fill is the least certain term: it lasts until the packing is at rest, bounded by fill.max_time.
 # The LAMMPS cross-validation and the accuracy-cost study are off here (report: below); they reuse
@@ -58,7 +58,8 @@ scene:                # everything of docs/scene.md except name, grains.count, s
   output: {progress_seconds: 10}
 
 sampling:
-  sets: 10            # consecutive sample sets per run, as the paper; error bars are the sem over them
+  sets: 10            # sample sets per run, as the paper ...
+  fills: 2            # ... from 2 independent fills of 5 consecutive sets each; error bars over the fills
 
 snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
   frames: 20

@@ -8,8 +8,8 @@
 # ten set means are independent samples for the error bars.
 #
 # Cost model: a set is 10 000 x 200 = 2e6 steps of ~18 700 grains, a run 10 sets plus equilibration
-# (at most max_time 200 = 2e6 steps), so 12 runs + 2 fills (each at most 2e6 steps) are at most
-# ~2.7e8 steps ~ 5e12 grain-steps, one core per run. The time this takes is in the README (stated
+# (at most max_time 200 = 2e6 steps) on each of its 2 fills, so 12 runs x 2 equilibrations + 4 fills
+# (each at most 2e6 steps) are at most ~2.9e8 steps ~ 5.4e12 grain-steps, one core per run. The time this takes is in the README (stated
 # there once). Frames: ~100 MB per set, ~ 12 GB for the 120 sets.
 run: paper
 
@@ -48,7 +48,8 @@ scene:                # everything of docs/scene.md except name, grains.count, s
   output: {progress_seconds: 10}
 
 sampling:
-  sets: 10            # consecutive sample sets per run; error bars are the sem over them
+  sets: 10            # sample sets per run, as the paper, ...
+  fills: 2            # ... from 2 independent fills of 5 consecutive sets; error bars over the fills
 
 snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
   frames: 20

@@ -52,7 +52,7 @@ CONFIG = REPO / "config" / "ci.yaml"
 FIGURES = list(figure_registry())   # every figure the registry declares (workflow/report/figures.yaml)
 SIGNATURES = {".png": b"\x89PNG", ".pdf": b"%PDF"}
 TABLES = ["sets", "profiles_sets", "runs", "profiles", "claims", "claims_tests", "calibration", "power",
-          "power_claims", "power_cost", "independence", "steadiness", "series", "costs"]
+          "power_claims", "power_cost", "independence", "steadiness", "series", "costs", "fills"]
 OUTCOMES = {"yes", "no", "unresolved"}
 # The third system of check_third_system (the first system beyond smooth and rough gets this colour:
 # analysis/plotstyle.py SYSTEM_CYCLE[0], tab:green)
@@ -226,6 +226,7 @@ def check_stale(check, copy, run, cfg, logs):
     docs = planned(copy, run, logs / "dry-docs.log")
     check(docs == {}, f"an edit of docs/ or tests/ plans {docs}")
     systems = len(cfg["systems"])
+    fills = cfg["sampling"]["fills"]
     runs = systems * (len(cfg["h_o"]) + 1)
     sets = runs * cfg["sampling"]["sets"]
     # the scene builder: every scene and what follows, no rebuild; its old content back: nothing
@@ -233,7 +234,7 @@ def check_stale(check, copy, run, cfg, logs):
     original = scene_py.read_text()
     append(scene_py, "\n# an edit\n")
     scenes = planned(copy, run, logs / "dry-scene.log")
-    check(scenes.get("scene") == runs and scenes.get("fill") == systems and scenes.get("sample") == sets
+    check(scenes.get("scene") == runs * fills and scenes.get("fill") == systems * fills and scenes.get("sample") == sets
           and "build_solver" not in scenes, f"an edit of analysis/scene.py plans {scenes}")
     scene_py.write_text(original)
     back = planned(copy, run, logs / "dry-scene-back.log")
@@ -242,7 +243,7 @@ def check_stale(check, copy, run, cfg, logs):
     source = sorted((copy / "solver" / "src").rglob("*.cpp"))[0]
     append(source, "\n// an edit\n")
     solver = planned(copy, run, logs / "dry-solver.log")
-    want = {"build_solver": 1, "fill": systems, "equilibrate": runs, "sample": sets, "snapshot": len(cfg["snapshot"]["runs"]),
+    want = {"build_solver": 1, "fill": systems * fills, "equilibrate": runs * fills, "sample": sets, "snapshot": len(cfg["snapshot"]["runs"]),
             "coarse_grain": sets, "report_md": 1}
     if cfg["report"]["validation"] and shutil.which("lmp"):
         want.update(validation_fill=len({w for w, _ in cfg["validation"]["runs"]}))
@@ -270,8 +271,10 @@ def check_published(check, res, cfg):
 
 def check_statistics(check, tables, cfg):
     """The power, independence and steadiness tables: one power row per claims test and one per claim,
-    factors k positive where finite, inflation factors at least 1, a steadiness row per run."""
+    factors k positive where finite, inflation factors at least 1, a steadiness row per run and fill,
+    a fill-to-fill share in [0, 1] per run and quantity."""
     runs = len(cfg["systems"]) * (len(cfg["h_o"]) + 1)
+    fills = cfg["sampling"]["fills"]
     if {"power", "claims_tests"} <= tables.keys():
         check(len(tables["power"]) == len(tables["claims_tests"]), "power.csv: not one row per claims test")
     if "power_claims" in tables:
@@ -280,7 +283,12 @@ def check_statistics(check, tables, cfg):
         inf = tables["independence"]["inflation"]
         check(bool((inf >= 1).all()), "independence.csv: an inflation factor below 1")
     if "steadiness" in tables:
-        check(len(tables["steadiness"]) == runs, f"steadiness.csv: expected {runs} runs")
+        check(len(tables["steadiness"]) == runs * fills, f"steadiness.csv: expected {runs} runs x {fills} fills")
+        check(sorted(set(tables["steadiness"]["fill"])) == list(range(fills)), "steadiness.csv: not every fill")
+    if "fills" in tables and fills > 1:
+        share = tables["fills"]["share"]
+        check(len(tables["fills"]) == runs * 4 and bool(((share >= 0) & (share <= 1)).all()),
+              f"fills.csv: expected {runs} runs x 4 quantities with a share in [0, 1]")
 
 
 def check_claims_tables(check, res):
@@ -323,6 +331,7 @@ def third_config(cfg):
     third["systems"][THIRD] = dict(THIRD_SYSTEM)
     third["h_o"] = cfg["h_o"][:1]
     third["sampling"]["sets"] = 3
+    third["sampling"]["fills"] = 1   # one fill: the single-level statistics; smooth and rough's fill 0 reused
     third["report"] = {"validation": False, "accuracy_cost": False}
     third.pop("validation", None)
     third.pop("accuracy_cost", None)
@@ -395,7 +404,7 @@ def check_third_system(check, copy, work, run, cfg, cores):
     want = {"fill": 1, "equilibrate": runs3, "sample": runs3 * sets, "coarse_grain": runs3 * sets}
     check(all(jobs.get(k) == v for k, v in want.items()) and "build_solver" not in jobs and "snapshot" not in jobs,
           f"third system: ran {jobs}; expected only its own simulations {want} (smooth and rough reused)")
-    scene = yaml.safe_load((res3 / "scenes" / f"walls={THIRD}" / f"h_o={third['h_o'][0]}.yaml").read_text())
+    scene = yaml.safe_load((res3 / "scenes" / f"walls={THIRD}" / f"h_o={third['h_o'][0]}" / "fill=0.yaml").read_text())
     check(scene["surfaces"]["front"]["mu"] == 0.2 and scene["surfaces"]["rear"]["mu"] == 0.2 and scene["grains"]["count"] == 400
           and scene["output"]["progress_seconds"] == 2
           and scene["contact"] == cfg["scene"]["contact"], f"third system: its scene {scene}")
@@ -450,22 +459,28 @@ def check_numbers(check, name, df):
         check(np.all(numeric[col] > 0), f"{name}.csv: error bar {col} not positive")
 
 
-def check_sets(check, sets, n_sets, states):
+def check_sets(check, sets, n_sets, states, fills=1):
+    m = n_sets // fills
     for (walls, h), g in sets.groupby(["walls", "h_o_label"]):
         g = g.sort_values("set")
         run = f"walls={walls} h_o={h}"
         state_dir = states / f"walls={walls}" / f"h_o={h}"
         steps = [read_state_info(state_dir / f"set={k}.h5")["step"] for k in range(n_sets)]
         check(steps == list(g["step_end"]), f"{run}: the state after each set is not where the set ended")
-        check(read_state_info(state_dir / "equilibrate.h5")["step"] == g["step_start"].iloc[0],
-              f"{run}: set 0 does not start from the equilibrated state")
         check(list(g["set"]) == list(range(n_sets)), f"{run}: sets {list(g['set'])}, expected 0..{n_sets - 1}")
+        check(list(g["fill"]) == [k // m for k in range(n_sets)], f"{run}: fills {list(g['fill'])}, expected k // {m}")
         check(np.all(g["t_end"].to_numpy() > g["t_start"].to_numpy()), f"{run}: a set ends before it starts")
-        # consecutive stretches: each set starts where the previous one ended
-        check(np.array_equal(g["step_start"].to_numpy()[1:], g["step_end"].to_numpy()[:-1]),
-              f"{run}: sets are not consecutive in steps")
-        check(np.allclose(g["outflow_start"].to_numpy()[1:], g["outflow_end"].to_numpy()[:-1]),
-              f"{run}: outflow counter does not continue across sets")
+        for f, c in g.groupby("fill"):   # each fill's chain: consecutive stretches from its equilibrated state
+            chain = f"{run} fill {f}"
+            check(read_state_info(state_dir / f"fill={f}" / "equilibrate.h5")["step"] == c["step_start"].iloc[0],
+                  f"{chain}: its first set does not start from the fill's equilibrated state")
+            check(np.array_equal(c["step_start"].to_numpy()[1:], c["step_end"].to_numpy()[:-1]),
+                  f"{chain}: sets are not consecutive in steps")
+            check(np.allclose(c["outflow_start"].to_numpy()[1:], c["outflow_end"].to_numpy()[:-1]),
+                  f"{chain}: outflow counter does not continue across sets")
+        if fills > 1:   # the fills are other packings: their first sets differ
+            firsts = g.groupby("fill")["Q"].first()
+            check(firsts.nunique() == fills, f"{run}: the fills' first sets have the same Q (one packing?)")
         check(g["Q"].nunique() > 1, f"{run}: all sets have the same Q (identical stretches?)")
 
 
@@ -561,7 +576,7 @@ def main():
                 check(len(tables[name]) > 0, f"{name}.csv is empty")
                 check_numbers(check, name, tables[name])
         if "sets" in tables:
-            check_sets(check, tables["sets"], cfg["sampling"]["sets"], res / "states")
+            check_sets(check, tables["sets"], cfg["sampling"]["sets"], res / "states", cfg["sampling"]["fills"])
             expected_runs = len(cfg["systems"]) * (len(cfg["h_o"]) + 1)
             check(tables["sets"].groupby(["walls", "h_o_label"]).ngroups == expected_runs,
                   f"expected {expected_runs} runs in sets.csv")

@@ -247,7 +247,7 @@ SOLVER_SIDE = {
     "aperture 30 in W 20": (_set(["scene", "silo", "aperture"], 30),
                             ["config scene.silo.aperture:", "not narrower than the silo width 20",
                              "walls=smooth/h_o=none"]),
-    "obstacle d_o 30": (_obstacle_diameter, ["config scene.obstacle.diameter:", "side walls", "h_o=3.yaml"]),
+    "obstacle d_o 30": (_obstacle_diameter, ["config scene.obstacle.diameter:", "side walls", "h_o=3/fill=0.yaml"]),
     "diameter_min > diameter_max": (_set(["scene", "grains", "diameter_min"], 1.2),
                                     ["config scene.grains.diameter_max:", "diameter_min"]),
     "dt 1e-2": (_set(["scene", "integration", "dt"], 1e-2),

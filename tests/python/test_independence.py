@@ -222,7 +222,7 @@ def test_per_frame_series_reproduces_the_set_values(tmp_path):
     for k, p in enumerate(paths):
         files = [tmp_path / f"{k}.{x}.csv" for x in ("profile", "scalars", "series")]
         subprocess.run([sys.executable, str(REPO / "workflow/scripts/coarse_grain.py"), p, str(files[0]), str(files[1]),
-                        "--series", str(files[2]), "--walls", "smooth", "--h-o", "none", "--set", str(k),
+                        "--series", str(files[2]), "--walls", "smooth", "--h-o", "none", "--set", str(k), "--fill", "0",
                         "--kernel", "heaviside", "--width", "1", "--spacing", "1", "--x-range", "1",
                         "--gaussian-cutoff", "3"], check=True, capture_output=True)
         out.append((pd.read_csv(files[1]), pd.read_csv(files[2])))

@@ -150,8 +150,9 @@ def test_cost_arithmetic_on_a_tiny_benchmark_table(tmp_path):
     sample += [write_bench(b / "sample/walls=rough/h_o=none/set=0.tsv", 30.0, 12.0)]
     cg = [write_bench(b / "coarse_grain/walls=smooth/h_o=none/set=0.tsv", 2.0, 1.0),
           write_bench(b / "coarse_grain/walls=rough/h_o=none/set=0.tsv", 2.0, 3.0)]
-    fill = [write_bench(b / "fill/walls=smooth.tsv", 100.0, 60.0), write_bench(b / "fill/walls=rough.tsv", 50.0, 0.0)]
-    eq = [write_bench(b / "equilibrate/walls=smooth/h_o=none.tsv", 40.0, 36.0)]
+    fill = [write_bench(b / "fill/walls=smooth/fill=0.tsv", 100.0, 60.0),
+            write_bench(b / "fill/walls=rough/fill=0.tsv", 50.0, 0.0)]
+    eq = [write_bench(b / "equilibrate/walls=smooth/h_o=none/fill=0.tsv", 40.0, 36.0)]
     frame = pw.benchmark_frame(sample)
     # cpu_time corrected for the last poll (at 11 s for a job of 11 s: none; at 15 s for one of 30 s: 12 x 30 / 15),
     # else the wall s

@@ -49,6 +49,8 @@ def test_independence_recomputed_from_the_series():
 
     published = read(TABLES / "independence.csv").rename(columns=RENAMED)
     again = independence_table(read(TABLES / "series.csv"), read(TABLES / "sets.csv"))
+    if "fill" not in published:   # published from one fill, before the chains had a column: fill 0
+        again = again.drop(columns="fill")
     assert list(again.columns) == list(published.columns) and len(again) == len(published)
     assert list(again["inflation"]) == pytest.approx(list(published["inflation"]), rel=1e-9)
     assert list(again["correlated"]) == list(published["correlated"])

@@ -16,7 +16,7 @@ from analysis.results_binding import (IGNORED, check_bound, counted, differing_k
                                       write_bound)
 from conftest import REPO
 
-SCENE = "results/ci/scenes/walls=smooth/h_o=none.yaml"   # a cheap real target: one Python job
+SCENE = "results/ci/scenes/walls=smooth/h_o=none/fill=0.yaml"   # a cheap real target: one Python job
 
 
 def ci():
@@ -114,8 +114,8 @@ def test_the_binding_through_snakemake(tmp_path):
     assert yaml.safe_load(bound.read_text()) == ci()
     mtime = bound.stat().st_mtime_ns
     # another config under the same run: refused in one line, in a dry run and a real one
-    three = changed(["sampling", "sets"], 3)
-    message = ("results/ci: made with another config (results/ci/config.yaml): sampling.sets (10, now 3); give "
+    three = changed(["sampling", "sets"], 4)
+    message = ("results/ci: made with another config (results/ci/config.yaml): sampling.sets (10, now 4); give "
                "this config its own run: (now 'ci'), or replace those results with --config replace=true")
     for args in (["-n"], [SCENE, "-c1", "--forcerun", "scene"]):
         rc, lines = smk(work, three, *args)

@@ -49,7 +49,7 @@ def coarse_grain(tmp_path, frames):
     """The rule's command (workflow/rules/analysis.smk): (exit status, stderr lines, outputs left)."""
     out = {name: tmp_path / f"set=0.{name}.csv" for name in ("profile", "scalars", "series")}
     r = subprocess.run([sys.executable, str(SCRIPT), str(frames), str(out["profile"]), str(out["scalars"]),
-                        "--series", str(out["series"]), "--walls", "smooth", "--h-o", "none", "--set", "0", *CG],
+                        "--series", str(out["series"]), "--walls", "smooth", "--h-o", "none", "--set", "0", "--fill", "0", *CG],
                        capture_output=True, text=True, timeout=120)
     lines = [line for line in r.stderr.splitlines() if line.strip()]
     return r.returncode, lines, r.stdout, [p.name for p in out.values() if p.exists()]

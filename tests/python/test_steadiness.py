@@ -165,7 +165,7 @@ def test_a_transient_that_outlasts_the_equilibration_is_flagged():
     assert list(tab["transient_ended_before_sets"]) == [False, True]
     md = st.markdown(tab, "/r/figures/steadiness.png", "/r", csv="/r/tables/steadiness.csv")
     assert "](figures/steadiness.png)" in md
-    assert "**it outlasted the equilibration in 1 of 2 runs**" in md and "`smooth` h_o = 3" in md
+    assert "**it outlasted the equilibration in 1 of 2 chains**" in md and "`smooth` h_o = 3" in md
     ok = st.markdown(tab.iloc[[1]], "/r/figures/steadiness.png", "/r")
     assert "it ended before sampling in every run" in ok
 
@@ -270,12 +270,12 @@ def test_the_figure_script_writes_the_figures_and_the_table(tmp_path):
         s, f = write_run(tmp_path / f"{w}-{h}", lay, mass)
         states.append(s)
         frames += f
-    per_run = [str(tmp_path / "figures" / "steadiness" / f"{w}_h_o={h}.png") for w, h in runs]
+    per_run = [str(tmp_path / "figures" / "steadiness" / f"{w}_h_o={h}_fill=0.png") for w, h in runs]
     sm = type("Snakemake", (), {})()
     sm.input = Files(equilibrated=states, sets=frames)
     sm.output = Files(png=str(tmp_path / "steadiness.png"), pdf=str(tmp_path / "steadiness.pdf"),
                       csv=str(tmp_path / "steadiness.csv"), per_run=per_run)
-    sm.params = Files(runs=runs, sets=3, n_sigma=2.0, dpi=50, systems={"smooth": {}, "rough": {}})
+    sm.params = Files(runs=runs, sets=3, fills=1, n_sigma=2.0, dpi=50, systems={"smooth": {}, "rough": {}})
     runpy.run_path(str(REPO / "workflow" / "scripts" / "steadiness.py"), init_globals={"snakemake": sm})
     for p in [sm.output.png, *per_run]:
         assert Path(p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p

@@ -50,13 +50,20 @@ def test_validation_checks_fill_scenes_first_then_each_run_once(config):
 
 
 def test_main_checks_name_the_h_o_that_placed_each_obstacle(config):
-    checks = studies.main_checks(config, "S/walls={system}/h_o={h_o}.yaml")
-    assert len(checks) == len(config["systems"]) * (1 + len(config["h_o"]))
+    checks = studies.main_checks(config, "S/walls={system}/h_o={h_o}/fill={fill}.yaml")
+    fills = config["sampling"]["fills"]
+    assert fills == 2 and len(checks) == len(config["systems"]) * (1 + len(config["h_o"])) * fills
     by_label = {c.label: c for c in checks}
     h = config["h_o"][-1]
-    last = by_label[f"S/walls=smooth/h_o={h:g}.yaml"]
+    last = by_label[f"S/walls=smooth/h_o={h:g}/fill=0.yaml"]
     assert last.h_o_key == f"h_o[{len(config['h_o']) - 1}]" and last.scene == build_scene(config, "smooth", f"{h:g}")
-    assert by_label["S/walls=rough/h_o=none.yaml"].h_o_key == "h_o"
+    assert by_label["S/walls=rough/h_o=none/fill=0.yaml"].h_o_key == "h_o"
+    # fill 1: the same scene but the seed (+ 1) and the name, its seed key named as the fill's
+    other = by_label[f"S/walls=smooth/h_o={h:g}/fill=1.yaml"]
+    assert other.scene["grains"]["seed"] == last.scene["grains"]["seed"] + 1
+    assert {k: v for k, v in other.scene.items() if k not in ("grains", "name")} == \
+        {k: v for k, v in last.scene.items() if k not in ("grains", "name")}
+    assert "sampling.fills" in other.keys["grains.seed"]
 
 
 def test_dt_knob_relaxes_the_guard_by_dt_ratio_never_below_one(config):

@@ -152,7 +152,7 @@ def test_solver_refusal_of_an_overridden_key_names_the_system(tmp_path):
 def test_dry_run_refuses_an_unknown_override_key_naming_it(tmp_path):
     cfg = with_third(scene={"grains": {"colour": 1}})
     assert_refused(*dry_run(tmp_path, cfg), "config systems.mu02.scene.grains.colour: unknown key",
-                   "walls=mu02/h_o=none.yaml")
+                   "walls=mu02/h_o=none/fill=0.yaml")
 
 
 # ----------------------------------------------------------------------------------------- the DAG
@@ -173,7 +173,8 @@ def test_dag_expands_every_system_of_the_config(tmp_path):
     assert set(re.findall(r"walls=(\w+)", out)) == {"smooth", "rough", "mu02"}
     for h in ("none", "3", "6"):
         assert f"results/ci/frames/walls=mu02/h_o={h}/set=9.h5" in out
-    assert re.search(r"^fill\s+3\b", out, re.M) and re.search(r"^equilibrate\s+9\b", out, re.M)
+    # 2 fills (config/ci.yaml) of each system, each placement equilibrated on each
+    assert re.search(r"^fill\s+6\b", out, re.M) and re.search(r"^equilibrate\s+18\b", out, re.M)
 
 
 def test_dag_with_one_system_runs_to_the_report(tmp_path):

@@ -44,7 +44,7 @@ def per_set_tables(tmp_path_factory):
     path = FallingColumns().write_sets(d, sets=1, frames=20)[0]
     prof, scal = d / "p.csv", d / "s.csv"
     subprocess.run([sys.executable, str(REPO / "workflow/scripts/coarse_grain.py"), path, str(prof), str(scal),
-                    "--walls", "smooth", "--h-o", "none", "--set", "0", "--kernel", "heaviside", "--width", "1",
+                    "--walls", "smooth", "--h-o", "none", "--set", "0", "--fill", "0", "--kernel", "heaviside", "--width", "1",
                     "--spacing", "1", "--x-range", "1", "--gaussian-cutoff", "3"], check=True, capture_output=True)
     return read(scal), read(prof)
 

@@ -1,4 +1,5 @@
-# Coarse graining of each sample set at the exit plane, then the statistics over the ten sets. Each set
+# Coarse graining of each sample set at the exit plane (its rows carry the set's fill), then the
+# statistics over the sets. Each set
 # also writes its per-frame series (time, outflow mass, Q, the central bin's v_c and phi_c, whose frame
 # average is the set's value: analysis/coarse.py), for the independence check (statistics.smk).
 
@@ -16,12 +17,13 @@ rule coarse_grain:
         BENCHMARK["coarse_grain"]
     params:
         cg=" ".join(f"--{k.replace('_', '-')} {v}" for k, v in config["coarse_graining"].items()),
+        fill=fill_index,
     resources:
         **analysis_resources(FRAMES),
     shell:
         "$SILO_PYTHON {input.code[0]} {input.frames} {output.profile} {output.scalars} --series {output.series}"
         " --walls {wildcards.system}"
-        " --h-o {wildcards.h_o} --set {wildcards.k} {params.cg} > {log} 2>&1"
+        " --h-o {wildcards.h_o} --set {wildcards.k} --fill {params.fill} {params.cg} > {log} 2>&1"
 
 
 # Tidy tables (one observation per row) that the figures and claims read: a figure never touches the
@@ -36,6 +38,7 @@ rule combine_sets:
         profiles_sets=f"{TABLES}/profiles_sets.csv",
         runs=report(f"{TABLES}/runs.csv", caption="../report/runs.rst", category="Tables"),
         profiles=report(f"{TABLES}/profiles.csv", caption="../report/profiles.rst", category="Tables"),
+        fills=f"{TABLES}/fills.csv",
     log:
         f"{LOGS}/combine_sets.log",
     benchmark:

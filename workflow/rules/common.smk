@@ -13,6 +13,7 @@ from analysis.config_check import (H_O_LABEL_PATTERN, author_env, check_accuracy
 from analysis import figures, solver_key, studies
 from analysis.claims import STATEMENTS
 from analysis.coarse import bin_centres
+from analysis.sampling import fill_of_set, sets_per_fill, starts_chain
 from analysis.scene import build_scene, dump_scene, h_o_label
 
 PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with numpy, h5py, ...)
@@ -41,6 +42,8 @@ SYSTEMS = list(config["systems"])               # the systems, in the config's o
 H_O = [h_o_label(h) for h in config["h_o"]]
 H_O_ALL = ["none"] + H_O                       # the no-obstacle reference is always run
 SETS = list(range(config["sampling"]["sets"]))
+# independent fills per system; a run's sets are split evenly over them (analysis/sampling.py)
+FILLS = list(range(config["sampling"]["fills"]))
 RUNS = list(itertools.product(SYSTEMS, H_O_ALL))
 SNAPSHOT_RUNS = [(s["system"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
 # The systems that play the claims' smooth and rough roles (claims.roles; None: no system plays it)
@@ -50,6 +53,7 @@ wildcard_constraints:
     system="|".join(re.escape(w) for w in SYSTEMS),
     h_o=f"none|{H_O_LABEL_PATTERN}",
     k="[0-9]+",
+    fill="[0-9]+",
     first="[0-9]+",
     last="[0-9]+",
     every="[1-9][0-9]*",
@@ -58,10 +62,12 @@ wildcard_constraints:
 
 # Where everything lies (docs/pipeline.md). Wildcards name the physics.
 RUN_DIR = "walls={system}/h_o={h_o}"
-SCENE = f"{RES}/scenes/walls={{system}}/h_o={{h_o}}.yaml"
-FILL_SCENE = f"{RES}/scenes/walls={{system}}/h_o=none.yaml"
-FILL_STATE = f"{RES}/states/walls={{system}}/fill.h5"
-EQUIL_STATE = f"{RES}/states/{RUN_DIR}/equilibrate.h5"
+# a scene, fill and equilibrated state per fill (its seed: analysis/sampling.py); the sets of a run
+# are numbered over all its fills' chains
+SCENE = f"{RES}/scenes/walls={{system}}/h_o={{h_o}}/fill={{fill}}.yaml"
+FILL_SCENE = f"{RES}/scenes/walls={{system}}/h_o=none/fill={{fill}}.yaml"
+FILL_STATE = f"{RES}/states/walls={{system}}/fill={{fill}}.h5"
+EQUIL_STATE = f"{RES}/states/{RUN_DIR}/fill={{fill}}/equilibrate.h5"
 SET_STATE = f"{RES}/states/{RUN_DIR}/set={{k}}.h5"
 SET_FRAMES = f"{RES}/frames/{RUN_DIR}/set={{k}}.h5"
 SET_PROFILE = f"{RES}/cg/{RUN_DIR}/set={{k}}.profile.csv"
@@ -83,8 +89,8 @@ except ValueError as e:
 FIGURE_NAMES = list(FIGURE_REGISTRY)
 BENCHMARK = {   # one file per job, read back by the report's cost table
     "build_solver": f"{BENCH}/build_solver.tsv",
-    "fill": f"{BENCH}/fill/walls={{system}}.tsv",
-    "equilibrate": f"{BENCH}/equilibrate/{RUN_DIR}.tsv",
+    "fill": f"{BENCH}/fill/walls={{system}}/fill={{fill}}.tsv",
+    "equilibrate": f"{BENCH}/equilibrate/{RUN_DIR}/fill={{fill}}.tsv",
     "sample": f"{BENCH}/sample/{RUN_DIR}/set={{k}}.tsv",
     "snapshot": f"{BENCH}/snapshot/{RUN_DIR}.tsv",
     "coarse_grain": f"{BENCH}/coarse_grain/{RUN_DIR}/set={{k}}.tsv",
@@ -147,9 +153,28 @@ def system_overrides(system):
     return studies.system_overrides(config, system)
 
 
+def on_fill(pattern, fill):
+    """pattern with its {fill} set (the other wildcards left to format)."""
+    return pattern.replace("{fill}", str(int(fill)))
+
+
+def fill_index(wildcards):
+    """The fill a job works on: its `fill` wildcard, else that of its set `k` (analysis/sampling.py),
+    else that of a stretch's first set, else fill 0 (the snapshot runs)."""
+    if wildcards.get("fill") is not None:
+        return int(wildcards.fill)
+    k = wildcards.get("k", wildcards.get("first"))
+    return fill_of_set(int(k), len(SETS), len(FILLS)) if k is not None else 0
+
+
 def run_scene(wildcards, h_o=None):
-    """The scene of one run of the main DAG (h_o="none": its fill)."""
-    return build_scene(config, wildcards.system, h_o or wildcards.h_o)
+    """The scene of one run of the main DAG on its fill (h_o="none": the fill's)."""
+    return build_scene(config, wildcards.system, h_o or wildcards.h_o, fill_index(wildcards))
+
+
+def scene_of_fill(wildcards):
+    """The scene file of a job's run on its fill (fill_index)."""
+    return SCENE.format(system=wildcards.system, h_o=wildcards.h_o, fill=fill_index(wildcards))
 
 
 def validation_scene(wildcards, h_o=None):
@@ -175,16 +200,16 @@ def write_scene(output, params, log):
     Path(log[0]).write_text(f"{output[0]}: {params.scene['name']}, {params.scene['grains']['count']} grains\n")
 
 
-def chained_state(equilibrated, set_state, sets):
-    """The input state of sample set k: set k continues from the state set k-1 left (set 0 from the
-    equilibrated state), so the sets are consecutive stretches of one steady run and a killed set is
-    redone alone."""
+def chained_state(equilibrated, set_state, sets, fills=1):
+    """The input state of sample set k: set k continues from the state set k-1 left, and the first set
+    of each fill's chain from that fill's equilibrated state (analysis/sampling.py), so the sets are
+    consecutive stretches of one steady run per fill and a killed set is redone alone."""
     def state(wildcards):
         k = int(wildcards.k)
         if k >= len(sets):
             raise WorkflowError(f"set={k} is beyond the {len(sets)} sample sets of this study")
-        if k == 0:
-            return equilibrated.format(**wildcards)
+        if starts_chain(k, len(sets), fills):
+            return equilibrated.format(**wildcards, fill=fill_of_set(k, len(sets), fills))
         return set_state.format(**{**wildcards, "k": k - 1})
     return state
 
@@ -198,12 +223,20 @@ def code(*paths):
 
 
 def stretch_start(wildcards):
-    """The state sample set `first` of a stretch began from; first..last must be sets of the run."""
+    """The state sample set `first` of a stretch began from; first..last must be sets of one fill's
+    chain of the run."""
     first, last = int(wildcards.first), int(wildcards.last)
     if not 0 <= first <= last < len(SETS):
         raise WorkflowError(f"sets={first}-{last}: expected 0 <= first <= last < {len(SETS)} (sampling.sets)")
+    fill = fill_of_set(first, len(SETS), len(FILLS))
+    if fill_of_set(last, len(SETS), len(FILLS)) != fill:
+        m = sets_per_fill(len(SETS), len(FILLS))
+        raise WorkflowError(f"sets={first}-{last}: a stretch is one fill's consecutive sets (fill {fill}: sets "
+                            f"{fill * m}-{fill * m + m - 1}; sampling.fills = {len(FILLS)})")
     run = {"system": wildcards.system, "h_o": wildcards.h_o}
-    return EQUIL_STATE.format(**run) if first == 0 else SET_STATE.format(**run, k=first - 1)
+    if starts_chain(first, len(SETS), len(FILLS)):
+        return EQUIL_STATE.format(**run, fill=fill)
+    return SET_STATE.format(**run, k=first - 1)
 
 
 def stretch_frames(wildcards):
@@ -220,21 +253,31 @@ def per_run(pattern):
     return [pattern.format(system=w, h_o=h) for w, h in RUNS]
 
 
+def per_fill(pattern):
+    """pattern expanded over every system and fill (the fills)."""
+    return [pattern.format(system=w, fill=f) for w in SYSTEMS for f in FILLS]
+
+
+def per_run_fill(pattern):
+    """pattern expanded over every run and fill (the equilibrated states)."""
+    return [pattern.format(system=w, h_o=h, fill=f) for w, h in RUNS for f in FILLS]
+
+
 def sample_design(system):
     """A system's sampling, for the power analysis (statistics.smk): the set length in time units
     (frames x frame_interval x dt of its scene), frames per set, runs and sets."""
     sc = build_scene(config, system, "none")
     smp = sc["sample"]
     return {"set_length": float(smp["frames"]) * float(smp["frame_interval"]) * float(sc["integration"]["dt"]),
-            "frames": int(smp["frames"]), "runs": len(H_O_ALL), "sets": len(SETS)}
+            "frames": int(smp["frames"]), "runs": len(H_O_ALL), "sets": len(SETS), "fills": len(FILLS)}
 
 
 def stage_benchmarks():
     """The benchmark file of every job the report prices, by stage. The build is priced only when
     this pipeline ran it (see report_md): requiring its benchmark would force a rebuild."""
     return {
-        "fill": [BENCHMARK["fill"].format(system=w) for w in SYSTEMS],
-        "equilibrate": per_run(BENCHMARK["equilibrate"]),
+        "fill": per_fill(BENCHMARK["fill"]),
+        "equilibrate": per_run_fill(BENCHMARK["equilibrate"]),
         "sample": per_set(BENCHMARK["sample"]),
         "snapshot": [BENCHMARK["snapshot"].format(system=w, h_o=h) for w, h in SNAPSHOT_RUNS],
         "coarse_grain": per_set(BENCHMARK["coarse_grain"]),
@@ -261,7 +304,7 @@ PUBLISH_DIR = config["report"]["publish"]
 # with the per-set values every verdict reads (sets, profiles_sets, series, independence): a test
 # recomputes every verdict from the published copy alone
 PUBLISHED_TABLES = ["runs", "profiles", "sets", "profiles_sets", "series", "claims", "claims_tests", "calibration",
-                    "power", "power_claims", "power_cost", "independence", "steadiness", "costs"]
+                    "power", "power_claims", "power_cost", "independence", "steadiness", "costs", "fills"]
 PUBLISHED_FIGURES = FIGURE_NAMES + ["steadiness"]
 
 
@@ -298,13 +341,14 @@ def validation_inputs(wildcards):
 
 
 def acc_reference():
-    """The reference run of the accuracy-cost study: its sets, its fill and equilibrated states and
-    the benchmark files of fill, equilibrate and each set."""
+    """The reference run of the accuracy-cost study: its sets, the fill and equilibrated states of its
+    first fill and the benchmark files of that fill, its equilibration and each set (a setting is
+    priced as one chain: one fill, one equilibration and the sets, as its variants run)."""
     w, h = ACC_REF
     return {
         "sets": [SET_FRAMES.format(system=w, h_o=h, k=k) for k in SETS],
-        "states": [FILL_STATE.format(system=w), EQUIL_STATE.format(system=w, h_o=h)],
-        "bench": [BENCHMARK["fill"].format(system=w), BENCHMARK["equilibrate"].format(system=w, h_o=h)]
+        "states": [FILL_STATE.format(system=w, fill=0), EQUIL_STATE.format(system=w, h_o=h, fill=0)],
+        "bench": [BENCHMARK["fill"].format(system=w, fill=0), BENCHMARK["equilibrate"].format(system=w, h_o=h, fill=0)]
         + [BENCHMARK["sample"].format(system=w, h_o=h, k=k) for k in SETS],
     }
 

@@ -31,12 +31,13 @@ for _fig, _entry in FIGURE_REGISTRY.items():
             "../scripts/figure.py"
 
 
-# Steadiness, seen (docs/statistics.md): every run's outflow counter from the outlet's opening through
-# the equilibration and all sample sets, Q in windows and the start-up transient (MSER), one panel per
-# run, one figure per run, and the table; its own rule, since it reads the states and sets, not a table.
+# Steadiness, seen (docs/statistics.md): every chain's outflow counter (a run on one fill) from the
+# outlet's opening through the equilibration and its sample sets, Q in windows and the start-up
+# transient (MSER), one panel per chain, one figure per chain, and the table; its own rule, since it
+# reads the states and sets, not a table.
 rule steadiness:
     input:
-        equilibrated=per_run(EQUIL_STATE),
+        equilibrated=per_run_fill(EQUIL_STATE),   # run by run, fill by fill
         sets=[SET_FRAMES.format(system=w, h_o=h, k=k) for w, h in RUNS for k in SETS],   # run by run
         script=code("workflow/scripts/steadiness.py")[0],
         code=code("analysis/steadiness.py", "analysis/h5md.py", "analysis/plotstyle.py"),
@@ -44,7 +45,7 @@ rule steadiness:
         png=report(f"{FIGURES}/steadiness.png", caption="../report/steadiness.rst", category="Figures"),
         pdf=f"{FIGURES}/steadiness.pdf",
         csv=f"{TABLES}/steadiness.csv",
-        per_run=per_run(f"{FIGURES}/steadiness/{{system}}_h_o={{h_o}}.png"),
+        per_run=per_run_fill(f"{FIGURES}/steadiness/{{system}}_h_o={{h_o}}_fill={{fill}}.png"),
     log:
         f"{LOGS}/steadiness.log",
     benchmark:
@@ -52,6 +53,7 @@ rule steadiness:
     params:
         runs=[list(r) for r in RUNS],
         sets=len(SETS),
+        fills=len(FILLS),
         n_sigma=config["claims"]["n_sigma"],
         dpi=config["figures"]["dpi"],
         systems=config["systems"],

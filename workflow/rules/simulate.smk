@@ -42,7 +42,7 @@ rule scene:
     output:
         SCENE,
     log:
-        f"{LOGS}/scenes/{RUN_DIR}.log",
+        f"{LOGS}/scenes/{RUN_DIR}/fill={{fill}}.log",
     params:
         scene=run_scene,
     resources:
@@ -70,9 +70,9 @@ rule check_scenes:
         check_scenes_job(input, output, log)
 
 
-# The fill is done once per wall type, without the obstacle; equilibrate carves each obstacle in and
-# moves the grains it displaces onto free sites above the free surface (docs/cli.md), so every run
-# keeps the paper's grain count.
+# The fill is done sampling.fills times per wall type (each its own seed: analysis/sampling.py), without
+# the obstacle; equilibrate carves each obstacle into each fill and moves the grains it displaces onto
+# free sites above the free surface (docs/cli.md), so every run keeps the paper's grain count.
 rule fill:
     input:
         **SOLVER_INPUT,
@@ -81,7 +81,7 @@ rule fill:
     output:
         state=FILL_STATE,
     log:
-        f"{LOGS}/fill/walls={{system}}.log",
+        f"{LOGS}/fill/walls={{system}}/fill={{fill}}.log",
     benchmark:
         BENCHMARK["fill"]
     threads: config["solver"]["threads"]
@@ -99,7 +99,7 @@ rule equilibrate:
     output:
         state=EQUIL_STATE,
     log:
-        f"{LOGS}/equilibrate/{RUN_DIR}.log",
+        f"{LOGS}/equilibrate/{RUN_DIR}/fill={{fill}}.log",
     benchmark:
         BENCHMARK["equilibrate"]
     threads: config["solver"]["threads"]
@@ -110,12 +110,13 @@ rule equilibrate:
 
 
 # One job per set: its benchmark file measures that set (a loop of solver calls in one job would hide
-# the CPU time of the calls that have ended), and a killed set is redone alone.
+# the CPU time of the calls that have ended), and a killed set is redone alone. Set k runs on the
+# scene of its fill, in that fill's chain (analysis/sampling.py).
 rule sample:
     input:
         **SOLVER_INPUT,
-        scene=SCENE,
-        state=chained_state(EQUIL_STATE, SET_STATE, SETS),
+        scene=scene_of_fill,
+        state=chained_state(EQUIL_STATE, SET_STATE, SETS, len(FILLS)),
     output:
         state=SET_STATE,
         frames=SET_FRAMES,
@@ -131,13 +132,13 @@ rule sample:
                      " --frames-out {output.frames}")
 
 
-# A short side run from the equilibrated state with full snapshots, for Fig. 1 and the VTU export;
-# it branches off the steady run, so the sample sets are not disturbed.
+# A short side run from the equilibrated state of the first fill with full snapshots, for Fig. 1 and
+# the VTU export; it branches off the steady run, so the sample sets are not disturbed.
 rule snapshot:
     input:
         **SOLVER_INPUT,
-        scene=SCENE,
-        state=EQUIL_STATE,
+        scene=on_fill(SCENE, 0),
+        state=on_fill(EQUIL_STATE, 0),
     output:
         frames=SNAPSHOT,
         state=temp(f"{RES}/snapshots/{RUN_DIR}.state.h5"),
@@ -165,7 +166,7 @@ rule snapshot:
 rule stretch_snapshots:
     input:
         **SOLVER_INPUT,
-        scene=SCENE,
+        scene=scene_of_fill,
         state=stretch_start,
     output:
         frames=temp(f"{RES}/snapshots/{STRETCH}.h5"),

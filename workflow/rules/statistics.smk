@@ -8,8 +8,8 @@ rule power:
         claims=f"{TABLES}/claims.csv",
         sample=per_set(BENCHMARK["sample"]),
         coarse_grain=per_set(BENCHMARK["coarse_grain"]),
-        fill=[BENCHMARK["fill"].format(system=w) for w in SYSTEMS],
-        equilibrate=per_run(BENCHMARK["equilibrate"]),
+        fill=per_fill(BENCHMARK["fill"]),
+        equilibrate=per_run_fill(BENCHMARK["equilibrate"]),
         code=code("analysis/power.py", "analysis/costs.py"),
     output:
         tests=f"{TABLES}/power.csv",
@@ -50,7 +50,7 @@ rule independence:
 
 
 # Are the claims' tests calibrated? Every kind of test on synthetic data with a known truth, built with
-# this config's sets and bins: wrong-verdict rates against their nominal level, and power
+# this config's sets, fills and bins: wrong-verdict rates against their nominal level, and power
 # (analysis/calibration.py; docs/statistics.md, "Calibration").
 rule calibration:
     input:
@@ -63,6 +63,7 @@ rule calibration:
         f"{BENCH}/calibration.tsv"
     params:
         sets=config["sampling"]["sets"],
+        fills=config["sampling"]["fills"],
         bins=len(bin_centres(config["scene"]["silo"]["aperture"], config["coarse_graining"]["spacing"],
                              config["coarse_graining"]["x_range"])),
         tolerance=config["claims"]["tolerance"],

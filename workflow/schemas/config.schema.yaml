@@ -343,7 +343,14 @@ properties:
     additionalProperties: false
     required: [sets]
     properties:
-      sets: {type: integer, minimum: 2, description: "at least 2 for a standard error"}
+      sets: {type: integer, minimum: 2, description: "sample sets per run, at least 2 for a standard error; a whole number per fill"}
+      fills:
+        type: integer
+        minimum: 1
+        default: 2
+        description: >-
+          independent fills per system (seeds grains.seed + f); each run's sets are split evenly over them,
+          and its error bars are over the fills (docs/statistics.md, "Two levels: fills and sets")
   snapshot:
     type: object
     additionalProperties: false

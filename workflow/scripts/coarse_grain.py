@@ -5,7 +5,7 @@ frame average the scalars are (analysis/coarse.py), for the independence check.
 Run from the shell rather than through Snakemake's `script:` so that a job imports only numpy and
 h5py: the DAG has one such job per set, and Snakemake's script preamble and pandas would triple its
 cost. Usage: coarse_grain.py FRAMES PROFILE.csv SCALARS.csv [--series SERIES.csv] --walls W --h-o H
---set K --kernel ...
+--set K --fill F --kernel ...
 
 A set the checked reader refuses (analysis/h5md.py, SampleSetError: not HDF5, truncated, a non-finite
 value in a slot that holds a grain, steps that disagree) ends the job with that one line on stderr and
@@ -29,6 +29,7 @@ ap.add_argument("--series", help="also write the per-frame series of the central
 ap.add_argument("--walls", required=True)
 ap.add_argument("--h-o", required=True, help="placement label: a number or 'none'")
 ap.add_argument("--set", type=int, required=True)
+ap.add_argument("--fill", type=int, required=True, help="the fill the set was sampled from (analysis/sampling.py)")
 ap.add_argument("--kernel", required=True)
 ap.add_argument("--width", type=float, required=True)
 ap.add_argument("--spacing", type=float, required=True)
@@ -44,7 +45,7 @@ except SampleSetError as e:
     sys.exit(f"coarse_grain.py: {e}")
 except ValueError as e:   # a kernel the set's exit region cannot hold (config_check refuses it before)
     sys.exit(f"coarse_grain.py: {a.frames}: {e}")
-keys = {"walls": a.walls, "h_o_label": a.h_o, "h_o": "" if a.h_o == "none" else a.h_o, "set": a.set}
+keys = {"walls": a.walls, "h_o_label": a.h_o, "h_o": "" if a.h_o == "none" else a.h_o, "set": a.set, "fill": a.fill}
 profile_columns, row = set_tables(profile, scalars, s, keys)
 write_columns(a.profile, profile_columns)
 write_columns(a.scalars, row)
