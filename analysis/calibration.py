@@ -9,6 +9,12 @@ set-to-set scatter of a few per cent, profiles on `bins` bins with a share `rho`
 common to all its bins (a set-wide rise or fall of the flow), unequal scatter in the two runs compared.
 Each row is one (kind, truth, level); the tests are those of analysis/claims.py, through the same
 functions (analysis/inference.py, analysis/stats.py), so what is calibrated is what decides.
+
+With several fills (sampling.fills) the data have two levels as well: each system's fills carry a packing
+effect of their own (a fill-to-fill share FILL_SHARE of one set's variance), part of it (FILL_SHARED) common
+to every run of the system on that fill, the rest the run's own; the grouped jackknife over the fills
+(analysis/inference.py) is calibrated on them, and beside it, for contrast only (no nominal level: these
+rows do not decide anything), the sets taken as the units, which ignores the fills.
 """
 from __future__ import annotations
 
@@ -24,6 +30,9 @@ from .stats import sign_flip_test
 COLUMNS = ["kind", "claims", "truth", "what", "level", "sets", "bins", "trials", "rate", "nominal", "ratio",
            "mc_error", "within_bound", "note"]
 BOUND = 1.5          # a wrong-verdict rate at most this many times its nominal level (issue 16)
+FILL_SHARE = 0.3     # two levels: sigma_b^2 / (sigma_b^2 + sigma_w^2) of one set
+FILL_SHARED = 0.5    # of the fill effect's variance, the share common to all runs of a system on that fill
+CONTRAST = "sets as units, for contrast"   # `what` of the rows that ignore the fills (not decisive)
 PLACEMENTS = [5.0, 10.0, 15.0, 20.0, 25.0]
 
 
@@ -78,8 +87,75 @@ def perturbed(base, x, distance):
 
 
 # -- the kinds -----------------------------------------------------------------------------------
-def calibrate(sets=10, bins=11, trials=2000, levels=(0.05, 0.01), tolerance=0.05, rho=0.3, seed=0) -> pd.DataFrame:
-    """The calibration table (COLUMNS). Deterministic for a seed."""
+def two_level_runs(rng, means, sd, sets, fills, share=FILL_SHARE, shared=FILL_SHARED):
+    """{run: {'q': sets values}} and {run: [(0, fill) per set]}: runs of one system with true means
+    `means`, sets split evenly over `fills` fills (analysis/sampling.py's numbering), one set's variance
+    sd^2 of which `share` is the fill's, a share `shared` of that common to every run on the fill."""
+    m = sets // fills
+    fill_of = np.repeat(np.arange(fills), m)
+    common = rng.standard_normal(fills) * math.sqrt(share * shared)
+    samples, groups = {}, {}
+    for r, mu in enumerate(means):
+        own = rng.standard_normal(fills) * math.sqrt(share * (1 - shared))
+        noise = rng.standard_normal(len(fill_of)) * math.sqrt(1 - share)
+        samples[r] = {"q": mu + sd * ((common + own)[fill_of] + noise)}
+        groups[r] = [(0, int(f)) for f in fill_of]
+    return samples, groups
+
+
+def _two_level_rows(rng, sets, fills, trials, levels, tolerance):
+    """The fills' kinds: a difference and a ratio of two runs of one system on the same fills."""
+    rows = []
+    note = f"{fills} fills of {sets // fills} sets; fill share {FILL_SHARE:g}, {FILL_SHARED:g} of it common to the runs"
+    diff = lambda m: float(m[0]["q"] - m[1]["q"])  # noqa: E731
+    rat = lambda m: float(m[0]["q"] / m[1]["q"] - 1)  # noqa: E731
+    for kind, claims, f, region, cases in (
+            ("difference of two runs on the same fills", "1, 2a, 5b, 6b", diff, Region(0.0),
+             ((0.0, "false holds", YES), (0.0, "false fails", NO), (tolerance * 100, "power", YES))),
+            ("ratio of two runs on the same fills, one-sided", "2b, 3a, 7a", rat, Region(-tolerance),
+             ((-tolerance, "false holds", YES), (-tolerance, "false fails", NO), (0.0, "power", YES)))):
+        for truth, what, want in cases:
+            means = (100.0 + truth, 100.0) if f is diff else (10.0 * (1 + truth), 10.0)
+            sd = 2.0 if f is diff else 0.3
+            grouped, plain = [], []
+            for _ in range(trials):
+                samples, groups = two_level_runs(rng, means, sd, sets, fills)
+                grouped.append(jackknife(f, samples, groups=groups))
+                if what != "power":
+                    plain.append(jackknife(f, samples))
+            for a in levels:
+                truth_text = f"{'a - b' if f is diff else 'a/b - 1'} = {truth:g}"
+                rows.append(_row(kind, claims, truth_text, what, a, sets, 1, trials,
+                                 int(np.sum(_verdicts(grouped, region, a) == want)), a, note))
+                if plain:
+                    rows.append(_row(kind, claims, truth_text, f"{what}, {CONTRAST}", a, sets, 1, trials,
+                                     int(np.sum(_verdicts(plain, region, a) == want)), a, note))
+    # the sign-flip test of one run whose fills each froze an asymmetry of their own (symmetric in distribution)
+    x, base = shape(11)
+    pairs = mirror_pairs(x)
+    i_idx, j_idx = np.array(pairs).T
+    fill_of = np.repeat(np.arange(fills), sets // fills)
+    by_fill, by_set = [], []
+    for _ in range(trials):
+        frozen = rng.standard_normal((fills, len(x))) * 0.08 * math.sqrt(FILL_SHARE)
+        v = base + frozen[fill_of] + rng.standard_normal((sets, len(x))) * 0.08 * math.sqrt(1 - FILL_SHARE)
+        d = v[:, i_idx] - v[:, j_idx]
+        by_fill.append(sign_flip_test(d, groups=fill_of)["p"])
+        by_set.append(sign_flip_test(d)["p"])
+    for a in levels:
+        rows.append(_row("sign-flip test of one run, fills flipped", "5a (p_difference)",
+                         "symmetric in distribution, each fill's asymmetry frozen", "false alarm", a, sets, len(pairs),
+                         trials, int(np.sum(np.array(by_fill) < a)), a, f"{note}; p >= 2 / 2^{fills}"))
+        rows.append(_row("sign-flip test of one run, fills flipped", "5a (p_difference)",
+                         "symmetric in distribution, each fill's asymmetry frozen", f"false alarm, {CONTRAST}", a, sets,
+                         len(pairs), trials, int(np.sum(np.array(by_set) < a)), a, note))
+    return rows
+
+
+def calibrate(sets=10, bins=11, trials=2000, levels=(0.05, 0.01), tolerance=0.05, rho=0.3, seed=0,
+              fills=1) -> pd.DataFrame:
+    """The calibration table (COLUMNS). Deterministic for a seed. fills > 1: also the two-level kinds
+    (_two_level_rows)."""
     rng = np.random.default_rng(seed)
     rows = []
 
@@ -191,12 +267,14 @@ def calibrate(sets=10, bins=11, trials=2000, levels=(0.05, 0.01), tolerance=0.05
                 rows.append(_row("sign-flip test of one run", "5a (p_difference)", "symmetric profiles",
                                  "false alarm", a_, sets, len(pairs), len(flips),
                                  int(np.sum(np.array(flips) < a_)), a_, "exact over 2^sets sign patterns"))
+    if fills > 1:
+        rows += _two_level_rows(rng, sets, fills, trials, levels, tolerance)
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
 def markdown_section(table: pd.DataFrame, path: str = "tables/calibration.csv") -> str:
     """REPORT.md's section: every kind of test on synthetic truths."""
-    err = table[table["what"] != "power"]
+    err = table[(table["what"] != "power") & table["nominal"].notna()]
     worst = err.loc[err["ratio"].idxmax()] if err["ratio"].notna().any() else None
     lines = ["## Are the tests calibrated?", "",
              "Every kind of test the claims use, run on synthetic data with a known truth built like this run's "

@@ -1,8 +1,8 @@
 """The seven claims of the paper (reproduction-notes.md), each decided on the per-set tables.
 
 Every elementary test estimates one quantity theta from the set means of the runs it reads
-(analysis/inference.py: a jackknife over the sets of each run, bias-corrected, Welch-Satterthwaite
-degrees of freedom) and compares it with a criterion, a region of theta fixed from the paper's sentence
+(analysis/inference.py: a jackknife over the sets of each run, or with several fills over each system's
+fills, bias-corrected, Welch-Satterthwaite degrees of freedom) and compares it with a criterion, a region of theta fixed from the paper's sentence
 before the run (CRITERIA below; docs/statistics.md, "Criteria from the paper's sentences"). One rule both
 ways: a test says
   yes         its whole interval lies inside the criterion's region,
@@ -289,12 +289,15 @@ FACTOR_OF = {"Q": "Q", "v_c": "v_c", "v_y": "v_c", "phi_c": "phi_c", "phi_mean":
 
 class Data:
     """The runs' per-set values: sets.csv (one row per run and set) and profiles_sets.csv (one row per run,
-    set and bin), with the independence table's inflation factors (None: 1 everywhere)."""
+    set and bin), with the independence table's inflation factors (None: 1 everywhere). Where every
+    system's sets come from several fills (the `fill` column), the estimates are over the fills
+    (two_level: analysis/inference.py's grouped jackknife) and the factors are not used."""
 
     def __init__(self, sets: pd.DataFrame, profiles_sets: pd.DataFrame, independence: pd.DataFrame | None = None):
         self.sets = sets.assign(h_o_label=sets["h_o_label"].astype(str))
         self.profiles_sets = profiles_sets.assign(h_o_label=profiles_sets["h_o_label"].astype(str))
-        self.independence = independence
+        self.two_level = "fill" in sets and bool((sets.groupby("walls")["fill"].nunique() > 1).all())
+        self.independence = None if self.two_level else independence
         labels = set(self.sets["h_o_label"])
         self.h = sorted(float(v) for v in labels if v != "none")
         self._cache = {}
@@ -314,6 +317,7 @@ class Data:
         if s["set"].duplicated().any():
             raise ValueError(f"sets: walls={walls} h_o={key[1]} has a set twice")
         out = {q: s[q].to_numpy(dtype=float) for q in SCALARS}
+        out["fill"] = s["fill"].to_numpy() if "fill" in s else np.zeros(len(s), dtype=int)
         p = self.profiles_sets[(self.profiles_sets.walls == walls) & (self.profiles_sets.h_o_label == key[1])]
         if p.empty:
             raise ValueError(f"profiles_sets: no per-set profiles of walls={walls} h_o={key[1]}")
@@ -332,6 +336,16 @@ class Data:
     def samples(self, runs, quantities) -> dict:
         return {r: {q: self.run(*r)[q] for q in quantities} for r in runs}
 
+    def groups(self, runs) -> dict | None:
+        """{run: [(walls, fill) per set]}: the units of the grouped jackknife (None: one fill, the sets)."""
+        if not self.two_level:
+            return None
+        return {r: [(r[0], int(f)) for f in self.run(*r)["fill"]] for r in runs}
+
+    def fills(self, run) -> np.ndarray:
+        """The fill of each set of a run, in set order."""
+        return self.run(*run)["fill"]
+
     def inflation(self, runs, quantities) -> dict:
         """{run: factor}: the largest factor of the quantities over each run (1 without a table)."""
         if self.independence is None:
@@ -347,21 +361,23 @@ def _hlab(h):
 
 def estimate(data: Data, runs, quantities, f, bias_correct=True) -> Estimate:
     runs = [(w, _hlab(h)) for w, h in runs]
-    return jackknife(f, data.samples(runs, quantities), data.inflation(runs, quantities), bias_correct)
+    return jackknife(f, data.samples(runs, quantities), data.inflation(runs, quantities), bias_correct,
+                     groups=data.groups(runs))
 
 
-def distance_pair(f, samples, inflation=None) -> tuple[Estimate, Estimate]:
+def distance_pair(f, samples, inflation=None, groups=None) -> tuple[Estimate, Estimate]:
     """A squared distance f over samples (analysis.inference.jackknife's): its bias-corrected estimate,
     and the plug-in's square root with its error (what the verdict reads, Test.decision)."""
     def root(m):
         v = f(m)
         return math.sqrt(v) if v >= 0 else math.nan
-    return jackknife(f, samples, inflation), jackknife(root, samples, inflation, bias_correct=False)
+    return (jackknife(f, samples, inflation, groups=groups),
+            jackknife(root, samples, inflation, bias_correct=False, groups=groups))
 
 
 def distance_estimates(data: Data, runs, quantities, f) -> tuple[Estimate, Estimate]:
     runs = [(w, _hlab(h)) for w, h in runs]
-    return distance_pair(f, data.samples(runs, quantities), data.inflation(runs, quantities))
+    return distance_pair(f, data.samples(runs, quantities), data.inflation(runs, quantities), data.groups(runs))
 
 
 # -- the statistics' building blocks -------------------------------------------------------------
@@ -539,7 +555,8 @@ def _claim5(c, data, s, S, R):
                 continue
             runs.append(r)
             parts.append((r, i, j))
-            flips.append((r, sign_flip_test(v[:, i] - v[:, j])))
+            # with several fills, whole fills are flipped (a fill's frozen asymmetry is shared by its sets)
+            flips.append((r, sign_flip_test(v[:, i] - v[:, j], groups=data.fills(r) if data.two_level else None)))
 
     p_min = min((f["p"] for _, f in flips if math.isfinite(f["p"])), default=math.nan)
     worst = min(flips, key=lambda rf: rf[1]["p"] if math.isfinite(rf[1]["p"]) else 2.0)[0] if flips else ("", "")

@@ -13,6 +13,14 @@ each run; the runs are independent simulations. So one estimator serves every te
 - its degrees of freedom: Welch-Satterthwaite over the runs' jackknife contributions (exactly Welch's for a
   difference of two means, n - 1 for one run).
 
+With several fills (analysis/sampling.py) the sets of one fill share its packing, and so do the runs of one
+system, which all carve their obstacle into the same fills: the independent unit is then a system's fill.
+The grouped jackknife (`groups`) deletes one fill at a time, all its sets in every run of its system at
+once, so runs of one fill keep their covariance (a fill that raises Q and Q_n alike cancels in Q/Q_n);
+each system is a stratum, its variance (G - 1)/G sum (theta_(g) - mean)^2 over its G fills, the degrees of
+freedom Satterthwaite's over the systems with G - 1 each. For a run's mean this is the two-level estimate
+s^2(fill means) / G (docs/statistics.md, "Two levels: fills and sets").
+
 A criterion is a region of theta ("holds" means theta inside it). The rule is the same both ways: holds
 when the whole interval lies inside the region, fails when it lies wholly outside, not resolved otherwise.
 With one-sided p-values against each edge (Student's t), holds at level a is max over edges of p_holds < a,
@@ -64,13 +72,17 @@ def _loo_means(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def jackknife(f: Callable[[dict], float], samples: Mapping, inflation: Mapping | None = None,
-              bias_correct: bool = True) -> Estimate:
+              bias_correct: bool = True, groups: Mapping | None = None) -> Estimate:
     """theta = f(means) over the runs' sets. samples: {run: {quantity: array (sets x ...)}}, all quantities
     of a run with the same sets in the same order (NaN = no value in that set: a set lacking a scalar
     quantity (1-D) is left out of the run, a profile bin's NaN is the caller's to mask); f takes {run:
     {quantity: mean}}. inflation: {run: factor f} multiplying that run's standard-error contribution and
     its noise (the bias correction) by f^2 in variance (consecutive sets found correlated,
-    analysis/independence.py; 1 elsewhere). Runs with fewer than two sets give no estimate."""
+    analysis/independence.py; 1 elsewhere). Runs with fewer than two sets give no estimate.
+
+    groups: {run: labels, one (stratum, unit) per set} for the grouped jackknife over units shared
+    across runs (a system's fills: see the module's text); inflation is then not used (a unit's mean
+    holds its sets' correlation). A stratum with fewer than two units gives no estimate."""
     samples = {r: {q: np.asarray(v, dtype=float) for q, v in qs.items()} for r, qs in samples.items()}
     if not samples:
         return NO_ESTIMATE
@@ -85,7 +97,14 @@ def jackknife(f: Callable[[dict], float], samples: Mapping, inflation: Mapping |
         keep = np.all([np.isfinite(v) for v in scalars], axis=0) if scalars else np.ones(counts.pop(), dtype=bool)
         if not keep.all():
             samples[r] = {q: v[keep] for q, v in qs.items()}
+        if groups is not None:
+            labels = list(groups[r])
+            if len(labels) != len(keep):
+                raise ValueError(f"jackknife: run {r} has {len(keep)} sets and {len(labels)} group labels")
+            groups = {**groups, r: [u for u, k in zip(labels, keep) if k]}
         sets[r] = int(keep.sum())
+    if groups is not None:
+        return _grouped(f, samples, groups, bias_correct)
     if min(sets.values()) < 2:
         return NO_ESTIMATE
     split = {r: {q: _loo_means(v) for q, v in qs.items()} for r, qs in samples.items()}
@@ -113,6 +132,55 @@ def jackknife(f: Callable[[dict], float], samples: Mapping, inflation: Mapping |
     se = math.sqrt(var)
     dof = var**2 / dof_den if dof_den > 0 else math.nan
     return Estimate(float(value), se, float(dof), plain, len(samples))
+
+
+def _grouped(f, samples, groups, bias_correct) -> Estimate:
+    """The grouped jackknife of jackknife(groups=...): samples already without the sets that lack a
+    scalar, groups {run: [(stratum, unit), ...]} aligned with them."""
+    units = {}
+    for r in samples:
+        for u in groups[r]:
+            units.setdefault(u[0], set()).add(u)
+    if not units or min(len(v) for v in units.values()) < 2:
+        return NO_ESTIMATE
+
+    def means_without(unit):
+        """{run: {quantity: mean}} over the sets not in `unit` (every set where unit is None)."""
+        out = {}
+        for r, qs in samples.items():
+            keep = np.array([u != unit for u in groups[r]], dtype=bool)
+            if not keep.any():
+                return None
+            out[r] = {}
+            for q, v in qs.items():
+                sub = v[keep]
+                ok = np.isfinite(sub)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    out[r][q] = np.where(ok.sum(axis=0) > 0, np.where(ok, sub, 0.0).sum(axis=0)
+                                         / np.maximum(ok.sum(axis=0), 1), np.nan)
+        return out
+
+    plain = float(f(means_without(None)))
+    runs = len(samples)
+    if not math.isfinite(plain):
+        return Estimate(math.nan, math.nan, math.nan, plain, runs)
+    var, dof_den, bias = 0.0, 0.0, 0.0
+    for stratum, us in units.items():
+        loo = []
+        for u in sorted(us, key=str):
+            m = means_without(u)
+            loo.append(f(m) if m is not None else math.nan)
+        loo = np.asarray(loo, dtype=float)
+        if not np.all(np.isfinite(loo)):
+            return Estimate(math.nan, math.nan, math.nan, plain, runs)
+        g = len(loo)
+        v_s = (g - 1) / g * float(np.sum((loo - loo.mean()) ** 2))
+        var += v_s
+        dof_den += v_s**2 / (g - 1)
+        bias += (g - 1) * (loo.mean() - plain)
+    value = plain - bias if bias_correct else plain
+    dof = var**2 / dof_den if dof_den > 0 else math.nan
+    return Estimate(float(value), math.sqrt(var), float(dof), plain, runs)
 
 
 # -- criteria and verdicts -----------------------------------------------------------------------

@@ -29,7 +29,7 @@ from analysis.power import report_section as power_section
 from analysis.stats import SEM_NOTE
 from analysis.steadiness import markdown as steadiness_section
 from analysis.symmetry import mirror_correlation, symmetry_section
-from analysis.tables import read
+from analysis.tables import fill_markdown, read
 
 # the names the figures give the paper's two (analysis/plotstyle.py WALL_STYLE), without importing matplotlib
 PAPER_LABELS = {"smooth": "smooth walls", "rough": "rough walls"}
@@ -289,17 +289,40 @@ def optional_sections(inputs, cfg, validation, accuracy, out_dir):
     if "accuracy_decision_csv" in inputs:
         extra.append(decision_section(inputs["accuracy_decision_csv"], inputs["accuracy_decision_png"], ns, out_dir))
     md["extra"] = "\n".join(extra)
-    md["power"] = (power_section(read(inputs["power"]), read(inputs["power_claims"]), read(inputs["power_cost"])) + "\n"
+    md["power"] = (power_section(read(inputs["power"]), read(inputs["power_claims"]), read(inputs["power_cost"]),
+                                 fills=int(cfg["sampling"].get("fills", 1))) + "\n"
                    if "power" in inputs else "")
     md["steadiness"] = (steadiness_section(read(inputs["steadiness"]), inputs["steadiness_png"], out_dir,
                                            csv=inputs["steadiness"], n_sigma=ns) + "\n"
                         if "steadiness" in inputs else "")
     # the claims rule widens the error bars (analysis.independence.widen, workflow/scripts/claims.py)
     md["independence"] = (independence_section(read(inputs["independence"]), widened=True,
-                                               path=os.path.relpath(inputs["independence"], out_dir)) + "\n"
+                                               path=os.path.relpath(inputs["independence"], out_dir),
+                                               over_fills=int(cfg["sampling"].get("fills", 1)) > 1) + "\n"
                           if "independence" in inputs else "")
     md["symmetry"] = symmetry_markdown(inputs, cfg) + "\n" if "claims_tests" in inputs else ""
+    md["fills"] = (fill_markdown(read(inputs["fills"]), path=os.path.relpath(inputs["fills"], out_dir)) + "\n"
+                   if "fills" in inputs else "")
     return md
+
+
+def error_sentence(sampling) -> str:
+    """What every ± of the figures and run tables is, for this config's sampling."""
+    sets, fills = int(sampling["sets"]), int(sampling.get("fills", 1))
+    if fills > 1:
+        return (f"Every ± in the figures and run tables is the standard error of a run's mean over its {fills} "
+                f"independent fills ({sets // fills} sample sets each): the standard deviation of the fills' means "
+                f"(ddof = 1) divided by sqrt({fills}), which holds the fill-to-fill spread (\"Fill to fill\", below).")
+    return (f"Every ± in the figures and run tables is the standard error of the mean over the {sets} sample sets of "
+            "a run (std with ddof = 1, divided by sqrt(n)).")
+
+
+def jackknife_text(sampling) -> str:
+    """How the claims' estimates treat the units, for this config's sampling."""
+    if int(sampling.get("fills", 1)) > 1:
+        return ("a jackknife over each system's fills, deleting a fill from every run of that system at once, so "
+                "that the fill-to-fill spread is in every error")
+    return "a jackknife over each run's sets; errors widened where consecutive sets are correlated"
 
 
 def render(inputs, cfg, roles, validation, accuracy, out_dir):
@@ -310,7 +333,7 @@ def render(inputs, cfg, roles, validation, accuracy, out_dir):
     setup, systems_md = setup_table(cfg, sets), systems_table(systems, roles)
     runs_md, cost, span = runs_table(runs, systems), cost_table(costs), elapsed_s(costs)
     opt = optional_sections(inputs, cfg, validation, accuracy, out_dir)
-    steadiness_md, independence_md = opt["steadiness"], opt["independence"]
+    steadiness_md, independence_md, fills_md = opt["steadiness"], opt["independence"], opt["fills"]
     power_md, symmetry_md, extra_md = opt["power"], opt["symmetry"], opt["extra"]
     criteria_md = criteria_markdown(Settings.from_config(cfg["claims"]))
     claims_family = len(read(inputs["claims_tests"]))
@@ -324,9 +347,8 @@ def render(inputs, cfg, roles, validation, accuracy, out_dir):
 Sharma & Bhateja, *Impact of an obstacle on granular flow through apertures* — DEM of a quasi-2D silo
 with an obstacle above the outlet, for {len(systems)} system{'s' * (len(systems) > 1)} of front/rear walls:
 {', '.join(f'{label(systems, n)} (`{n}`)' for n in systems)}. Units: d, rho d^3, sqrt(d/g).
-Every ± in the figures and run tables is the standard error of the mean over the {cfg['sampling']['sets']}
-sample sets of a run (std with ddof = 1, divided by sqrt(n)); ratios there carry first-order propagated
-errors. The claims use intervals of their own (below, "Claims").
+{error_sentence(cfg['sampling'])} Ratios there carry first-order propagated errors. The claims use intervals
+of their own (below, "Claims").
 
 ## Setup
 
@@ -355,12 +377,12 @@ from the start of the first priced job to the end of the last, **{span:.0f} s ({
 ## Figures
 
 {figs}
-{steadiness_md}{independence_md}## Claims
+{steadiness_md}{independence_md}{fills_md}## Claims
 
 {Path(inputs['claims']).read_text()}
 How a claim is decided (docs/statistics.md, "How a claim is decided"): every test estimates one quantity
-from the per-set values of the runs it reads (a jackknife over each run's sets, bias-corrected, with
-Welch-Satterthwaite degrees of freedom; errors widened where consecutive sets are correlated) and
+from the per-set values of the runs it reads ({jackknife_text(cfg['sampling'])}, bias-corrected, with
+Welch-Satterthwaite degrees of freedom) and
 compares its Student-t interval with the criterion's region: **yes** when the whole interval lies inside,
 **no** when it lies wholly outside, unresolved otherwise. The {claims_family} tests of all seven claims are
 one family: Holm's step-down sets each test's level so that the chance of any wrong verdict in this report
@@ -384,8 +406,10 @@ Fixed before the run (analysis/claims.py CRITERIA; tolerance {cfg['claims']['tol
   (verdict, roles, reason); `tables/claims_tests.csv`: every test's numbers (docs/tables.md);
   `tables/power.csv`, `power_claims.csv`, `power_cost.csv`: the set length each test and claim needs;
   `tables/steadiness.csv`: each run's transient against its equilibration; `tables/independence.csv`:
-  whether consecutive sets are independent, from `tables/series.csv` (the central bin frame by frame).
-- `figures/steadiness.png|pdf` and `figures/steadiness/<walls>_h_o=<h>.png`: the outflow record of every run.
+  whether consecutive sets are independent, from `tables/series.csv` (the central bin frame by frame);
+  `tables/fills.csv`: the fill-to-fill share of each run's variance.
+- `figures/steadiness.png|pdf` and `figures/steadiness/<walls>_h_o=<h>_fill=<f>.png`: the outflow record of
+  every run on every fill.
 - `figures/fig*.png|pdf`; `vtu/walls=*/h_o=*/run.pvd`: snapshot runs for ParaView.
 - `validation/lammps.csv` and `accuracy-cost/accuracy-cost.csv|png`, where the config's `report:` asks
   for them.

@@ -228,7 +228,8 @@ def run_asymmetries(profiles_sets: pd.DataFrame) -> pd.DataFrame:
     """Per run (walls, h_o_label) from the per-set profiles: the asymmetry D of v_y(x) against v_y(-x)
     over the mirror pairs where every set has both, as the noise inflates it (plain: the old estimate)
     and bias-corrected (the jackknife's, analysis/claims.py), the exact sign-flip p of the per-set
-    differences, and the old unpaired test's p (unpaired_p: for comparison)."""
+    differences, and the old unpaired test's p (unpaired_p: for comparison). With several fills (the
+    `fill` column) the jackknife and the sign flips are over the fills, as the claims' (analysis/claims.py)."""
     from .claims import asymmetry2, complete_mirror_pairs, distance_pair
 
     rows = []
@@ -238,11 +239,15 @@ def run_asymmetries(profiles_sets: pd.DataFrame) -> pd.DataFrame:
         i, j = complete_mirror_pairs(x, v)
         if not len(i) or len(v) < 2:
             continue
-        e, _ = distance_pair(asymmetry2([(0, i, j)]), {0: {"v_y": v}})
+        fills = (g.groupby("set")["fill"].first().reindex(t.index).to_numpy() if "fill" in g else np.zeros(len(v)))
+        by_fill = len(set(fills.tolist())) > 1
+        groups = {0: [(0, int(f)) for f in fills]} if by_fill else None
+        e, _ = distance_pair(asymmetry2([(0, i, j)]), {0: {"v_y": v}}, groups=groups)
         keep = sorted(set(i) | set(j) | set(np.flatnonzero(np.abs(x) <= 1e-9 * np.max(np.abs(x)))))
         rows.append({"walls": w, "h_o_label": h, "pairs": len(i), "sets": len(v),
                      "D_plain": math.sqrt(max(e.plain, 0.0)), "D": math.sqrt(max(e.value, 0.0)),
-                     "p_sign_flip": sign_flip_test(v[:, i] - v[:, j])["p"],
+                     "p_sign_flip": sign_flip_test(v[:, i] - v[:, j], groups=fills if by_fill else None)["p"],
+                     "fills": len(set(fills.tolist())),
                      "p_old": float(unpaired_p(v[None][:, :, keep], x[keep])[0])})
     return pd.DataFrame(rows)
 
@@ -280,6 +285,9 @@ def symmetry_section(claims_tests: pd.DataFrame, profiles_sets: pd.DataFrame, se
     table += [f"| {q.walls} | {q.h_o_label} | {q.D_plain:.3f} | {q.D:.3f} | {_num(q.p_sign_flip, '.2g')} | "
               f"{_num(q.p_old, '.2g')} |" for q in runs.itertuples()]
     smallest = runs.loc[runs["p_sign_flip"].idxmin()] if len(runs) else None
+    many = int(runs["fills"].max()) if len(runs) else 1
+    flipped = (f"whole fills' signs flipped, {many} fills: p is at least 2 / 2^{many}" if many > 1
+               else "whole sets' signs flipped")
     return (head
             + "The paper expects the exit velocity profiles to be symmetric about the outlet centre. The claim is "
             "tested as that expectation about all the profiles at once: the mean over every run of D^2, the "
@@ -288,7 +296,7 @@ def symmetry_section(claims_tests: pd.DataFrame, profiles_sets: pd.DataFrame, se
             f"**D = {_num(r['D'], '.3f')} [{_num(r['D_low'], '.3f')}, {_num(r['D_high'], '.3f')}]** "
             f"at its Holm level {r['level']:.2g} against D < {tolerance:g}: **{r['outcome']}**. "
             "Beside it, each run's exact sign-flip test of \"no asymmetry at all\" (the per-set differences "
-            "d_k(x) = v_k(x) - v_k(-x), whole sets' signs flipped; docs/statistics.md, \"The symmetry finding\")"
+            f"d_k(x) = v_k(x) - v_k(-x), {flipped}; docs/statistics.md, \"The symmetry finding\")"
             + (f": the smallest p is {smallest.p_sign_flip:.2g} ({smallest.walls}, h_o = {smallest.h_o_label}), "
                f"from {len(runs)} runs" if smallest is not None else "")
             + ". The old test took v(x) and v(-x) as independent profiles with exact errors (an unpaired chi^2); "

@@ -57,3 +57,17 @@ def test_published_table_within_the_bound():
     err = t[t["what"] != "power"]
     assert (err["rate"] <= BOUND * err["nominal"]).all(), err[err["rate"] > BOUND * err["nominal"]].to_string()
     assert np.allclose(err["ratio"], err["rate"] / err["nominal"])
+
+
+def test_two_levels_are_calibrated_and_the_sets_as_units_are_not():
+    """With 2 fills of 5 sets and a fill share of 0.3 (analysis/calibration.py FILL_SHARE): the grouped
+    jackknife over the fills and the fill-wise sign flips err at most at the bound; taking the sets as the
+    units (the contrast rows, no nominal level) errs well above the level."""
+    t = calibrate(sets=10, bins=5, trials=1500, levels=(0.05,), seed=13, fills=2)
+    two = t[t["kind"].str.contains("same fills|fills flipped")]
+    assert len(set(two["kind"])) == 3
+    decisive = two[two["nominal"].notna()]
+    assert len(decisive) == 5 and decisive["within_bound"].all(), decisive[["kind", "what", "rate"]].to_string()
+    contrast = two[two["what"].str.contains("sets as units")]
+    assert len(contrast) == 5 and (contrast["rate"] > BOUND * 0.05).all(), contrast[["kind", "what", "rate"]].to_string()
+    assert contrast["within_bound"].all()   # not decisive: never a row beyond the bound

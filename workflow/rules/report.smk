@@ -78,6 +78,7 @@ rule report_md:
         steadiness_code=code("analysis/steadiness.py"),
         independence=f"{TABLES}/independence.csv",   # are consecutive sets independent? (statistics.smk)
         independence_code=code("analysis/independence.py"),
+        fills=f"{TABLES}/fills.csv",                 # the fill-to-fill share (analysis.smk)
         figures=[f"{FIGURES}/{f}.png" for f in FIGURE_NAMES],
         captions=code(*(FIGURE_REGISTRY[f].caption for f in FIGURE_NAMES)),
         registry=code("workflow/report/figures.yaml")[0],   # what the paper's figures show
