@@ -23,6 +23,15 @@ plays). Tests already resolved get their k too (below 1: how much shorter their 
 A claim's k is where each of its deciding tests resolves with probability `power`, not the claim as a
 whole (which, needing several tests, resolves with less).
 
+More fills. With F fills a test's error is over the fills (analysis/inference.py): longer sets do not
+shrink its fill-to-fill part nor raise its degrees of freedom, so k is then only indicative. What does
+scale is the number of fills: F' fills of the same m sets each give s' = s sqrt(F / F') and
+dof' = dof (F' - 1) / (F - 1) (exact where every system has F fills), and a distance's noise b' = b F / F'.
+`fills_needed` is the smallest F' >= 2 at which the test resolves with probability `power` (the same
+clearance with c at dof'), over the truths within one error too (`fills_low`, `fills_high`), and
+`cpu_hours_fills` what the F' - F more fills cost for the runs the test reads alone: per system, a fill
+and, for each of its runs, an equilibration and m sets, at this run's measured costs.
+
 Cost. CPU seconds per simulated time unit of a sample set, per system, from the benchmark files of the
 sample jobs (cpu_time corrected for Snakemake's last poll, analysis/costs.py:job_cpu; the wall time s
 where cpu_time is 0 or missing, said in the tables' `clock`),
@@ -49,13 +58,16 @@ NEEDED = ["claim", "test", "label", "criterion_key", "runs", "estimate", "error"
 
 POWER_COLUMNS = ["claim", "test", "label", "outcome", "expected", "k", "k_low", "k_high", "power",
                  "set_length_now", "set_length_needed", "frames_now", "frames_needed", "runs", "cpu_hours",
-                 "cpu_hours_runs", "method", "note"]
+                 "cpu_hours_runs", "fills_now", "fills_needed", "fills_low", "fills_high", "cpu_hours_fills",
+                 "method", "note"]
 CLAIM_COLUMNS = ["claim", "verdict_now", "resolved_now", "expected_verdict", "k", "k_low", "k_high", "k_all_tests",
                  "deciding_tests",
                  "power", "set_length_now", "set_length_needed", "frames_now", "frames_needed", "cpu_hours",
-                 "wall_hours", "note"]
-COST_COLUMNS = ["walls", "runs", "sets", "set_length", "frames", "sample_jobs", "sample_cpu_s", "clock",
+                 "wall_hours", "fills_now", "fills_needed", "fills_low", "fills_high", "fills_deciding_tests",
+                 "cpu_hours_fills", "wall_hours_fills", "note"]
+COST_COLUMNS = ["walls", "runs", "sets", "fills", "set_length", "frames", "sample_jobs", "sample_cpu_s", "clock",
                 "cpu_s_per_time_unit", "coarse_grain_cpu_s_per_set", "fill_cpu_s", "equilibrate_cpu_s"]
+F_MAX = 10**6        # fills_needed beyond this: inf
 BENCH_COLUMNS = ["s", "cpu_time"]    # Snakemake's benchmark columns the cost reads (docs/tables.md)
 SAMPLE_PATH = re.compile(r"walls=(?P<walls>[^/]+)/h_o=(?P<h_o>[^/]+)/set=(?P<set>\d+)\.tsv$")
 FILL_PATH = re.compile(r"walls=(?P<walls>[^/]+)/fill=\d+\.tsv$")     # one file per system and fill
@@ -63,10 +75,13 @@ RUN_PATH = re.compile(r"walls=(?P<walls>[^/]+)/h_o=(?P<h_o>[^/]+)(?:/set=\d+|/fi
 K_MIN, K_MAX = 1e-6, 1e8           # the bisection's bracket; beyond K_MAX: inf
 # Several fills: the errors are over the fills' means (analysis/inference.py), which this model of longer sets
 # does not describe; said beside the table rather than modelled (docs/statistics.md, "Two levels").
-FILLS_CAVEAT = ("**With {fills} fills this sizing is indicative only.** Each error is over the fills' means and holds "
-                "the fill-to-fill spread, which longer sets do not shrink (so k understates what a large share of it "
-                "needs: \"Fill to fill\"), and its degrees of freedom are those of the fills, which longer sets do not "
-                "raise either. Where the fill-to-fill share is large, more fills, not longer sets, resolve a claim.\n\n")
+FILLS_CAVEAT = ("**With {fills} fills the set-length sizing above is indicative only.** Each error is over the fills' "
+                "means and holds the fill-to-fill spread, which longer sets do not shrink, and its degrees of freedom "
+                "are the fills', which longer sets do not raise. What does resolve a test is more fills (same sets per "
+                "fill): per claim, the fills per system at which each deciding test resolves with probability "
+                "{power:g}, at the estimate and over the truths within one error (∞: an edge lies in that band), and "
+                "the CPU hours of the further fills for the runs those tests read alone (a fill, and per run an "
+                "equilibration and its sets, at this run's measured costs; docs/statistics.md, \"Power analysis\"):\n\n")
 UNCERTAIN = "an edge of the criterion lies within one error of the estimate: the expected verdict is uncertain"
 
 
@@ -153,6 +168,75 @@ def factor_of(row, power):
     return k, k_low, k_high, expected, method, UNCERTAIN if straddles else ""
 
 
+def fills_at(theta, row, power, fills, expected_edges=None) -> float:
+    """The smallest F' >= 2 fills per system (same sets per fill) at which a test at truth theta resolves
+    with probability `power` (module text, "More fills"); inf beyond F_MAX or with an edge at theta."""
+    s, dof, level = (float(row[c]) for c in ("error", "dof", "level"))
+    lower, upper = float(row["region_lower"]), float(row["region_upper"])
+    distance = str(row["squared_distance"]).lower() == "true"
+    if distance:
+        theta = max(theta, 0.0)
+        s_root, b = float(row["decision_error"]), max(float(row["noise"]), 0.0)
+    edges, _ = edges_to_clear(theta, lower, upper)
+    if not edges or any(theta == e for e in edges):
+        return math.inf
+
+    def ok(f):
+        r = f / fills
+        c = clearance(level, dof * (f - 1) / (fills - 1), power)
+        if distance:
+            return all(abs(math.sqrt(theta + b / r) - math.sqrt(max(e + b / r, 0.0))) * math.sqrt(r) >= c * s_root
+                       for e in edges)
+        return min(abs(theta - e) for e in edges) * math.sqrt(r) >= c * s
+
+    if not ok(F_MAX):
+        return math.inf
+    lo, hi = 1, 2          # ok(lo) false by convention (one fill has no error), ok(hi) sought
+    while not ok(hi):
+        lo, hi = hi, min(2 * hi, F_MAX)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return float(hi)
+
+
+def fills_of(row, power, fills) -> tuple[float, float, float]:
+    """(fills_needed, fills_low, fills_high) of one row of claims_tests.csv; NaN with one fill or nothing
+    to scale."""
+    try:
+        theta, s, dof, level = (float(row[c]) for c in ("estimate", "error", "dof", "level"))
+    except (TypeError, ValueError):
+        theta = math.nan
+    if fills < 2 or not (math.isfinite(theta) and math.isfinite(s) and s > 0 and dof > 0 and 0 < level < 0.5):
+        return math.nan, math.nan, math.nan
+    lower, upper = float(row["region_lower"]), float(row["region_upper"])
+    band = (theta - s, theta + s)
+    straddles = any(band[0] <= e <= band[1] for e in (lower, upper) if math.isfinite(e))
+    fs = [fills_at(th, row, power, fills) for th in (band[0], theta, band[1])]
+    return fs[1], min(fs), (math.inf if straddles else max(fs))
+
+
+def fills_cpu_hours(f_needed, runs, cost: pd.DataFrame) -> float:
+    """CPU hours of f_needed - F more fills for these runs (walls/h_o_label) alone: per system, one fill and,
+    for each of its runs, an equilibration and m = sets / F sets (module text)."""
+    if not np.isfinite(f_needed):
+        return float(f_needed)
+    total = 0.0
+    by = cost.set_index("walls")
+    for w in dict.fromkeys(r.split("/")[0] for r in runs):
+        if w not in by.index:
+            continue
+        c = by.loc[w]
+        fills = int(c["fills"])
+        extra = max(float(f_needed) - fills, 0.0)
+        mine = sum(1 for r in runs if r.split("/")[0] == w)
+        per_set = float(c["set_length"]) * float(c["cpu_s_per_time_unit"]) + float(c["coarse_grain_cpu_s_per_set"])
+        per_fill = (float(c["fill_cpu_s"]) / fills
+                    + mine * (float(c["equilibrate_cpu_s"]) / (int(c["runs"]) * fills) + int(c["sets"]) / fills * per_set))
+        total += extra * per_fill
+    return total / 3600.0
+
+
 def test_runs(row) -> list[str]:
     """The runs (walls/h_o_label) whose sets enter a test (claims_tests.csv's `runs`)."""
     runs = row["runs"] if isinstance(row["runs"], str) else ""
@@ -207,7 +291,8 @@ def cost_frame(sample: pd.DataFrame, systems: dict, coarse_grain=None, fill=None
         cg = cg[cg.walls == w]
         fl = (fill if fill is not None else empty)
         eq = (equilibrate if equilibrate is not None else empty)
-        rows.append({"walls": w, "runs": int(sc["runs"]), "sets": int(sc["sets"]), "set_length": T,
+        rows.append({"walls": w, "runs": int(sc["runs"]), "sets": int(sc["sets"]), "fills": int(sc.get("fills", 1)),
+                     "set_length": T,
                      "frames": int(sc["frames"]), "sample_jobs": len(jobs), "sample_cpu_s": jobs.cpu_s.sum(),
                      "clock": _clock_text({"sample": list(jobs.clock), "coarse_grain": list(cg.clock),
                                            "fill": list(fl[fl.walls == w].clock),
@@ -256,9 +341,11 @@ def power_frame(tests: pd.DataFrame, cost: pd.DataFrame, power: float) -> pd.Dat
     power = check_power(power)
     T = dict(zip(cost.walls, cost.set_length))
     F = dict(zip(cost.walls, cost.frames))
+    fills = int(cost.fills.min()) if "fills" in cost and len(cost) else 1
     rows = []
     for _, r in tests.iterrows():
         k, k_low, k_high, expected, method, note = factor_of(r, power)
+        f_need, f_low, f_high = fills_of(r, power, fills)
         runs = test_runs(r)
         systems = [w for w in dict.fromkeys(x.split("/")[0] for x in runs) if w in T] or list(T)
         t_now, f_now = max(T[w] for w in systems), max(F[w] for w in systems)
@@ -268,7 +355,9 @@ def power_frame(tests: pd.DataFrame, cost: pd.DataFrame, power: float) -> pd.Dat
                      "set_length_needed": k * t_now if np.isfinite(k) else k,
                      "frames_now": f_now, "frames_needed": math.ceil(k * f_now) if np.isfinite(k) else k,
                      "runs": "; ".join(runs), "cpu_hours": dag_cpu_hours(k, cost),
-                     "cpu_hours_runs": runs_cpu_hours(k, runs, cost), "method": method, "note": note})
+                     "cpu_hours_runs": runs_cpu_hours(k, runs, cost), "fills_now": fills, "fills_needed": f_need,
+                     "fills_low": f_low, "fills_high": f_high, "cpu_hours_fills": fills_cpu_hours(f_need, runs, cost),
+                     "method": method, "note": note})
     return pd.DataFrame(rows, columns=POWER_COLUMNS)
 
 
@@ -280,6 +369,31 @@ def _nanmax(values) -> float:
 # Wall hours are priced on the project's machine (2 cores, one solver job a core), where the README's
 # times are measured; not on the invoking -c, which would make the table depend on how it was run.
 MACHINE_CORES = 2
+
+
+def _claim_fills(g: pd.DataFrame, cost: pd.DataFrame, cores) -> dict:
+    """A claim's fills: as its k (claim_frame), with fills_needed in the place of k: a claim expected to
+    hold needs every test (the most fills), one expected to fail one "no" (the fewest of those expected
+    no); the CPU hours of the more fills for the runs of its deciding tests."""
+    nan = {"fills_now": int(g.fills_now.iloc[0]) if "fills_now" in g else 1, "fills_needed": math.nan,
+           "fills_low": math.nan, "fills_high": math.nan, "fills_deciding_tests": "", "cpu_hours_fills": math.nan,
+           "wall_hours_fills": math.nan}
+    if "fills_needed" not in g or g.fills_needed.isna().any():
+        return nan
+    fail = g[g.expected == NO]
+    if len(fail):
+        f = float(fail.fills_needed.min())
+        deciding = fail[fail.fills_needed == f]
+        low, high = float(fail.fills_low.min()), float(fail.fills_high.min())
+    else:
+        f = float(g.fills_needed.max())
+        deciding = g[g.fills_needed == f]
+        low, high = float(g.fills_low.max()), float(g.fills_high.max())
+    runs = list(dict.fromkeys(r for rs in deciding.runs for r in str(rs).split("; ") if r))
+    cpu = fills_cpu_hours(f, runs, cost)
+    return {**nan, "fills_needed": f, "fills_low": low, "fills_high": high,
+            "fills_deciding_tests": ", ".join(f"#{t}" for t in deciding.test), "cpu_hours_fills": cpu,
+            "wall_hours_fills": cpu / cores}
 
 
 def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=MACHINE_CORES) -> pd.DataFrame:
@@ -321,13 +435,14 @@ def claim_frame(pw: pd.DataFrame, cost: pd.DataFrame, verdicts=None, cores=MACHI
         t_now = float(g.set_length_now.max())
         f_now = int(g.frames_now.max())
         cpu = dag_cpu_hours(k, cost)
+        fills = _claim_fills(g, cost, cores)
         rows.append({"claim": int(c), "verdict_now": verdict, "resolved_now": now != UNRESOLVED,
                      "expected_verdict": expected, "k": k, "k_low": k_low, "k_high": k_high, "k_all_tests": k_all,
                      "deciding_tests": ", ".join(f"#{t}" for t in deciding.test),
                      "power": float(g.power.iloc[0]), "set_length_now": t_now,
                      "set_length_needed": k * t_now if np.isfinite(k) else k,
                      "frames_now": f_now, "frames_needed": math.ceil(k * f_now) if np.isfinite(k) else k,
-                     "cpu_hours": cpu, "wall_hours": cpu / cores, "note": "; ".join(notes)})
+                     "cpu_hours": cpu, "wall_hours": cpu / cores, **fills, "note": "; ".join(notes)})
     return pd.DataFrame(rows, columns=CLAIM_COLUMNS)
 
 
@@ -343,6 +458,22 @@ def _hours(h) -> str:
     if not np.isfinite(h):
         return _num(h)
     return f"{60 * h:.0f} min" if h < 1 else f"{h:.1f} h" if h < 48 else f"{h / 24:.0f} days"
+
+
+def fills_markdown(claims: pd.DataFrame, fills: int, power: float) -> str:
+    """The report's table of the fills each claim needs (claim_frame's fills_* columns; a claim with
+    nothing to scale, e.g. a role no system plays, has dashes)."""
+    rows = ["| claim | verdict now | fills per system needed | over the truths within one error | deciding tests | "
+            "CPU h of their runs' further fills | wall time on this machine |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in claims.itertuples():
+        if math.isnan(float(getattr(r, "fills_needed", math.nan))):
+            rows.append(f"| {r.claim} | {r.verdict_now} | — | — | — | — | — |")
+            continue
+        rows.append(f"| {r.claim} | {r.verdict_now} | {_num(r.fills_needed, '{:.0f}')} | "
+                    f"{_num(r.fills_low, '{:.0f}')} – {_num(r.fills_high, '{:.0f}')} | {r.fills_deciding_tests or '—'} | "
+                    f"{_num(r.cpu_hours_fills, '{:.3g}')} | {_hours(r.wall_hours_fills)} |")
+    return FILLS_CAVEAT.format(fills=fills, power=power) + "\n".join(rows) + "\n\n"
 
 
 def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, cores=MACHINE_CORES, fills=1) -> str:
@@ -398,6 +529,6 @@ def report_section(pw: pd.DataFrame, claims: pd.DataFrame, cost: pd.DataFrame, c
             f"and equilibrate {fixed:.0f} CPU s. CPU hours are the whole config's "
             f"main DAG (fill, equilibrate, sampling and coarse graining) at that set length; wall hours = CPU / {cores} "
             f"({cores} cores, one job per core).\n\n"
-            + "\n".join(rows) + f"\n\n{sentence}\n\n" + (FILLS_CAVEAT.format(fills=fills) if fills > 1 else "")
+            + "\n".join(rows) + f"\n\n{sentence}\n\n" + (fills_markdown(claims, fills, power) if fills > 1 else "")
             + "Tables: `tables/power.csv` (per test), `tables/power_claims.csv` (per claim), `tables/power_cost.csv` "
             "(cost per system).\n")

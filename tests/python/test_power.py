@@ -211,3 +211,34 @@ def test_docs_name_every_column_of_the_power_tables():
     assert doc["power.csv"] == set(pw.POWER_COLUMNS)
     assert doc["power_claims.csv"] == set(pw.CLAIM_COLUMNS)
     assert doc["power_cost.csv"] == set(pw.COST_COLUMNS)
+
+
+def test_fills_needed_is_the_smallest_count_that_clears_the_edge():
+    """More fills (analysis/power.py, "More fills"): s' = s sqrt(F/F'), dof' = dof (F'-1)/(F-1); the
+    smallest F' with gap >= c(dof') s', by brute force over the integers; inf with the edge at the estimate;
+    NaN with one fill."""
+    from scipy import stats
+
+    row = {"estimate": 1.0, "error": 0.3, "dof": 1.0, "level": 0.005, "region_lower": 0.0,
+           "region_upper": math.inf, "squared_distance": False, "decision_error": math.nan, "noise": math.nan}
+
+    def ok(f):
+        c = stats.t.isf(0.005, (f - 1)) + stats.t.ppf(0.8, (f - 1))
+        return 1.0 >= c * 0.3 * math.sqrt(2 / f)
+
+    want = next(f for f in range(2, 10000) if ok(f))
+    need, low, high = pw.fills_of(row, 0.8, 2)
+    assert need == want and low <= need <= high < math.inf
+    assert pw.fills_at(0.0, row, 0.8, 2) == math.inf
+    assert all(math.isnan(x) for x in pw.fills_of(row, 0.8, 1))
+    # the band holds the edge: the upper end is infinite
+    assert pw.fills_of({**row, "estimate": 0.2}, 0.8, 2)[2] == math.inf
+
+
+def test_fills_cost_prices_a_fill_its_equilibrations_and_sets():
+    cost = pd.DataFrame([{"walls": "smooth", "runs": 6, "sets": 10, "fills": 2, "set_length": 4.0,
+                          "cpu_s_per_time_unit": 10.0, "coarse_grain_cpu_s_per_set": 1.0, "fill_cpu_s": 600.0,
+                          "equilibrate_cpu_s": 1200.0}])
+    # 3 more fills for two runs: 3 x (300 + 2 x (100 + 5 x 41)) = 2730 s
+    assert pw.fills_cpu_hours(5, ["smooth/none", "smooth/5"], cost) == pytest.approx(2730 / 3600)
+    assert pw.fills_cpu_hours(2, ["smooth/none"], cost) == 0.0

@@ -2,11 +2,12 @@
   power.csv         one row per test of claims_tests.csv: the set-length factor k at which it is
                     expected to resolve with probability claims.power, the set length then, the runs it
                     involves, the config's CPU hours at that length
-  power_claims.csv  one row per claim: the factor its verdict needs, its set length, CPU and wall hours
+  power_claims.csv  one row per claim: the factor its verdict needs, its set length, CPU and wall hours;
+                    with several fills also the fills per system its deciding tests need and their cost
   power_cost.csv    one row per system: CPU s per time unit of a sample set (from the sample jobs'
                     benchmark files), coarse graining per set, fill and equilibrate CPU s
 input: tests (claims_tests.csv), claims (claims.csv), the benchmark files of the sample, coarse_grain,
-fill and equilibrate jobs; params: power, systems ({walls: set_length, frames, runs, sets}),
+fill and equilibrate jobs; params: power, systems ({walls: set_length, frames, runs, sets, fills}),
 threads (a solver
 job's threads: the cap of the CPU-time correction, analysis/costs.py)."""
 from analysis.power import (FILL_PATH, RUN_PATH, SAMPLE_PATH, benchmark_frame, claim_frame, cost_frame,
