@@ -72,6 +72,8 @@ COLUMNS = ["scope", "walls", "h_o_label", "h_o", "fill", "quantity", "frames", "
 
 NOTE_NO_TAU = "tau_int undefined (constant or empty series): rho_expected unknown, only the pooled correlation decides"
 NOTE_WINDOW = "Sokal's window not reached within half the frames: tau_int and rho_expected are lower bounds"
+NOTE_NO_RHO = ("rho(t) too noisy for rho_expected (the implied correlation of adjacent set means is beyond +-1): "
+               "only the pooled correlation decides")
 
 
 # ------------------------------------------------------------------------------ one series in time
@@ -123,7 +125,9 @@ def integrated_time(x, c: float = SOKAL_C) -> IntegratedTime:
 
 def expected_set_correlation(acf, frames_per_set: int) -> float:
     """Lag-1 correlation of the means of adjacent blocks of n frames implied by rho(t) (acf, rho(0) =
-    1, zero beyond its end): cov / var of the block means (module docstring)."""
+    1, zero beyond its end): cov / var of the block means (module docstring). NaN where that is no
+    correlation (|cov / var| > 1: a rho(t) estimated too noisily over the 2n lags, as where Sokal's
+    window is not reached in a short chain)."""
     n = int(frames_per_set)
     rho = np.zeros(2 * n)
     a = np.nan_to_num(np.asarray(acf, dtype=float))[: 2 * n]
@@ -131,7 +135,8 @@ def expected_set_correlation(acf, frames_per_set: int) -> float:
     t = np.arange(1, 2 * n)
     cov = np.sum(np.minimum(t, 2 * n - t) * rho[1:])
     var = n + 2.0 * np.sum((n - t[: n - 1]) * rho[1:n])
-    return float(cov / var) if var > 0 else math.nan
+    r = float(cov / var) if var > 0 else math.nan
+    return r if abs(r) <= 1.0 else math.nan
 
 
 def underestimate_factor(rho) -> float:
@@ -248,7 +253,7 @@ def run_rows(series: pd.DataFrame, sets: pd.DataFrame, run) -> list[dict]:
             "rho_expected": rho_exp, "underestimate": underestimate_factor(rho_exp),
             "n_sets": len(sets), "rho_sets": own["rho"], "rho_sets_err": own["err"], "n_pairs": own["n_pairs"],
             "short_sets": bool(2.0 * tau > t_set / MIN_INDEPENDENT) if np.isfinite(tau) else False,
-            "note": run_note(it),
+            "note": run_note(it) if np.isfinite(rho_exp) or not np.isfinite(it.tau) else NOTE_NO_RHO,
         })
     return rows
 

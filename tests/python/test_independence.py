@@ -304,3 +304,15 @@ def test_widen_multiplies_each_error_by_its_quantitys_factor():
     assert runs.Q_sem.tolist() == [0.1, 0.2] and profiles.v_y_sem.tolist() == [0.1, 0.1]
     with pytest.raises(KeyError):
         widen(runs, profiles, table[table.quantity != "phi_c"])
+
+
+def test_an_implied_correlation_beyond_one_is_no_correlation():
+    """A rho(t) estimated too noisily (here rho(1) = -0.9 over blocks of 2 frames) implies cov / var = -4.5 for
+    adjacent block means: no correlation at all, so NaN (the pooled correlation decides), not a domain error."""
+    from analysis.independence import expected_set_correlation, underestimate_factor
+
+    assert math.isnan(expected_set_correlation(np.array([1.0, -0.9, 0.0, 0.0]), 2))
+    assert math.isnan(underestimate_factor(math.nan))
+    # a proper one stays: white noise gives 0, an AR(1) with phi = 0.5 over blocks of 2 a positive value
+    assert expected_set_correlation(np.array([1.0, 0.0, 0.0, 0.0]), 2) == 0.0
+    assert 0 < expected_set_correlation(0.5 ** np.arange(4), 2) < 1
