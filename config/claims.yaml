@@ -55,8 +55,12 @@ scene:                # everything of docs/scene.md except name, grains.count, s
     exit_region: {margin: 2.0, half_height: 2.0}
   output: {progress_seconds: 10}
 
+# Sized before the two-level statistics (docs/statistics.md, "Two levels"): with the error bars over the
+# fills, longer sets no longer shrink the fill-to-fill part nor add degrees of freedom, and the power
+# analysis now prices more fills instead (tables/power_claims.csv, fills_needed): resize from there.
 sampling:
-  sets: 10            # consecutive sample sets per run, as the paper; error bars are the sem over them
+  sets: 10            # sample sets per run, as the paper, ...
+  fills: 2            # ... from 2 independent fills of 5 consecutive sets; error bars over the fills
 
 snapshot:             # short side runs with full snapshots: Fig. 1 (first entry) and the VTU export
   frames: 20

@@ -73,6 +73,8 @@ rule check_scenes:
 # The fill is done sampling.fills times per wall type (each its own seed: analysis/sampling.py), without
 # the obstacle; equilibrate carves each obstacle into each fill and moves the grains it displaces onto
 # free sites above the free surface (docs/cli.md), so every run keeps the paper's grain count.
+# The fills and then the equilibrations go first (priority): every set waits on them, and a fill left
+# for last makes the whole DAG wait on its chain.
 rule fill:
     input:
         **SOLVER_INPUT,
@@ -85,6 +87,7 @@ rule fill:
     benchmark:
         BENCHMARK["fill"]
     threads: config["solver"]["threads"]
+    priority: 2
     resources:
         **solver_resources("fill", fill_of(run_scene)),
     shell:
@@ -103,6 +106,7 @@ rule equilibrate:
     benchmark:
         BENCHMARK["equilibrate"]
     threads: config["solver"]["threads"]
+    priority: 1
     resources:
         **solver_resources("equilibrate", run_scene),
     shell:
