@@ -54,7 +54,10 @@ def test_published_table_within_the_bound():
         pytest.skip("no published calibration table yet")
     t = pd.read_csv(PUBLISHED)
     assert list(t.columns) == COLUMNS
-    err = t[t["what"] != "power"]
+    # the contrast rows (sets as units where there are fills) have no nominal level and decide nothing
+    contrast = t["what"].str.contains("for contrast")
+    assert t.loc[contrast, "nominal"].isna().all() and t.loc[~contrast & (t["what"] != "power"), "nominal"].notna().all()
+    err = t[(t["what"] != "power") & ~contrast]
     assert (err["rate"] <= BOUND * err["nominal"]).all(), err[err["rate"] > BOUND * err["nominal"]].to_string()
     assert np.allclose(err["ratio"], err["rate"] / err["nominal"])
 
