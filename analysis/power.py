@@ -161,11 +161,16 @@ def factor_of(row, power):
         k_at = lambda th: factor_plain(th, s, lower, upper, c)  # noqa: E731
         method = "(c s / |theta - edge|)^2"
     k, expected = k_at(theta)
-    band = [theta - s, theta + s]
-    straddles = any(band[0] <= e <= band[1] for e in (lower, upper) if math.isfinite(e))
-    ks = [k_at(th)[0] for th in (band[0], theta, band[1])]
-    k_low, k_high = min(ks), (math.inf if straddles else max(ks))
+    _, k_low, k_high, straddles = over_band(lambda th: k_at(th)[0], theta, s, lower, upper)
     return k, k_low, k_high, expected, method, UNCERTAIN if straddles else ""
+
+
+def over_band(at, theta, s, lower, upper) -> tuple[float, float, float, bool]:
+    """A sizing `at(truth)` at the estimate and over the truths within one error of it: (at theta, the
+    smallest, the largest: inf where an edge of the region lies in that band, whether one does)."""
+    straddles = any(theta - s <= e <= theta + s for e in (lower, upper) if math.isfinite(e))
+    values = [at(th) for th in (theta - s, theta, theta + s)]
+    return values[1], min(values), (math.inf if straddles else max(values)), straddles
 
 
 def fills_at(theta, row, power, fills, expected_edges=None) -> float:
@@ -210,10 +215,7 @@ def fills_of(row, power, fills) -> tuple[float, float, float]:
     if fills < 2 or not (math.isfinite(theta) and math.isfinite(s) and s > 0 and dof > 0 and 0 < level < 0.5):
         return math.nan, math.nan, math.nan
     lower, upper = float(row["region_lower"]), float(row["region_upper"])
-    band = (theta - s, theta + s)
-    straddles = any(band[0] <= e <= band[1] for e in (lower, upper) if math.isfinite(e))
-    fs = [fills_at(th, row, power, fills) for th in (band[0], theta, band[1])]
-    return fs[1], min(fs), (math.inf if straddles else max(fs))
+    return over_band(lambda th: fills_at(th, row, power, fills), theta, s, lower, upper)[:3]
 
 
 def fills_cpu_hours(f_needed, runs, cost: pd.DataFrame) -> float:
