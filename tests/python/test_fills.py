@@ -145,3 +145,22 @@ def test_tables_carry_the_fills():
     q = fills[(fills.h_o_label == "none") & (fills.quantity == "Q")].iloc[0]
     assert q["share"] > 0.5 and q["fills"] == 2 and q["sets"] == 6
     assert fill_table(sets.drop(columns="fill")).empty
+
+
+def test_a_config_whose_sets_do_not_split_over_its_fills_is_refused():
+    from pathlib import Path
+
+    import yaml
+    from snakemake.utils import validate
+
+    from analysis.config_check import ConfigError, check_config
+
+    repo = Path(__file__).resolve().parents[2]
+    cfg = yaml.safe_load((repo / "config" / "ci.yaml").read_text())
+    cfg["sampling"] = {"sets": 10, "fills": 3}
+    validate(cfg, str(repo / "workflow/schemas/config.schema.yaml"), set_default=True)
+    with pytest.raises(ConfigError, match=r"^config sampling.fills: sampling.sets = 10 is not a whole number of sets "
+                                          r"per fill for sampling.fills = 3: expected fills dividing sets$"):
+        check_config(cfg)
+    cfg["sampling"]["fills"] = 5
+    check_config(cfg)   # 2 sets per fill: accepted
