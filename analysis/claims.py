@@ -48,6 +48,7 @@ from .stats import sign_flip_test
 VERDICT = {YES: "holds", NO: "fails", UNRESOLVED: "not resolved at these error bars"}
 UNPLAYED = "not resolved: no system plays the {roles}"
 CLAIM_ROLES = {1: ROLES, 2: ROLES, 3: ("smooth",), 4: ROLES, 5: ROLES, 6: ROLES, 7: ROLES}
+PAPER_HIGHEST_H_O = 25.0   # the paper's highest placement (h_o = 5..25 d): claim 3's "highest obstacle location"
 
 
 def unplayed_verdict(roles) -> str:
@@ -193,6 +194,7 @@ class Test:
     difference_test: str = ""
     note: str = ""
     outcome: str = UNRESOLVED
+    decided_in: int | None = None       # a sequential design's earlier round that decided it (None: this family)
     level: float = math.nan
     holm_rank: int = 0
     p_holds: float = math.nan
@@ -432,10 +434,12 @@ def mirror_pairs(x):
 
 # -- the claims ----------------------------------------------------------------------------------
 def evaluate(sets: pd.DataFrame, profiles_sets: pd.DataFrame, settings: Settings, roles=None,
-             independence: pd.DataFrame | None = None) -> list[Claim]:
+             independence: pd.DataFrame | None = None, decided: dict | None = None) -> list[Claim]:
     """The seven claims from the per-set tables, every test decided in one Holm family; roles: {role:
     system} (default: the systems named smooth and rough); independence: the independence table (error
-    bars widened where consecutive sets are correlated)."""
+    bars widened where consecutive sets are correlated); decided: {(claim, test number): (outcome, round)}
+    of a sequential design's earlier rounds (analysis/extension.py): those tests keep their outcome and
+    are not in this family."""
     data = Data(sets, profiles_sets, independence)
     if not data.h:
         raise ValueError("claims need at least one obstacle placement")
@@ -450,7 +454,14 @@ def evaluate(sets: pd.DataFrame, profiles_sets: pd.DataFrame, settings: Settings
         else:
             claim(c, data, settings, roles["smooth"], roles["rough"])
         claims.append(c)
-    decide_family([t for c in claims for t in c.tests], settings.alpha)
+    family = []
+    for c in claims:
+        for i, t in enumerate(c.tests, 1):
+            if decided and (c.number, i) in decided:
+                t.outcome, t.decided_in = decided[(c.number, i)]
+            else:
+                family.append(t)
+    decide_family(family, settings.alpha)
     return claims
 
 
@@ -500,18 +511,36 @@ def _claim2(c, data, s, S, R):
                         runs=(a, b)))
 
 
-def _claim3(c, data, s, S, R):
-    hi = _hlab(data.h[-1])
-    a, b = (S, hi), (S, "none")
-    deficit = lambda m: float(1 - m[a]["Q"] / m[b]["Q"])  # noqa: E731
-    e = estimate(data, [a, b], ["Q"], deficit)
-    c.tests.append(Test("3a", f"1 - Q/Q_n: {S} h_o={hi} > 0", "1 - Q/Q_n", walls=S, h_o=hi, reference_walls=S,
-                        reference_h_o="none", region=Region(0.0), estimate=e, runs=(a, b)))
+def deficit_estimate(data, w, h) -> Estimate:
+    """1 - Q/Q_n of walls w at placement h, Q_n its no-obstacle run's."""
+    a, b = (w, _hlab(h)), (w, "none")
+    return estimate(data, [a, b], ["Q"], lambda m: float(1 - m[a]["Q"] / m[b]["Q"]))
+
+
+def deficit_tests(data, s, S, h) -> list[Test]:
+    """Claim 3's two tests at placement h: the smooth role's deficit 1 - Q/Q_n is positive (3a) and near
+    smooth_deficit (3b)."""
+    hi = _hlab(h)
+    e, runs = deficit_estimate(data, S, h), ((S, hi), (S, "none"))
     lo_, hi_ = s.smooth_deficit - s.smooth_deficit_tolerance, s.smooth_deficit + s.smooth_deficit_tolerance
-    c.tests.append(Test("3b", f"1 - Q/Q_n: {S} h_o={hi} within {lo_:g}..{hi_:g}", "1 - Q/Q_n", walls=S, h_o=hi,
-                        reference_walls=S, reference_h_o="none", region=Region(lo_, hi_), estimate=e, runs=(a, b)))
-    if data.h[-1] < 25:
-        c.note = f"highest placement here is {data.h[-1]:g} d (paper: 25 d)"
+    return [Test("3a", f"1 - Q/Q_n: {S} h_o={hi} > 0", "1 - Q/Q_n", walls=S, h_o=hi, reference_walls=S,
+                 reference_h_o="none", region=Region(0.0), estimate=e, runs=runs),
+            Test("3b", f"1 - Q/Q_n: {S} h_o={hi} within {lo_:g}..{hi_:g}", "1 - Q/Q_n", walls=S, h_o=hi,
+                 reference_walls=S, reference_h_o="none", region=Region(lo_, hi_), estimate=e, runs=runs)]
+
+
+def claim3_placement(h) -> float:
+    """Where claim 3 ("the highest obstacle location") is tested among the placements h: the paper's highest,
+    else the highest below it (the lowest where all lie above)."""
+    below = [x for x in h if x <= PAPER_HIGHEST_H_O]
+    return max(below) if below else min(h)
+
+
+def _claim3(c, data, s, S, R):
+    at = claim3_placement(data.h)
+    c.tests += deficit_tests(data, s, S, at)
+    if at != PAPER_HIGHEST_H_O:
+        c.note = f"tested at h_o = {at:g} d (the paper's highest placement: {PAPER_HIGHEST_H_O:g} d)"
 
 
 def mean_deficit(w, q, placements, square=False):
@@ -708,7 +737,7 @@ def _root(v) -> float:
 
 def long_frame(claims: list[Claim], settings: Settings) -> pd.DataFrame:
     """One row per elementary test with its numbers as numbers (tables/claims_tests.csv, docs/tables.md)."""
-    m = sum(len(c.tests) for c in claims)
+    m = sum(1 for c in claims for t in c.tests if t.decided_in is None)   # the tests of this family
     rows = []
     for c in claims:
         for i, t in enumerate(c.tests, 1):
