@@ -28,6 +28,32 @@ rule claims:
         "../scripts/claims.py"
 
 
+# Claim 3 at every placement (config report.claim3_study; config/claim3.yaml): the smooth role's deficit
+# at each h_o and the study's own tests; the LAMMPS route's deficits where validation: ran them.
+rule claim3_study:
+    input:
+        sets=f"{TABLES}/sets.csv",
+        profiles_sets=f"{TABLES}/profiles_sets.csv",
+        **({"validation": f"{VAL}/lammps.csv"} if config["report"]["validation"] else {}),
+        code=code("analysis/claim3_study.py", "analysis/claims.py", "analysis/inference.py"),
+    output:
+        deficits=f"{TABLES}/claim3.csv",
+        tests=f"{TABLES}/claim3_tests.csv",
+        engines=f"{TABLES}/claim3_engines.csv",
+        md=f"{TABLES}/claim3.md",
+    log:
+        f"{LOGS}/claim3_study.log",
+    benchmark:
+        f"{BENCH}/claim3_study.tsv"
+    params:
+        claims={k: v for k, v in config["claims"].items() if k != "roles"},
+        smooth=CLAIM_ROLES["smooth"],
+    resources:
+        **ANALYSIS_RESOURCES,
+    script:
+        "../scripts/claim3_study.py"
+
+
 # The measured time of each stage (analysis/costs.py), from every priced job's benchmark file. The
 # build is priced only when this pipeline ran it: requiring its benchmark would force a rebuild.
 rule stage_costs:

@@ -91,6 +91,7 @@ properties:
     properties:
       validation: {type: boolean, description: "the cross-validation against LAMMPS (validation.smk)"}
       accuracy_cost: {type: boolean, description: "what accuracy costs in time (accuracy.smk)"}
+      claim3_study: {type: boolean, default: false, description: "claim 3 at every placement: the smooth role's deficit 1 - Q/Q_n at each h_o, decided in its own family (analysis/claim3_study.py; config/claim3.yaml); no simulations of its own"}
       publish: {type: string, default: "", description: "a folder (relative to the working directory) the publish rule copies REPORT.md, the figures as PNG and the tables as CSV into (workflow/rules/publish.smk); empty: none"}
   validation:
     type: object
