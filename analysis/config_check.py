@@ -456,6 +456,10 @@ def check_config(config, given_roles=None):
         sets_per_fill(int(smp["sets"]), int(smp["fills"]))
     except ValueError as e:
         raise ConfigError(f"config sampling.fills: {e}: expected fills dividing sets") from None
+    ext = (config.get("claims") or {}).get("extend") or {}
+    if int(ext.get("rounds", 0)) > 0 and int(smp["fills"]) < 2:
+        raise ConfigError(f"config claims.extend.rounds = {ext['rounds']}: the extension adds fills to a design "
+                          f"of several (its errors are over the fills): expected sampling.fills >= 2, got {smp['fills']}")
     resolve_roles(config, given_roles)
     author_env(config.get("author"))
     cg = config["coarse_graining"]
