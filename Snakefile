@@ -18,6 +18,7 @@ include: "workflow/rules/validation.smk"   # LAMMPS cross-validation (variants o
 include: "workflow/rules/accuracy.smk"     # what accuracy costs (variants of the simulate.smk stages)
 include: "workflow/rules/report.smk"       # claims, REPORT.md, REPORT.html, VTU export
 include: "workflow/rules/statistics.smk"   # power analysis: the set length each claim needs, its cost
+include: "workflow/rules/extend.smk"       # the budgeted extension: rounds of more fills for the open claims
 include: "workflow/rules/publish.smk"      # the reproduction copied into report.publish (docs/reproduction/)
 
 report: "workflow/report/workflow.rst"

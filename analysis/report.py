@@ -288,6 +288,9 @@ def optional_sections(inputs, cfg, validation, accuracy, out_dir):
                                       cfg["systems"], out_dir))
     if "accuracy_decision_csv" in inputs:
         extra.append(decision_section(inputs["accuracy_decision_csv"], inputs["accuracy_decision_png"], ns, out_dir))
+    for key in ("claim3_md", "extension_md")[::-1]:   # the claims' own sections first
+        if key in inputs:
+            extra.insert(0, Path(inputs[key]).read_text())
     md["extra"] = "\n".join(extra)
     md["power"] = (power_section(read(inputs["power"]), read(inputs["power_claims"]), read(inputs["power_cost"]),
                                  fills=int(cfg["sampling"].get("fills", 1))) + "\n"
@@ -336,7 +339,12 @@ def render(inputs, cfg, roles, validation, accuracy, out_dir):
     steadiness_md, independence_md, fills_md = opt["steadiness"], opt["independence"], opt["fills"]
     power_md, symmetry_md, extra_md = opt["power"], opt["symmetry"], opt["extra"]
     criteria_md = criteria_markdown(Settings.from_config(cfg["claims"]))
-    claims_family = len(read(inputs["claims_tests"]))
+    claims_tests = read(inputs["claims_tests"])
+    claims_family = len(claims_tests)
+    claims_alpha = float(claims_tests["alpha"].iloc[0]) if len(claims_tests) else float(cfg["claims"]["alpha"])
+    extension_note = (f" (round 0 of the budgeted extension's {int(cfg['claims']['extend']['rounds'])} rounds, whose "
+                      f"levels sum to alpha = {cfg['claims']['alpha']:g}: section \"A budgeted extension\")"
+                      if int((cfg["claims"].get("extend") or {}).get("rounds", 0)) else "")
     comparison_md = comparison_markdown(read(inputs["previous_rule"]), read(inputs["claims_csv"]), PREVIOUS_RULE,
                                         cfg["run"])
     calibration_md = calibration_section(read(inputs["calibration"]),
@@ -386,7 +394,7 @@ Welch-Satterthwaite degrees of freedom) and
 compares its Student-t interval with the criterion's region: **yes** when the whole interval lies inside,
 **no** when it lies wholly outside, unresolved otherwise. The {claims_family} tests of all seven claims are
 one family: Holm's step-down sets each test's level so that the chance of any wrong verdict in this report
-is at most alpha = {cfg['claims']['alpha']:g}. A claim holds when all its tests say yes and fails when one
+is at most alpha = {claims_alpha:g}{extension_note}. A claim holds when all its tests say yes and fails when one
 says no. Every test's numbers: `tables/claims_tests.csv`.
 
 ### Criteria from the paper's sentences

@@ -7,7 +7,9 @@ builds (offline: without the scripts it downloads). Then a third system: a confi
 config/ci.yaml with `mu02` (front/rear mu = 0.2, a label, a scene override, an author), one h_o and
 three sets, run on a copy of the finished folder (the same run name: the smooth and rough jobs are done,
 only mu02's simulations run), checking its rows in the tables, its curves and panels in the figures,
-REPORT.md, the claims (unchanged roles) and the author of its sample sets. Then, on the first finished
+REPORT.md, the claims (unchanged roles) and the author of its sample sets. Then the budgeted extension
+(two rounds of more fills for the open claims) on another copy: its plans, fills, kept verdicts and report
+section. Then, on the first finished
 DAG, what reruns when something changes (docs/pipeline.md): nothing for docs or tests, the scenes and
 what follows for analysis/scene.py, the build and every simulation for a solver source. Last, the
 other physics: the Hertzian law and a vibrating base from a derived config to the LAMMPS validation
@@ -379,23 +381,82 @@ def check_other_physics(check, copy, work, cores):
           f"other physics: ours and LAMMPS disagree: {main[['quantity', 'ours', 'ours_err', 'lammps', 'lammps_err', 'z']].to_dict('records')}")
 
 
+def rerun_derived(copy, work, run, derived, name, cores):
+    """The DAG of a derived config under the same run name on a copy of the finished run folder (mtimes and
+    Snakemake's records kept, so that only what the change needs runs): (the copy, exit status, log)."""
+    path = work / f"ci-{name}.yaml"
+    path.write_text(yaml.safe_dump(derived, sort_keys=False))
+    dest = work / f"run-{name}"
+    if dest.exists():
+        shutil.rmtree(dest)
+    shutil.copytree(run, dest, symlinks=True)
+    log = work / f"snakemake-{name}.log"
+    t0 = time.time()
+    # another config under the same run: its replacement asked for (docs/pipeline.md, "One run, one config")
+    rc = snakemake(copy, dest, f"-c{cores}", "--config", "replace=true", log=log, config=path)
+    print(f"pipeline: {name}: snakemake exited {rc} after {time.time() - t0:.0f} s")
+    return dest, rc, log
+
+
+def extension_config(cfg):
+    """config/ci.yaml with the budgeted extension: two rounds of 4 fills (the CI silos' open claims need
+    about 9), no LAMMPS or accuracy-cost study; the same run name, so the base design's jobs are done."""
+    ext = deepcopy(cfg)
+    ext["claims"]["extend"] = {"rounds": 2, "fills_per_round": 4, "budget_cpu_hours": 1.0}
+    ext["report"] = {"validation": False, "accuracy_cost": False}
+    ext.pop("validation", None)
+    ext.pop("accuracy_cost", None)
+    return ext
+
+
+def check_extension(check, copy, work, run, cfg, cores):
+    """The budgeted extension on a copy of the finished run folder: a plan per round, the planned runs'
+    sets on the new fills in the next round's tables (the others' fills unchanged), tests decided at a
+    round kept after it, the base design's claims at alpha / 2, and the report's section."""
+    run_e, rc, log = rerun_derived(copy, work, run, extension_config(cfg), "extension", cores)
+    res = run_e / "results" / cfg["run"]
+    if not check(rc == 0, f"extension: snakemake failed (exit {rc}); see {log}"):
+        print(log.read_text()[-6000:])
+        return
+    from analysis.extension import read_plan
+
+    ext_dir = res / "extension"
+    base = read(res / "tables" / "sets.csv")
+    base_fills = base.groupby(["walls", "h_o_label"])["fill"].nunique()
+    fills = base_fills.astype(int).to_dict()
+    extended = 0
+    for r in range(2):
+        plan = read_plan(ext_dir / f"round={r}" / "plan.yaml")
+        nxt = read(ext_dir / f"round={r + 1}" / "sets.csv")
+        now = nxt.groupby(["walls", "h_o_label"])["fill"].nunique().astype(int).to_dict()
+        for run_ in plan["runs"]:
+            w, h = run_.split("/")
+            fills[(w, h)] += len(plan["fills"])
+        check(now == fills, f"extension: round {r + 1}'s fills per run {now}, expected {fills} (plan {plan['runs']})")
+        extended += len(plan["runs"])
+        before = read(ext_dir / f"round={r}" / "claims_tests.csv")
+        after = read(ext_dir / f"round={r + 1}" / "claims_tests.csv")
+        decided = before[before["outcome"] != "unresolved"]
+        kept = after.set_index(["claim", "test"]).loc[list(zip(decided.claim, decided.test)), "outcome"]
+        check(list(kept) == list(decided["outcome"]), f"extension: round {r + 1} changed verdicts decided at round {r}")
+    check(extended > 0, "extension: no round extended a run (the CI silos' claims 2 and 5 need ~9 fills)")
+    tests = read(res / "tables" / "claims_tests.csv")
+    check(float(tests["alpha"].iloc[0]) == cfg["claims"]["alpha"] / 2,
+          f"extension: the base design's claims at alpha {tests['alpha'].iloc[0]}, expected alpha / 2")
+    rounds = read(ext_dir / "rounds.csv")
+    check(sorted(set(rounds["round"])) == [0, 1, 2] and len(rounds) == 21, f"extension: rounds.csv {rounds.shape}")
+    text = (res / "REPORT.md").read_text()
+    check("## A budgeted extension" in text and "extension/calibration.csv" in text,
+          "extension: REPORT.md lacks its section")
+
+
 def check_third_system(check, copy, work, run, cfg, cores):
     """A config with a third system through the CI-sized pipeline, to figures and report, on a copy
     of the finished run folder (mtimes and Snakemake's records kept): only the third system's
     simulations run; its rows, curves, panels and label come out; the claims keep their roles."""
     third = third_config(cfg)
-    path = work / "ci-third.yaml"
-    path.write_text(yaml.safe_dump(third, sort_keys=False))
-    run3 = work / "run-third"
-    if run3.exists():
-        shutil.rmtree(run3)
-    shutil.copytree(run, run3, symlinks=True)
+    run3, rc, log = rerun_derived(copy, work, run, third, "third", cores)
     res, res3 = run / "results" / cfg["run"], run3 / "results" / cfg["run"]
-    log = work / "snakemake-third.log"
-    t0 = time.time()
-    # another config under the same run: its replacement asked for (docs/pipeline.md, "One run, one config")
-    rc = snakemake(copy, run3, f"-c{cores}", "--config", "replace=true", log=log, config=path)
-    print(f"pipeline: third system: snakemake exited {rc} after {time.time() - t0:.0f} s")
     if not check(rc == 0, f"third system: snakemake failed (exit {rc}); see {log}"):
         print(log.read_text()[-6000:])
         return
@@ -609,6 +670,8 @@ def main():
         check_stretch(check, copy, work, run, res, cfg)
         if not check.failures:
             check_third_system(check, copy, work, run, cfg, args.cores)
+        if not check.failures:
+            check_extension(check, copy, work, run, cfg, args.cores)
         if not check.failures:
             check_stale(check, copy, run, cfg, work)
         if not check.failures and cfg["report"]["validation"]:

@@ -10,10 +10,10 @@ from snakemake.common import Mode
 
 from analysis.config_check import (H_O_LABEL_PATTERN, author_env, check_accuracy_cost,
                                    check_scenes, check_validation, resolve_roles)
-from analysis import figures, solver_key, studies
+from analysis import extension, figures, solver_key, studies
 from analysis.claims import STATEMENTS
 from analysis.coarse import bin_centres
-from analysis.sampling import fill_of_set, sets_per_fill, starts_chain
+from analysis.sampling import fill_of_set, sets_of_fill, sets_per_fill, starts_chain
 from analysis.scene import build_scene, dump_scene, h_o_label
 
 PYTHON = sys.executable  # the interpreter running Snakemake (Debian's, with numpy, h5py, ...)
@@ -44,6 +44,12 @@ H_O_ALL = ["none"] + H_O                       # the no-obstacle reference is al
 SETS = list(range(config["sampling"]["sets"]))
 # independent fills per system; a run's sets are split evenly over them (analysis/sampling.py)
 FILLS = list(range(config["sampling"]["fills"]))
+# the budgeted extension (extend.smk, analysis/extension.py): its rounds may add fills beyond FILLS, each
+# numbered on (analysis/sampling.py:extension_fills); round r's claims are decided at LOOK_LEVELS[r]
+EXT_CFG = config["claims"]["extend"]
+ROUNDS = int(EXT_CFG["rounds"])
+EXTRA_FILLS = ROUNDS * int(EXT_CFG["fills_per_round"])
+LOOK_LEVELS = extension.look_levels(float(config["claims"]["alpha"]), ROUNDS)
 RUNS = list(itertools.product(SYSTEMS, H_O_ALL))
 SNAPSHOT_RUNS = [(s["system"], h_o_label(s["h_o"])) for s in config["snapshot"]["runs"]]  # checked: check_config
 # The systems that play the claims' smooth and rough roles (claims.roles; None: no system plays it)
@@ -164,7 +170,7 @@ def fill_index(wildcards):
     if wildcards.get("fill") is not None:
         return int(wildcards.fill)
     k = wildcards.get("k", wildcards.get("first"))
-    return fill_of_set(int(k), len(SETS), len(FILLS)) if k is not None else 0
+    return fill_of_set(int(k), len(SETS), len(FILLS), EXTRA_FILLS) if k is not None else 0
 
 
 def run_scene(wildcards, h_o=None):
@@ -200,16 +206,19 @@ def write_scene(output, params, log):
     Path(log[0]).write_text(f"{output[0]}: {params.scene['name']}, {params.scene['grains']['count']} grains\n")
 
 
-def chained_state(equilibrated, set_state, sets, fills=1):
+def chained_state(equilibrated, set_state, sets, fills=1, extra_fills=0):
     """The input state of sample set k: set k continues from the state set k-1 left, and the first set
     of each fill's chain from that fill's equilibrated state (analysis/sampling.py), so the sets are
-    consecutive stretches of one steady run per fill and a killed set is redone alone."""
+    consecutive stretches of one steady run per fill and a killed set is redone alone. extra_fills: the
+    fills the extension's rounds may add (their sets numbered on)."""
     def state(wildcards):
         k = int(wildcards.k)
-        if k >= len(sets):
-            raise WorkflowError(f"set={k} is beyond the {len(sets)} sample sets of this study")
-        if starts_chain(k, len(sets), fills):
-            return equilibrated.format(**wildcards, fill=fill_of_set(k, len(sets), fills))
+        most = len(sets) + extra_fills * sets_per_fill(len(sets), fills)
+        if k >= most:
+            raise WorkflowError(f"set={k} is beyond the {len(sets)} sample sets of this study"
+                                + (f" and the {most - len(sets)} of its extension" if extra_fills else ""))
+        if starts_chain(k, len(sets), fills, extra_fills):
+            return equilibrated.format(**wildcards, fill=fill_of_set(k, len(sets), fills, extra_fills))
         return set_state.format(**{**wildcards, "k": k - 1})
     return state
 
@@ -296,6 +305,14 @@ def report_sections(wildcards):
         files["accuracy_png"] = f"{ACC}/accuracy-cost.png"
         files["accuracy_decision_csv"] = f"{ACC}/decision.csv"
         files["accuracy_decision_png"] = f"{ACC}/decision.png"
+    if ROUNDS:
+        files.update({f"extension_{k}": f"{EXT}/{name}" for k, name in
+                      (("rounds", "rounds.csv"), ("plans", "plans.csv"), ("calibration", "calibration.csv"),
+                       ("md", "extension.md"))})
+    if config["report"]["claim3_study"]:
+        files.update({f"claim3_{k}": f"{TABLES}/{name}" for k, name in
+                      (("csv", "claim3.csv"), ("tests", "claim3_tests.csv"), ("engines", "claim3_engines.csv"),
+                       ("md", "claim3.md"))})
     return files
 
 
@@ -351,6 +368,47 @@ def acc_reference():
         "bench": [BENCHMARK["fill"].format(system=w, fill=0), BENCHMARK["equilibrate"].format(system=w, h_o=h, fill=0)]
         + [BENCHMARK["sample"].format(system=w, h_o=h, k=k) for k in SETS],
     }
+
+
+# ------------------------------------------------------------- the budgeted extension (extend.smk)
+EXT = f"{RES}/extension"
+ROUND_DIR = f"{EXT}/round={{round}}"
+PLAN = f"{ROUND_DIR}/plan.yaml"
+
+
+def plan_of(round_):
+    """The plan written after round `round_` (its checkpoint: the DAG waits for it)."""
+    return extension.read_plan(checkpoints.extension_plan.get(round=round_).output[0])
+
+
+def extension_sets(wildcards, patterns):
+    """patterns over every set the rounds 1..round added (their plans say which runs and fills)."""
+    files = []
+    for q in range(1, int(wildcards.round) + 1):
+        p = plan_of(q - 1)
+        for run in p["runs"]:
+            w, h = run.split("/")
+            files += [pat.format(system=w, h_o=h, k=k) for f in p["fills"]
+                      for k in sets_of_fill(f, len(SETS), len(FILLS)) for pat in patterns]
+    return files
+
+
+def round_tables(wildcards):
+    """A round's per-set tables: the base design's (round 0) or the extension's (extension_tables)."""
+    if int(wildcards.round) == 0:
+        return {"sets": f"{TABLES}/sets.csv", "profiles_sets": f"{TABLES}/profiles_sets.csv"}
+    return {"sets": f"{ROUND_DIR}/sets.csv".format(round=wildcards.round),
+            "profiles_sets": f"{ROUND_DIR}/profiles_sets.csv".format(round=wildcards.round)}
+
+
+def round_claims_inputs(wildcards):
+    r = int(wildcards.round)
+    if r > ROUNDS:
+        raise WorkflowError(f"round={r}: claims.extend.rounds is {ROUNDS}")
+    out = round_tables(wildcards)
+    if r > 0:   # the tests decided before keep their verdicts
+        out["previous"] = f"{EXT}/round={r - 1}/claims_tests.csv"
+    return out
 
 
 # ----------------------------------------------------------------------------------- resources

@@ -17,9 +17,10 @@ rule claims:
     log:
         f"{LOGS}/claims.log",
     params:
-        # the criteria and alpha (Settings.from_config takes its own keys; power, n_sigma and
-        # calibration_trials are other rules')
-        claims={k: v for k, v in config["claims"].items() if k != "roles"},
+        # the criteria and alpha (Settings.from_config takes its own keys; power, n_sigma,
+        # calibration_trials and extend are other rules'); with an extension, round 0's share of alpha
+        claims={**{k: v for k, v in config["claims"].items() if k not in ("roles", "extend")},
+                "alpha": LOOK_LEVELS[0]},
         roles=CLAIM_ROLES,          # role -> the system that plays it (None: none does)
         systems=config["systems"],
     resources:

@@ -120,7 +120,7 @@ rule sample:
     input:
         **SOLVER_INPUT,
         scene=scene_of_fill,
-        state=chained_state(EQUIL_STATE, SET_STATE, SETS, len(FILLS)),
+        state=chained_state(EQUIL_STATE, SET_STATE, SETS, len(FILLS), EXTRA_FILLS),
     output:
         state=SET_STATE,
         frames=SET_FRAMES,

@@ -430,6 +430,21 @@ properties:
         description: >
           optional; the power analysis (tables/power.csv, analysis/power.py): the probability with which a
           test is to resolve at the set length it reports. It changes no claim.
+      extend:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >
+          optional; the budgeted extension (workflow/rules/extend.smk, analysis/extension.py; docs/statistics.md,
+          "A budgeted extension"): after the base design, up to `rounds` rounds each add `fills_per_round` fills
+          to the runs whose tests are still open, while their price stays within `budget_cpu_hours`. With
+          rounds >= 1 round r's family is decided at alpha / 2^(r+1) (the last at alpha / 2^R): the base
+          design's claims then spend alpha / 2. Needs sampling.fills >= 2.
+        properties:
+          rounds: {type: integer, minimum: 0, default: 0, description: "extension rounds after the base design (0: none)"}
+          fills_per_round: {type: integer, minimum: 1, default: 2, description: "fills a round adds to each run it extends"}
+          budget_cpu_hours: {type: number, minimum: 0, default: 0,
+                             description: "the CPU hours all rounds may be priced at (the base design's measured costs)"}
       roles:
         type: object
         additionalProperties: false
