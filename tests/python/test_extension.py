@@ -78,7 +78,9 @@ def test_tests_decided_before_keep_their_verdicts_outside_the_family():
     assert kept["level"].isna().all()
     assert frame["family_size"].iloc[0] == len(frame) - len(decided)
     v = verdict_frame(again, 1, 0.0125)
-    assert (v["tests_decided_now"] == 0).all() or frame[frame.decided_in == 1].shape[0] == v["tests_decided_now"].sum()
+    assert v["tests_decided_now"].sum() == (frame.decided_in == 1).sum()
+    assert (v["tests_open"] == frame[frame.outcome == UNRESOLVED].groupby("claim").size().reindex(v.claim, fill_value=0)
+            .to_numpy()).all()
 
 
 def cost(fills=2, runs=2, sets=4):
