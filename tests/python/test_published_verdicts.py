@@ -54,3 +54,24 @@ def test_independence_recomputed_from_the_series():
     assert list(again.columns) == list(published.columns) and len(again) == len(published)
     assert list(again["inflation"]) == pytest.approx(list(published["inflation"]), rel=1e-9)
     assert list(again["correlated"]) == list(published["correlated"])
+
+
+STUDY = REPO / "docs" / "studies" / "claim3" / "tables"
+
+
+def test_the_claim3_study_recomputed():
+    """The published claim 3 study (config/claim3.yaml, docs/studies/claim3/): its deficits, its own family's
+    tests and the engines' deficits come back from its per-set tables and LAMMPS table alone."""
+    from analysis.claim3_study import run
+
+    cfg = yaml.safe_load((REPO / "config" / "claim3.yaml").read_text())["claims"]
+    deficits, tests, engines = run(read(STUDY / "sets.csv"), read(STUDY / "profiles_sets.csv"),
+                                   Settings.from_config(cfg), "smooth", read(STUDY.parent / "validation" / "lammps.csv"))
+    for name, frame in (("claim3", deficits), ("claim3_tests", tests), ("claim3_engines", engines)):
+        published = read(STUDY / f"{name}.csv")
+        assert list(published.columns) == list(frame.columns) and len(published) == len(frame), name
+        for col in frame.columns:
+            if pd.api.types.is_numeric_dtype(frame[col]):
+                assert np.allclose(published[col], frame[col], rtol=1e-9, equal_nan=True), (name, col)
+            else:
+                assert list(published[col].astype(str)) == list(frame[col].astype(str)), (name, col)
