@@ -15,6 +15,11 @@
 # set per fill: the error bars are over the fills (sd of the fill means / sqrt(6)); the fill-to-fill share
 # is not estimable with one.
 #
+# Measured: `/usr/bin/time -v snakemake -c2 --configfile config/claim3.yaml` in a fresh clone, 64 min 41 s,
+# 6 862 CPU s (docs/studies/claim3/REPORT.md). It finds the deficit at 25 d at 16.4 +- 3.1 % (not resolved:
+# the no-obstacle flow's set-to-set scatter, which the default's two fills underestimated) and Q 14.5-15.2 %
+# below Q_n at 30-40 d.
+#
 # Cost, at the default run's measured rates (docs/performance.md: fill ~310 CPU s, equilibration ~115,
 # a set of 4 time units ~48): 6 fills x (310 + 5 runs x (115 + 48)) ~ 6 800 CPU s, plus the LAMMPS route
 # (our fill, 2 equilibrations, 2 x 3 sets in each engine) ~ 1 500 CPU s: ~2.3 CPU h, ~70 min on 2 cores.

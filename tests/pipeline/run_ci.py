@@ -26,6 +26,7 @@ build_solver rule builds one in the copy. Exit status 0 when every check passes;
 listed otherwise.
 """
 import argparse
+import collections
 import importlib.util
 import os
 import re
@@ -440,6 +441,13 @@ def check_extension(check, copy, work, run, cfg, cores):
         kept = after.set_index(["claim", "test"]).loc[list(zip(decided.claim, decided.test)), "outcome"]
         check(list(kept) == list(decided["outcome"]), f"extension: round {r + 1} changed verdicts decided at round {r}")
     check(extended > 0, "extension: no round extended a run (the CI silos' claims 2 and 5 need ~9 fills)")
+    # the base design is round 0 as it was: only the planned sets are simulated
+    m = cfg["sampling"]["sets"] // cfg["sampling"]["fills"]
+    planned = sum(len(p["runs"]) * len(p["fills"]) * m for p in map(read_plan, sorted(ext_dir.glob("round=*/plan.yaml"))))
+    # jobs as they ran (the first "Job stats" table predates the checkpoints' jobs)
+    jobs = collections.Counter(re.findall(r"^(?:local)?rule (\w+):$", log.read_text(), re.M))
+    check(jobs.get("sample") == planned and jobs.get("coarse_grain") == planned,
+          f"extension: ran {jobs}; expected {planned} sample and coarse_grain jobs (the planned sets alone)")
     tests = read(res / "tables" / "claims_tests.csv")
     check(float(tests["alpha"].iloc[0]) == cfg["claims"]["alpha"] / 2,
           f"extension: the base design's claims at alpha {tests['alpha'].iloc[0]}, expected alpha / 2")
