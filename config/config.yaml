@@ -41,8 +41,9 @@ scene:                # everything of docs/scene.md except name, grains.count, s
   obstacle: {shape: circle, diameter: 10, h_o_reference: lowest_point, bump_diameter: 0.3, mu: 0.4}
   contact: {k_n: 1.0e+6, gamma_n: 200, k_t: 285714.2857142857, gamma_t: 200, mu: 0.4}
   gravity: 1.0
-  # dt and k_n as the paper: a coarser step (2e-4) or softer grains (k_n = 1e5, dt scaled) raise Q by
-  # ~6 %, beyond the error bars (docs/performance.md "What accuracy costs", results/default/accuracy-cost/)
+  # dt and k_n as the paper: a coarser step (2e-4) or softer grains (k_n = 1e5, dt scaled) raised Q by ~6 %
+  # on a short design; on the paper's silo +0.3 +- 2.5 and +1.7 +- 2.0 %, bounds that still rule them out
+  # for 3 % on Q (docs/performance.md "What accuracy costs", docs/studies/accuracy/)
   integration: {dt: 1.0e-4, min_steps_per_collision: 10, skin: 0.2, max_overlap: 0.05}
   fill: {kinetic_energy_per_grain: 1.0e-5, max_time: 200}
   # fixed time: a predictable cost; 10 time units cover the exit transient and one fall of the
