@@ -170,9 +170,11 @@ def run(sets: pd.DataFrame, profiles_sets: pd.DataFrame, settings: Settings, smo
 
 def write(out: dict, inputs: dict, claims_cfg: dict, smooth: str) -> None:
     """Rule claim3_study: out = {deficits, tests, engines, md} paths; inputs = {sets, profiles_sets[, validation]}."""
-    validation = pd.read_csv(inputs["validation"]) if inputs.get("validation") else None
-    frames = run(pd.read_csv(inputs["sets"]), pd.read_csv(inputs["profiles_sets"]), Settings.from_config(claims_cfg),
-                 smooth, validation)
+    from .tables import read
+
+    validation = read(inputs["validation"]) if inputs.get("validation") else None
+    frames = run(read(inputs["sets"]), read(inputs["profiles_sets"]), Settings.from_config(claims_cfg), smooth,
+                 validation)
     for key, frame in zip(("deficits", "tests", "engines"), frames):
         frame.to_csv(out[key], index=False)
     base = os.path.dirname(os.path.dirname(out["md"]))

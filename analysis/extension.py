@@ -12,10 +12,13 @@ verdict and is not looked at again; the tests still open at round r are that rou
 Holm's step-down at
     alpha_r = alpha / 2^(r+1) for r < R,    alpha_R = alpha / 2^R          (the levels sum to alpha)
 (look_levels; with R = 0, alpha_0 = alpha: the base design's rule). A wrong verdict at some round is a
-wrong verdict in that round's family, so the chance of any wrong verdict over all rounds is at most the
-sum of the rounds' levels, alpha, whatever the correlation of the looks' estimates (Bonferroni over the
-looks, Holm within one). The rule treats "holds" and "fails" alike. calibrate_looks checks it on synthetic
-data with a known truth, beside the same looks each at the full alpha (which err more often).
+wrong verdict in that round's family; for a design fixed in advance the chance of any over all rounds is
+at most the sum of the rounds' levels, alpha, whatever the correlation of the looks' estimates (Bonferroni
+over the looks, Holm within one). Here which runs grow is chosen from the interim estimates (the plan,
+below), which that argument does not cover: calibrate_looks checks the rule on synthetic data with a known
+truth, a test extended while it is open, beside the same looks each at the full alpha (which err more
+often). The rule treats "holds" and "fails" alike. The open tests of a claim that fails leave the later
+families (one "no" decides it).
 
 The plan (fixed before the run; plan()). After round r < R, a claim not resolved is a candidate when its
 open tests are expected to resolve within the fills the remaining rounds can add: each test's fills_needed
@@ -24,8 +27,9 @@ its runs have now); a claim expected to hold needs every open test (the most fil
 one test expected "no" (the fewest). Candidates, fewest fills first (ties: the lower claim), are taken
 while the round's price, fills_per_round more fills for the union of the runs their open tests read at
 the base design's measured costs (power.fills_cpu_hours on tables/power_cost.csv), plus what the earlier
-rounds were priced, stays within claims.extend.budget_cpu_hours. No candidate fits: the rounds left add
-nothing, and their alpha is not spent. The plan reads measured costs only to check the budget: on another
+rounds were priced, stays within claims.extend.budget_cpu_hours. A round extends every run of each system
+it touches (whole_systems), so that a system's runs keep the same fills. No candidate fits: the rounds
+left add no sets (they decide the same data again at their smaller levels, which can only resolve less). The plan reads measured costs only to check the budget: on another
 machine it may differ only for a claim priced at the budget's edge; each round's plan is written
 (extension/round=<r>/plan.yaml) and read again when a run resumes.
 """
@@ -55,21 +59,20 @@ def look_levels(alpha: float, rounds: int) -> list[float]:
 
 
 def decided_tests(tests: pd.DataFrame, round_: int) -> dict:
-    """{(claim, test): (outcome, round)} of a round's tests table (sequential_frame) that are resolved:
-    decided at this round or before."""
-    out = {}
-    for r in tests.itertuples():
-        if r.outcome != UNRESOLVED:
-            before = r.decided_in
-            out[(int(r.claim), int(r.test))] = (r.outcome, int(before) if pd.notna(before) else int(round_))
-    return out
+    """{(claim, test): (outcome, round)} of a round's tests table (sequential_frame) that later rounds do not
+    look at again: those decided at this round or before, and the open tests of a claim that fails."""
+    return {(int(r.claim), int(r.test)): (r.outcome, int(r.decided_in))
+            for r in tests.itertuples() if pd.notna(r.decided_in)}
 
 
 def sequential_frame(long: pd.DataFrame, claims, round_: int) -> pd.DataFrame:
-    """A round's tests (claims.long_frame) with the round each resolved test was decided at."""
-    decided = [t.decided_in if t.decided_in is not None else (round_ if t.outcome != UNRESOLVED else math.nan)
-               for c in claims for t in c.tests]
-    return long.assign(round=round_, decided_in=decided)
+    """A round's tests (claims.long_frame) with the round that decided each: a resolved test's, and for the
+    open tests of a claim that fails (one "no" decides it) this round, so that they leave later families."""
+    def when(c, t):
+        if t.decided_in is not None:
+            return t.decided_in
+        return round_ if t.outcome != UNRESOLVED or c.outcome == NO else math.nan
+    return long.assign(round=round_, decided_in=[when(c, t) for c in claims for t in c.tests])
 
 
 def verdict_frame(claims, round_: int, alpha_r: float) -> pd.DataFrame:
@@ -89,9 +92,9 @@ def run_fills(sets: pd.DataFrame) -> dict:
     return {f"{w}/{h}": int(n) for (w, h), n in g.items()}
 
 
-def claim_need(g: pd.DataFrame, fills: dict, level: float, power: float) -> tuple[float, list[str]]:
-    """A claim's fills needed (module text) from its open tests g (claims_tests rows), and the runs they
-    read. inf where a test has nothing to scale."""
+def claim_need(g: pd.DataFrame, fills: dict, level: float, power: float) -> tuple[float, list[str], int]:
+    """A claim's fills needed (module text) from its open tests g (claims_tests rows), the runs they read
+    and the fewest fills those runs have now. inf where a test has nothing to scale."""
     need, expected, runs = [], [], []
     for _, r in g.iterrows():
         rs = test_runs(r)
@@ -106,7 +109,16 @@ def claim_need(g: pd.DataFrame, fills: dict, level: float, power: float) -> tupl
             expected.append("")
         runs += rs
     fail = [f for f, e in zip(need, expected) if e == NO]
-    return (min(fail) if fail else max(need, default=math.inf)), list(dict.fromkeys(runs))
+    runs = list(dict.fromkeys(runs))
+    return (min(fail) if fail else max(need, default=math.inf)), runs, min((fills.get(x, 0) for x in runs), default=0)
+
+
+def whole_systems(runs: list[str], all_runs: list[str]) -> list[str]:
+    """Every run of the systems among `runs` (walls/h_o): a round extends a system's runs together, so that
+    all the runs of a system keep the same fills (the grouped jackknife's strata stay balanced: a test
+    between an extended run and one that was not would get the extended run's degrees of freedom)."""
+    systems = list(dict.fromkeys(r.split("/")[0] for r in runs))
+    return [r for w in systems for r in all_runs if r.split("/")[0] == w]
 
 
 def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: pd.DataFrame, *, round_: int,
@@ -133,16 +145,15 @@ def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: 
         return out
     fills = run_fills(sets)
     level = out["alpha_next"] / max(len(open_tests), 1)
-    reach = max(fills.values(), default=0) + per_round * (rounds - round_)
     candidates = []
     for c in open_claims:
-        need, runs = claim_need(open_tests[open_tests["claim"].astype(int) == c], fills, level, power)
+        need, runs, fewest = claim_need(open_tests[open_tests["claim"].astype(int) == c], fills, level, power)
         out["fills_needed"][c] = need
-        if runs and math.isfinite(need) and need <= reach:
+        if runs and math.isfinite(need) and need <= fewest + per_round * (rounds - round_):
             candidates.append((need, c, runs))
     chosen, runs = [], []
     for need, c, rs in sorted(candidates):
-        union = list(dict.fromkeys(runs + rs))
+        union = whole_systems(runs + rs, list(fills))
         price = fills_cpu_hours(base_fills + per_round, union, cost)
         if spent + price <= budget:
             chosen, runs = chosen + [c], union
@@ -241,8 +252,10 @@ def markdown(rounds: list[pd.DataFrame], plans: list[dict], calibration: pd.Data
         f"After the base design (round 0) each of {len(plans)} round{'s' * (len(plans) != 1)} may add fills to the "
         "runs whose tests are still open (config `claims.extend`; analysis/extension.py). A test decided at a "
         "round keeps its verdict; the open tests of round r are one Holm family at alpha_r (alpha / 2^(r+1), the "
-        "last round alpha / 2^R), so that the chance of any wrong verdict over all rounds is at most "
-        f"alpha = {sum(alphas):g}. On synthetic data at the edge of a criterion ({int(seq['trials'])} trials) "
+        "last round alpha / 2^R), which sum to "
+        f"alpha = {sum(alphas):g}, the bound on any wrong verdict over all rounds for a design fixed in advance; "
+        "which runs grow is chosen from the interim estimates, so the bound is checked by simulation: "
+        f"on synthetic data at the edge of a criterion ({int(seq['trials'])} trials, a test extended while open) "
         f"this rule errs in {100 * seq['wrong']:.1f} % of runs; the same looks each at the full alpha would err in "
         f"{100 * naive['wrong']:.1f} %.", "",
         "Verdicts after each round:", "", "\n".join(rows), "",

@@ -345,6 +345,9 @@ def render(inputs, cfg, roles, validation, accuracy, out_dir):
     extension_note = (f" (round 0 of the budgeted extension's {int(cfg['claims']['extend']['rounds'])} rounds, whose "
                       f"levels sum to alpha = {cfg['claims']['alpha']:g}: section \"A budgeted extension\")"
                       if int((cfg["claims"].get("extend") or {}).get("rounds", 0)) else "")
+    if cfg["report"].get("claim3_study"):
+        extension_note += ("; the section \"Claim 3 at every placement\" is a family of its own at its own alpha, "
+                           "so with it the report's bound is the sum of the two")
     comparison_md = comparison_markdown(read(inputs["previous_rule"]), read(inputs["claims_csv"]), PREVIOUS_RULE,
                                         cfg["run"])
     calibration_md = calibration_section(read(inputs["calibration"]),

@@ -77,6 +77,10 @@ def test_tests_decided_before_keep_their_verdicts_outside_the_family():
     assert all(decided[(int(r.claim), int(r.test))][0] == r.outcome for r in kept.itertuples())
     assert kept["level"].isna().all()
     assert frame["family_size"].iloc[0] == len(frame) - len(decided)
+    # a claim that fails: its open tests are decided with it (they leave the later families)
+    for c in again:
+        if c.outcome == NO:
+            assert frame[frame.claim == c.number]["decided_in"].notna().all()
     v = verdict_frame(again, 1, 0.0125)
     assert v["tests_decided_now"].sum() == (frame.decided_in == 1).sum()
     assert (v["tests_open"] == frame[frame.outcome == UNRESOLVED].groupby("claim").size().reindex(v.claim, fill_value=0)
@@ -109,10 +113,13 @@ def test_the_plan_pursues_what_can_resolve_within_the_budget():
     verdicts = pd.DataFrame({"claim": [1, 2, 3], "verdict": [VERDICT[UNRESOLVED]] * 2 + [VERDICT[YES]]})
     sets = pd.DataFrame([{"walls": w, "h_o_label": h, "set": k, "fill": k // 2} for w in ("smooth", "rough")
                          for h in ("none", "5") for k in range(4)])
-    price = fills_cpu_hours(4, ["smooth/none", "rough/none"], cost())
+    # claim 1's test reads both systems' no-obstacle runs: every run of both systems is extended, so that
+    # a system's runs keep the same fills
+    whole = ["smooth/5", "smooth/none", "rough/5", "rough/none"]
+    price = fills_cpu_hours(4, whole, cost())
     kw = dict(round_=0, rounds=2, per_round=2, base_fills=2, alpha=0.05, power=0.8, spent=0.0)
     p = plan(tests, verdicts, sets, cost(), budget=10 * price, **kw)
-    assert p["claims"] == [1] and p["runs"] == ["smooth/none", "rough/none"] and p["fills"] == [2, 3]
+    assert p["claims"] == [1] and p["runs"] == whole and p["fills"] == [2, 3]
     assert p["cpu_hours"] == pytest.approx(price) and p["alpha_next"] == 0.0125
     assert math.isfinite(p["fills_needed"][1]) and not math.isfinite(p["fills_needed"][2])
     # the price against the budget, earlier rounds counted
@@ -160,3 +167,14 @@ def test_an_extension_of_one_fill_is_refused():
     cfg["claims"]["extend"] = {"rounds": 1, "fills_per_round": 2, "budget_cpu_hours": 1.0}
     with pytest.raises(ConfigError, match="claims.extend.rounds = 1.*sampling.fills >= 2"):
         check_config(cfg)
+
+
+def test_a_failing_claims_open_tests_leave_the_later_families():
+    from analysis.claims import Claim, Test
+
+    c = Claim(1, tests=[Test("x", "a", "q", outcome=NO), Test("x", "b", "q", outcome=UNRESOLVED)])
+    o = Claim(2, tests=[Test("x", "c", "q", outcome=UNRESOLVED)])
+    long = pd.DataFrame({"claim": [1, 1, 2], "test": [1, 2, 1], "outcome": [NO, UNRESOLVED, UNRESOLVED]})
+    frame = sequential_frame(long, [c, o], 3)
+    assert list(frame["decided_in"].fillna(-1)) == [3, 3, -1]
+    assert decided_tests(frame, 3) == {(1, 1): (NO, 3), (1, 2): (UNRESOLVED, 3)}
