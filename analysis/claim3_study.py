@@ -22,6 +22,8 @@ import pandas as pd
 
 from .claims import (VERDICT, claim3_placement, Data, Region, Settings, Test, _hlab, all_of, decide_family,
                      deficit_estimate, deficit_tests, estimate)
+from .report import pm
+from .tables import read
 
 DEFICIT_COLUMNS = ["walls", "h_o", "fills", "sets", "Q", "Q_err", "Q_n", "Q_n_err", "deficit", "deficit_err",
                    "dof"]
@@ -31,14 +33,9 @@ TEST_COLUMNS = ["test", "criterion_key", "label", "estimate", "error", "dof", "r
 ENGINE_COLUMNS = ["engine", "Q_n", "Q_n_err", "Q", "Q_err", "deficit", "deficit_err", "sets"]
 
 
-def placement(data: Data) -> float:
-    """Where claim 3 is tested (claims.claim3_placement)."""
-    return claim3_placement(data.h)
-
-
 def study_tests(data: Data, s: Settings, smooth: str) -> list[Test]:
     """The study's tests (module docstring), decided as one Holm family."""
-    at = placement(data)
+    at = claim3_placement(data.h)
     tests = deficit_tests(data, s, smooth, at)
     n = (smooth, "none")
     above = [h for h in data.h if h > at]
@@ -103,9 +100,8 @@ def engine_frame(validation: pd.DataFrame | None, smooth: str, at: float) -> pd.
     return pd.DataFrame(rows, columns=ENGINE_COLUMNS)
 
 
-def _pm(v, e, pct=False):
-    k = 100.0 if pct else 1.0
-    return f"{k * v:.1f} ± {k * e:.1f} %" if pct else f"{v:.4g} ± {e:.2g}"
+def _pct(v, e):
+    return f"{100 * v:.1f} ± {100 * e:.1f} %"
 
 
 def verdict_sentence(tests: pd.DataFrame) -> str:
@@ -130,8 +126,8 @@ def verdict_sentence(tests: pd.DataFrame) -> str:
 def markdown(deficits: pd.DataFrame, tests: pd.DataFrame, engines: pd.DataFrame, paths: dict) -> str:
     """REPORT.md's section "Claim 3 at every placement"."""
     rows = ["| h_o (d) | fills | sets | Q | Q_n | 1 - Q/Q_n |", "| --- | --- | --- | --- | --- | --- |"]
-    rows += [f"| {r.h_o:g} | {r.fills} | {r.sets} | {_pm(r.Q, r.Q_err)} | {_pm(r.Q_n, r.Q_n_err)} | "
-             f"{_pm(r.deficit, r.deficit_err, pct=True)} |" for r in deficits.itertuples()]
+    rows += [f"| {r.h_o:g} | {r.fills} | {r.sets} | {pm(r.Q, r.Q_err)} | {pm(r.Q_n, r.Q_n_err)} | "
+             f"{_pct(r.deficit, r.deficit_err)} |" for r in deficits.itertuples()]
     trows = ["| # | test | estimate | interval at its level | level | verdict |", "| --- | --- | --- | --- | --- | --- |"]
     trows += [f"| {r.test} | {r.label} | {r.estimate:.4g} ± {r.error:.2g} ({r.dof:.0f} dof) | "
               f"[{r.interval_low:.4g}, {r.interval_high:.4g}] | {r.level:.3g} | **{r.outcome}** |"
@@ -144,8 +140,8 @@ def markdown(deficits: pd.DataFrame, tests: pd.DataFrame, engines: pd.DataFrame,
            "above.", "", verdict_sentence(tests), "", "\n".join(rows), "", "\n".join(trows), ""]
     if len(engines):
         erows = ["| engine | Q_n | Q | 1 - Q/Q_n | sets |", "| --- | --- | --- | --- | --- |"]
-        erows += [f"| {r.engine} | {_pm(r.Q_n, r.Q_n_err)} | {_pm(r.Q, r.Q_err)} | "
-                  f"{_pm(r.deficit, r.deficit_err, pct=True)} | {r.sets} |" for r in engines.itertuples()]
+        erows += [f"| {r.engine} | {pm(r.Q_n, r.Q_n_err)} | {pm(r.Q, r.Q_err)} | "
+                  f"{_pct(r.deficit, r.deficit_err)} | {r.sets} |" for r in engines.itertuples()]
         d = engines.set_index("engine")
         z = abs(d.loc["LAMMPS", "deficit"] - d.loc["ours", "deficit"]) / math.hypot(d.loc["LAMMPS", "deficit_err"],
                                                                                   d.loc["ours", "deficit_err"])
@@ -165,13 +161,11 @@ def run(sets: pd.DataFrame, profiles_sets: pd.DataFrame, settings: Settings, smo
     if not data.h:
         raise ValueError("report.claim3_study: the config has no obstacle placement (h_o)")
     tests = study_tests(data, settings, smooth)
-    return deficit_frame(data, smooth), tests_frame(tests, settings), engine_frame(validation, smooth, placement(data))
+    return deficit_frame(data, smooth), tests_frame(tests, settings), engine_frame(validation, smooth, claim3_placement(data.h))
 
 
 def write(out: dict, inputs: dict, claims_cfg: dict, smooth: str) -> None:
     """Rule claim3_study: out = {deficits, tests, engines, md} paths; inputs = {sets, profiles_sets[, validation]}."""
-    from .tables import read
-
     validation = read(inputs["validation"]) if inputs.get("validation") else None
     frames = run(read(inputs["sets"]), read(inputs["profiles_sets"]), Settings.from_config(claims_cfg), smooth,
                  validation)

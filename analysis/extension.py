@@ -43,6 +43,7 @@ import pandas as pd
 from .claims import NO, UNRESOLVED, VERDICT, YES, Region, Test, decide_family
 from .inference import jackknife
 from .power import edges_to_clear, fills_cpu_hours, fills_of, test_runs
+from .sampling import extension_fills
 
 ROUND_COLUMNS = ["round", "alpha", "claim", "verdict", "tests", "tests_open", "tests_decided_now"]
 PLAN_KEYS = ("round", "alpha_next", "runs", "fills", "claims", "fills_needed", "cpu_hours", "cpu_hours_before",
@@ -127,8 +128,6 @@ def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: 
     """The plan after round `round_` (module text): which runs round_ + 1 extends, the claims it pursues,
     its price. tests/verdicts: the round's sequential tables; sets: its sets table; cost: power_cost.csv;
     spent: the CPU hours earlier rounds were priced."""
-    from .sampling import extension_fills
-
     levels = look_levels(alpha, rounds)
     out = {"round": round_, "alpha_next": levels[round_ + 1] if round_ < rounds else math.nan, "runs": [],
            "fills": [], "claims": [], "fills_needed": {}, "cpu_hours": 0.0, "cpu_hours_before": float(spent),

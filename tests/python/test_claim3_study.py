@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.claim3_study import engine_frame, markdown, placement, run
-from analysis.claims import Data, Settings
+from analysis.claim3_study import engine_frame, markdown, run
+from analysis.claims import Data, Settings, claim3_placement
 
 Q_N = 10.0
 TRUE_DEFICIT = {25: 0.17, 30: 0.10, 35: 0.02, 40: 0.0}   # the default run's 17 % at 25 d, then Q recovering
@@ -64,9 +64,9 @@ def test_the_deficit_error_is_the_spread_of_the_fills():
 
 def test_the_placement_is_the_papers_highest():
     sets, prof = tables()
-    assert placement(Data(sets, prof)) == 25
+    assert claim3_placement(Data(sets, prof).h) == 25
     low = sets[sets.h_o_label.isin(["none", "30", "40"])]
-    assert placement(Data(low, prof[prof.h_o_label.isin(["none", "30", "40"])])) == 30
+    assert claim3_placement(Data(low, prof[prof.h_o_label.isin(["none", "30", "40"])]).h) == 30
 
 
 def test_each_engines_deficit_from_the_lammps_table():
