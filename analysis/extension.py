@@ -229,20 +229,23 @@ def history_frame(rounds: list[pd.DataFrame]) -> pd.DataFrame:
     return df.pivot(index="claim", columns="round", values="verdict").rename(columns=lambda r: f"round {r}")
 
 
-def markdown(rounds: list[pd.DataFrame], plans: list[dict], calibration: pd.DataFrame, paths: dict) -> str:
-    """REPORT.md's section "A budgeted extension"."""
+def markdown(rounds: list[pd.DataFrame], plans: list[dict], calibration: pd.DataFrame, paths: dict,
+             measured: list[float]) -> str:
+    """REPORT.md's section "A budgeted extension". measured: the CPU hours each plan's round took (its jobs'
+    benchmarks), beside what the plan priced."""
     hist = history_frame(rounds)
     alphas = [float(r["alpha"].iloc[0]) for r in rounds]
     head = "| claim | " + " | ".join(f"{c} (alpha {a:.3g})" for c, a in zip(hist.columns, alphas)) + " |"
     rows = [head, "| --- |" + " --- |" * len(hist.columns)]
     rows += [f"| {c} | " + " | ".join(f"**{v}**" if v != VERDICT[UNRESOLVED] else v for v in hist.loc[c]) + " |"
              for c in hist.index]
-    prows = ["| after round | claims pursued | runs extended | fills added | CPU h (priced) | CPU h before | budget | why |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for p in plans:
+    prows = ["| after round | claims pursued | runs extended | fills added | CPU h (priced) | CPU h (measured) "
+             "| CPU h before (priced) | budget | why |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for p, took in zip(plans, measured, strict=True):
         prows.append(f"| {p['round']} | {', '.join(map(str, p['claims'])) or '—'} | {'; '.join(p['runs']) or '—'} | "
-                     f"{', '.join(map(str, p['fills'])) or '—'} | {p['cpu_hours']:.2f} | {p['cpu_hours_before']:.2f} | "
-                     f"{p['budget_cpu_hours']:.2f} | {p['reason']} |")
+                     f"{', '.join(map(str, p['fills'])) or '—'} | {p['cpu_hours']:.2f} | {took:.2f} | "
+                     f"{p['cpu_hours_before']:.2f} | {p['budget_cpu_hours']:.2f} | {p['reason']} |")
     cal = calibration[calibration["truth"] == "at the edge"]
     seq = cal[cal["design"] == "sequential"].iloc[0]
     naive = cal[cal["design"] != "sequential"].iloc[0]
@@ -258,7 +261,9 @@ def markdown(rounds: list[pd.DataFrame], plans: list[dict], calibration: pd.Data
         f"this rule errs in {100 * seq['wrong']:.1f} % of runs; the same looks each at the full alpha would err in "
         f"{100 * naive['wrong']:.1f} %.", "",
         "Verdicts after each round:", "", "\n".join(rows), "",
-        "The plans (priced at the base design's measured costs, `tables/power_cost.csv`):", "", "\n".join(prows), "",
+        "The plans, priced at the base design's measured costs (`tables/power_cost.csv`), and what the jobs of "
+        "the round each plan started took (their benchmarks: the fills, equilibrations, sets and coarse "
+        "graining it added):", "", "\n".join(prows), "",
         "Tables: " + ", ".join(f"`{p}`" for p in paths.values()) + ".", ""])
 
 
@@ -284,10 +289,11 @@ def read_plan(path) -> dict:
     return p
 
 
-def plans_frame(plans: list[dict]) -> pd.DataFrame:
-    """One row per plan (extension/plans.csv)."""
+def plans_frame(plans: list[dict], measured: list[float]) -> pd.DataFrame:
+    """One row per plan (extension/plans.csv), with cpu_hours_measured: what the round it started took."""
     return pd.DataFrame([{**{k: p[k] for k in PLAN_KEYS if k not in ("runs", "fills", "claims", "fills_needed")},
+                          "cpu_hours_measured": float(took),
                           "claims": " ".join(map(str, p["claims"])), "runs": "; ".join(p["runs"]),
                           "fills": " ".join(map(str, p["fills"])),
                           "fills_needed": "; ".join(f"{c}: {f:g}" for c, f in p["fills_needed"].items())}
-                         for p in plans])
+                         for p, took in zip(plans, measured, strict=True)])

@@ -451,6 +451,12 @@ def check_extension(check, copy, work, run, cfg, cores):
     tests = read(res / "tables" / "claims_tests.csv")
     check(float(tests["alpha"].iloc[0]) == cfg["claims"]["alpha"] / 2,
           f"extension: the base design's claims at alpha {tests['alpha'].iloc[0]}, expected alpha / 2")
+    # each round's measured CPU hours beside its price: its jobs' benchmarks, none where it extended nothing
+    plans = read(ext_dir / "plans.csv")
+    took = dict(zip(plans["round"], plans["cpu_hours_measured"]))
+    for p in map(read_plan, sorted(ext_dir.glob("round=*/plan.yaml"))):
+        check((took[p["round"]] > 0) == bool(p["runs"]),
+              f"extension: plan {p['round']} extended {len(p['runs'])} runs, measured {took[p['round']]} CPU h")
     rounds = read(ext_dir / "rounds.csv")
     check(sorted(set(rounds["round"])) == [0, 1, 2] and len(rounds) == 21, f"extension: rounds.csv {rounds.shape}")
     text = (res / "REPORT.md").read_text()

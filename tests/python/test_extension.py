@@ -142,7 +142,10 @@ def test_a_plan_is_read_back_as_written(tmp_path):
     write_plan(tmp_path / "plan.yaml", p)
     back = read_plan(tmp_path / "plan.yaml")
     assert back["runs"] == p["runs"] and back["fills"] == p["fills"] and back["fills_needed"][2] == math.inf
-    assert plans_frame([back])["claims"].iloc[0] == "1"
+    frame = plans_frame([back], [0.25])
+    assert frame["claims"].iloc[0] == "1" and frame["cpu_hours_measured"].iloc[0] == 0.25
+    with pytest.raises(ValueError):   # a plan without its round's measured cost, or a cost without its plan
+        plans_frame([back], [])
     (tmp_path / "bad.yaml").write_text("round: 0\n")
     with pytest.raises(ValueError, match="lacks"):
         read_plan(tmp_path / "bad.yaml")

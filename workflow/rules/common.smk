@@ -393,6 +393,20 @@ def extension_sets(wildcards, patterns):
     return files
 
 
+def extension_job_benchmarks(round_):
+    """The benchmark files of the jobs round `round_` >= 1 added (its plan, written after round_ - 1): a fill
+    per system it extends, and per run an equilibration, the sets and their coarse graining."""
+    p = plan_of(round_ - 1)
+    runs = [run.split("/") for run in p["runs"]]
+    files = [BENCHMARK["fill"].format(system=w, fill=f) for w in dict.fromkeys(w for w, _ in runs) for f in p["fills"]]
+    for w, h in runs:
+        for f in p["fills"]:
+            files.append(BENCHMARK["equilibrate"].format(system=w, h_o=h, fill=f))
+            files += [BENCHMARK[stage].format(system=w, h_o=h, k=k) for k in sets_of_fill(f, len(SETS), len(FILLS))
+                      for stage in ("sample", "coarse_grain")]
+    return files
+
+
 def round_tables(wildcards):
     """A round's per-set tables: the base design's (round 0) or the extension's (extension_tables)."""
     if int(wildcards.round) == 0:

@@ -89,9 +89,11 @@ checkpoint extension_plan:
 # section "A budgeted extension".
 rule extension_summary:
     input:
+        # what each round's jobs took, beside what its plan priced
+        unpack(lambda wildcards: {f"jobs_round_{r}": extension_job_benchmarks(r) for r in range(1, ROUNDS + 1)}),
         verdicts=[f"{EXT}/round={r}/claims.csv" for r in range(ROUNDS + 1)],
         plans=[PLAN.format(round=r) for r in range(ROUNDS)],
-        code=code("analysis/extension.py"),
+        code=code("analysis/extension.py", "analysis/costs.py"),
     output:
         rounds=f"{EXT}/rounds.csv",
         plans=f"{EXT}/plans.csv",
@@ -108,6 +110,7 @@ rule extension_summary:
         sets_per_fill=len(SETS) // len(FILLS),
         alpha=float(config["claims"]["alpha"]),
         trials=int(config["claims"]["calibration_trials"]),
+        threads=int(config["solver"]["threads"]),
     resources:
         **ANALYSIS_RESOURCES,
     script:
