@@ -150,15 +150,17 @@ def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: 
         out["fills_needed"][c] = need
         if runs and math.isfinite(need) and need <= fewest + per_round * (rounds - round_):
             candidates.append((need, c, runs))
-    chosen, runs = [], []
+    chosen, runs, cheapest = [], [], math.inf
     for need, c, rs in sorted(candidates):
         union = whole_systems(runs + rs, list(fills))
         price = fills_cpu_hours(base_fills + per_round, union, cost)
+        cheapest = min(cheapest, price)
         if spent + price <= budget:
             chosen, runs = chosen + [c], union
     if not chosen:
         out["reason"] = ("no open claim is expected to resolve within the rounds left" if not candidates else
-                         "the budget is spent: no open claim's next round fits it")
+                         f"the budget left ({budget - spent:.2f} CPU h) is less than the cheapest candidate's "
+                         f"next round ({cheapest:.2f} CPU h)")
         return out
     out.update(runs=runs, claims=chosen, fills=extension_fills(base_fills, per_round, round_ + 1),
                cpu_hours=fills_cpu_hours(base_fills + per_round, runs, cost),

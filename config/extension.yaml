@@ -10,9 +10,12 @@
 # plan()): at the next round's level claims 1 and 4 need 4 fills per system, claims 5 and 7 need 6 and 7,
 # claims 3, 2 and 6 need 10, 104 and 106. Their deciding tests read both systems, so a round extends all 12 runs: one
 # more fill a round is priced 1.37 CPU h, two 2.73. The budget is what one session on 2 cores has left
-# after the default's 87 min: 1.5 CPU h buys round 1 (one fill more for every run), and round 2 then finds
-# the budget spent and decides the same sets again at its smaller level. The full extension (rounds 3,
-# 2 fills a round, 12 CPU h: README, "Beyond the default run") is for a longer session or a cluster.
+# after the default: first 1.5 CPU h, for round 1 alone (one fill more for every run; round 2 then finds
+# the budget short and decides the same sets again at its smaller level). The run of 2026-12-24 priced
+# that round at 1.59 CPU h (its default ran 16 % slower than the published one, on the same code) and
+# extended nothing; the budget was then raised to 2.0, still one round, before any fill was added. The
+# levels of the rounds (rounds: 2) did not change, so neither did the error control. The full extension
+# (rounds 3, 2 fills a round, 12 CPU h: README, "Beyond the default run") is for a longer session or a cluster.
 #
 run: default
 
@@ -88,7 +91,7 @@ claims:               # thresholds of analysis/claims.py
   smooth_deficit_tolerance: 0.05  # ... within this (absolute, on 1 - Q/Q_n)
   unchanged_above: 10             # claim 6: profiles unchanged for h_o above this
   power: 0.8                      # power analysis: sets long enough to resolve with this probability
-  extend: {rounds: 2, fills_per_round: 1, budget_cpu_hours: 1.5}   # sized in this file's header
+  extend: {rounds: 2, fills_per_round: 1, budget_cpu_hours: 2.0}   # sized in this file's header
 
 # REPORT.md's sections beyond figures and claims; each adds its own simulations (the measured time of
 # the run with them is in the README)

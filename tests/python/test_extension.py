@@ -123,7 +123,8 @@ def test_the_plan_pursues_what_can_resolve_within_the_budget():
     assert p["cpu_hours"] == pytest.approx(price) and p["alpha_next"] == 0.0125
     assert math.isfinite(p["fills_needed"][1]) and not math.isfinite(p["fills_needed"][2])
     # the price against the budget, earlier rounds counted
-    assert plan(tests, verdicts, sets, cost(), budget=0.99 * price, **kw)["reason"].startswith("the budget is spent")
+    short = plan(tests, verdicts, sets, cost(), budget=0.99 * price, **kw)
+    assert short["runs"] == [] and short["reason"].startswith("the budget left") and f"({price:.2f} CPU h)" in short["reason"]
     assert plan(tests, verdicts, sets, cost(), budget=1.5 * price, **{**kw, "spent": 0.6 * price})["claims"] == []
     done = tests.assign(outcome=[YES, NO, YES])
     assert plan(done, verdicts, sets, cost(), budget=10 * price, **kw)["reason"] == "every claim is resolved"
