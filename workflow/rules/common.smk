@@ -397,7 +397,10 @@ def extension_job_benchmarks(round_):
     """The benchmark files of the jobs round `round_` >= 1 added (its plan, written after round_ - 1): a fill
     per system it extends, and per run an equilibration, the sets and their coarse graining."""
     p = plan_of(round_ - 1)
-    runs = [run.split("/") for run in p["runs"]]
+    runs = []
+    for run in p["runs"]:
+        w, h = run.split("/")
+        runs.append((w, h))
     files = [BENCHMARK["fill"].format(system=w, fill=f) for w in dict.fromkeys(w for w, _ in runs) for f in p["fills"]]
     for w, h in runs:
         for f in p["fills"]:
