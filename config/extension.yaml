@@ -17,6 +17,10 @@
 # levels of the rounds (rounds: 2) did not change, so neither did the error control. The full extension
 # (rounds 3, 2 fills a round, 12 CPU h: README, "Beyond the default run") is for a longer session or a cluster.
 #
+# Measured: `/usr/bin/time -v snakemake -c2 --configfile config/extension.yaml --config replace=true` after the
+# default in the same clone: 51 min 19 s, 5 380 CPU s; round 1 priced 1.59, measured 1.48 CPU h
+# (docs/studies/extension/REPORT.md, "A budgeted extension").
+#
 run: default
 
 solver:
