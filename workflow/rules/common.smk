@@ -381,33 +381,32 @@ def plan_of(round_):
     return extension.read_plan(checkpoints.extension_plan.get(round=round_).output[0])
 
 
+def run_of(name):
+    """(system, h_o label) of a run named walls/h_o, as the plans name them."""
+    w, h = name.split("/")
+    return w, h
+
+
+def round_sets(q, patterns):
+    """patterns over every set round q >= 1 added (its plan, written after round q - 1, says which runs and fills)."""
+    p = plan_of(q - 1)
+    return [pat.format(system=w, h_o=h, k=k) for w, h in map(run_of, p["runs"]) for f in p["fills"]
+            for k in sets_of_fill(f, len(SETS), len(FILLS)) for pat in patterns]
+
+
 def extension_sets(wildcards, patterns):
-    """patterns over every set the rounds 1..round added (their plans say which runs and fills)."""
-    files = []
-    for q in range(1, int(wildcards.round) + 1):
-        p = plan_of(q - 1)
-        for run in p["runs"]:
-            w, h = run.split("/")
-            files += [pat.format(system=w, h_o=h, k=k) for f in p["fills"]
-                      for k in sets_of_fill(f, len(SETS), len(FILLS)) for pat in patterns]
-    return files
+    """patterns over every set the rounds 1..round added."""
+    return [x for q in range(1, int(wildcards.round) + 1) for x in round_sets(q, patterns)]
 
 
-def extension_job_benchmarks(round_):
-    """The benchmark files of the jobs round `round_` >= 1 added (its plan, written after round_ - 1): a fill
-    per system it extends, and per run an equilibration, the sets and their coarse graining."""
-    p = plan_of(round_ - 1)
-    runs = []
-    for run in p["runs"]:
-        w, h = run.split("/")
-        runs.append((w, h))
-    files = [BENCHMARK["fill"].format(system=w, fill=f) for w in dict.fromkeys(w for w, _ in runs) for f in p["fills"]]
-    for w, h in runs:
-        for f in p["fills"]:
-            files.append(BENCHMARK["equilibrate"].format(system=w, h_o=h, fill=f))
-            files += [BENCHMARK[stage].format(system=w, h_o=h, k=k) for k in sets_of_fill(f, len(SETS), len(FILLS))
-                      for stage in ("sample", "coarse_grain")]
-    return files
+def extension_job_benchmarks(q):
+    """The benchmark files of the jobs round q >= 1 added: a fill per system it extends, and per run an
+    equilibration, the sets and their coarse graining."""
+    p = plan_of(q - 1)
+    runs = list(map(run_of, p["runs"]))
+    return ([BENCHMARK["fill"].format(system=w, fill=f) for w in dict.fromkeys(w for w, _ in runs) for f in p["fills"]]
+            + [BENCHMARK["equilibrate"].format(system=w, h_o=h, fill=f) for w, h in runs for f in p["fills"]]
+            + round_sets(q, [BENCHMARK["sample"], BENCHMARK["coarse_grain"]]))
 
 
 def round_tables(wildcards):
