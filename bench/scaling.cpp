@@ -67,8 +67,15 @@ int main(int argc, char** argv) {
   if (steps < 1 || warm < 0 || threads < 1) usage("--steps >= 1, --warm >= 0, --threads >= 1");
 
   const double rss0 = rss_mb();  // before anything is read: what the process costs without grains
-  Scene scene = Scene::from_file(opt["--scene"]);
-  State st = read_state(opt["--state"]);
+  Scene scene;
+  State st;
+  try {
+    scene = Scene::from_file(opt["--scene"]);
+    st = read_state(opt["--state"]);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_scaling: " << e.what() << "\n";
+    return 2;
+  }
   const double W = scene.silo.width, half_gap = 0.5 * scene.silo.aperture + scene.grains.diameter_max;
   scene.silo.width = tiles * W;
 

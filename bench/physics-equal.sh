@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Is a changed solver the same physics? (issue 19, item 3) SETS consecutive sample sets from one steady
+# state with each of two binaries, both at once (one core each), then analysis.physics_equal: Q, v_c and
+# phi_c of the new against the old, equal within claims.tolerance by the claims' calibrated rule.
+#   bench/physics-equal.sh OLD_SILO NEW_SILO        (both paths to a silo binary)
+#   SETS=10 FRAMES=80 FRAME_INTERVAL=500 SCENE=paper-rough-ho5 bench/physics-equal.sh old/silo build/bin/silo
+# The steady state is bench/solver.sh's cache (build/bench/<scene>.steady.h5, made there if missing).
+# Output in WORK (default build/bench/physics-equal/<scene>): the sets, table.csv; exit status that of
+# analysis.physics_equal (0 equal, 1 different, 3 not resolved).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ $# -eq 2 ] || { sed -n '2,9p' "$0" >&2; exit 2; }
+old=$1 new=$2
+for b in "$old" "$new"; do [ -x "$b" ] || { echo "physics-equal: $b: not an executable silo binary" >&2; exit 2; }; done
+SCENE=${SCENE:-paper-smooth-ho5}
+SETS=${SETS:-10}
+FRAMES=${FRAMES:-80}
+FRAME_INTERVAL=${FRAME_INTERVAL:-500}
+WORK=${WORK:-build/bench/physics-equal/$SCENE}
+scene=bench/scenes/$SCENE.yaml
+[ -f "build/bench/$SCENE.steady.h5" ] || bench/solver.sh --scene "$scene" --steps 10 >/dev/null
+rm -rf "$WORK" && mkdir -p "$WORK/old" "$WORK/new"
+chain() {  # binary dir core: SETS consecutive sets from the steady state
+  local bin=$1 dir=$2 core=$3 state="build/bench/$SCENE.steady.h5"
+  for i in $(seq -f %02g 0 $((SETS - 1))); do
+    SILO_FIXED_THREADS=1 taskset -c "$core" "$bin" sample --scene "$scene" --state "$state" --out "$dir/state_$i.h5" \
+      --frames-out "$dir/set_$i.h5" --frames "$FRAMES" --frame-interval "$FRAME_INTERVAL" --threads 1 >"$dir/sample_$i.log" 2>&1
+    state="$dir/state_$i.h5"
+  done
+}
+echo "physics-equal: $SETS sets of $FRAMES frames x $FRAME_INTERVAL steps from $SCENE, old $("$old" --version) and new $("$new" --version)" >&2
+chain "$old" "$WORK/old" 0 & a=$!
+chain "$new" "$WORK/new" 1 & b=$!
+wait $a && wait $b
+status=0
+/usr/bin/python3 -m analysis.physics_equal --old "$WORK"/old/set_*.h5 --new "$WORK"/new/set_*.h5 --out "$WORK/table.csv" || status=$?
+exit $status
