@@ -42,6 +42,7 @@ import pandas as pd
 
 from .claims import NO, UNRESOLVED, VERDICT, YES, Region, Test, decide_family
 from .inference import jackknife
+from .power import claim_need as power_claim_need
 from .power import edges_to_clear, fills_cpu_hours, fills_of, test_runs
 from .sampling import extension_fills
 
@@ -109,9 +110,8 @@ def claim_need(g: pd.DataFrame, fills: dict, level: float, power: float) -> tupl
         except (TypeError, ValueError):
             expected.append("")
         runs += rs
-    fail = [f for f, e in zip(need, expected) if e == NO]
     runs = list(dict.fromkeys(runs))
-    return (min(fail) if fail else max(need, default=math.inf)), runs, min((fills.get(x, 0) for x in runs), default=0)
+    return power_claim_need(need, expected)[0], runs, min((fills.get(x, 0) for x in runs), default=0)
 
 
 def whole_systems(runs: list[str], all_runs: list[str]) -> list[str]:

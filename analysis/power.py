@@ -373,6 +373,22 @@ def _nanmax(values) -> float:
 MACHINE_CORES = 2
 
 
+def claim_need(needs, expected) -> tuple[float, list[int]]:
+    """A claim's need from its tests' (fills or k, expected outcome): expected to fail, one "no" decides
+    it, so the fewest of those expected no; else it holds only with every test, so the most. Returns the
+    need and the indices of the tests that set it."""
+    needs, expected = [float(x) for x in needs], list(expected)
+    fail = [i for i, e in enumerate(expected) if e == NO]
+    pool = fail or list(range(len(needs)))
+    if not pool:
+        return math.inf, []
+    known = [needs[i] for i in pool if not math.isnan(needs[i])]   # as pandas' min and max: NaN skipped
+    if not known:
+        return math.nan, []
+    need = min(known) if fail else max(known)
+    return need, [i for i in pool if needs[i] == need]
+
+
 def _claim_fills(g: pd.DataFrame, cost: pd.DataFrame, cores) -> dict:
     """A claim's fills: as its k (claim_frame), with fills_needed in the place of k: a claim expected to
     hold needs every test (the most fills), one expected to fail one "no" (the fewest of those expected
@@ -382,15 +398,9 @@ def _claim_fills(g: pd.DataFrame, cost: pd.DataFrame, cores) -> dict:
            "wall_hours_fills": math.nan}
     if "fills_needed" not in g or g.fills_needed.isna().any():
         return nan
-    fail = g[g.expected == NO]
-    if len(fail):
-        f = float(fail.fills_needed.min())
-        deciding = fail[fail.fills_needed == f]
-        low, high = float(fail.fills_low.min()), float(fail.fills_high.min())
-    else:
-        f = float(g.fills_needed.max())
-        deciding = g[g.fills_needed == f]
-        low, high = float(g.fills_low.max()), float(g.fills_high.max())
+    f, idx = claim_need(g.fills_needed, g.expected)
+    deciding = g.iloc[idx]
+    low, high = claim_need(g.fills_low, g.expected)[0], claim_need(g.fills_high, g.expected)[0]
     runs = list(dict.fromkeys(r for rs in deciding.runs for r in str(rs).split("; ") if r))
     cpu = fills_cpu_hours(f, runs, cost)
     return {**nan, "fills_needed": f, "fills_low": low, "fills_high": high,

@@ -242,3 +242,12 @@ def test_fills_cost_prices_a_fill_its_equilibrations_and_sets():
     # 3 more fills for two runs: 3 x (300 + 2 x (100 + 5 x 41)) = 2730 s
     assert pw.fills_cpu_hours(5, ["smooth/none", "smooth/5"], cost) == pytest.approx(2730 / 3600)
     assert pw.fills_cpu_hours(2, ["smooth/none"], cost) == 0.0
+
+
+def test_claim_need_one_no_decides_otherwise_every_test():
+    # expected to fail: the fewest fills of the tests expected "no"; else the most of all (one rule for
+    # the power table's claims and the extension's plan)
+    assert pw.claim_need([3, 8, 5], [cl.YES, cl.NO, cl.NO]) == (5.0, [2])
+    assert pw.claim_need([3, 8, 8], [cl.YES, cl.YES, cl.YES]) == (8.0, [1, 2])
+    assert pw.claim_need([float("nan"), 4], [cl.YES, cl.YES]) == (4.0, [1])   # NaN skipped, as pandas does
+    assert pw.claim_need([], []) == (float("inf"), [])
