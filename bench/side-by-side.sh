@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Two (or more) solver binaries timed side by side on the same bench states, alternating run by run so
+# that the machine's drift falls on both alike (a ratio holds on a noisy machine, an absolute time does not).
+#   bench/side-by-side.sh NAME=SILO NAME=SILO [...]
+#   SCENES="paper-smooth-ho5 paper-rough-ho5" THREADS=1 REPS=3 STEPS=2000 bench/side-by-side.sh old=/tmp/silo new=build/bin/silo
+# One line a run: scene, threads, repeat, name, total ns per particle-step and the per-pass split that
+# `silo run` prints (pairs, the per-grain visit, integration, neighbour rebuild). The states are
+# bench/solver.sh's cache (build/bench/<scene>.steady.h5, made there if missing).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ $# -ge 2 ] || { sed -n '2,8p' "$0" >&2; exit 2; }
+SCENES=${SCENES:-paper-smooth-ho5 paper-rough-ho5}
+THREADS=${THREADS:-1}
+REPS=${REPS:-3}
+STEPS=${STEPS:-2000}
+for b in "$@"; do
+  case "$b" in *=*) ;; *) echo "side-by-side: $b: expected NAME=PATH" >&2; exit 2 ;; esac
+  [ -x "${b#*=}" ] || { echo "side-by-side: ${b#*=}: not an executable silo binary" >&2; exit 2; }
+done
+for sc in $SCENES; do
+  [ -f "build/bench/$sc.steady.h5" ] || bench/solver.sh --scene "bench/scenes/$sc.yaml" --steps 10 >/dev/null
+  for t in $THREADS; do
+    for r in $(seq "$REPS"); do
+      for b in "$@"; do
+        out=$(SILO_FIXED_THREADS=1 OMP_NUM_THREADS=$t OMP_PROC_BIND=true "${b#*=}" run --scene "bench/scenes/$sc.yaml" \
+          --state "build/bench/$sc.steady.h5" --steps "$STEPS" --threads "$t" 2>&1)
+        total=$(echo "$out" | tail -n 1 | sed -E 's/.*ns_per_particle_step=([0-9.]+).*/\1/')
+        parts=$(echo "$out" | sed -n -E 's/^ +([^:]+): ([0-9.]+) ns per particle-step$/\2/p' | tr '\n' ' ')
+        echo "scene=$sc threads=$t rep=$r ${b%%=*} total=$total passes: $parts"
+      done
+    done
+  done
+done
