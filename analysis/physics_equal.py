@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .inference import Region, decide, holm_levels, holm_order, interval, jackknife, p_values, NO, YES
+from .claims import Test, decide_family
+from .inference import NO, YES, Region, jackknife
 from .power import check_power, clearance, factor_plain
 
 QUANTITIES = ("Q", "v_c", "phi_c")
@@ -60,27 +61,24 @@ def compare(old: dict, new: dict, tolerance: float, alpha: float, power: float =
     if not 0 < tolerance < 1 or not 0 < alpha < 1:
         raise ValueError(f"tolerance {tolerance} and alpha {alpha} must lie in (0, 1)")
     region = Region(-tolerance, tolerance)
+    tests = [Test("physics_equal", f"{q}: |new/old - 1| < {tolerance:g}", q, region=region,
+                  estimate=jackknife(lambda m, q=q: m["new"][q] / m["old"][q] - 1.0, {"old": {q: old[q]}, "new": {q: new[q]}}))
+             for q in QUANTITIES]
+    decide_family(tests, alpha)   # the claims' rule: p-values, Holm levels, intervals, outcomes
     rows = []
-    for q in QUANTITIES:
-        est = jackknife(lambda m, q=q: m["new"][q] / m["old"][q] - 1.0, {"old": {q: old[q]}, "new": {q: new[q]}})
-        p_holds, p_fails = p_values(est, region)
-        rows.append({"quantity": q, "old": float(np.nanmean(old[q])), "new": float(np.nanmean(new[q])),
-                     "sets_old": int(np.isfinite(old[q]).sum()), "sets_new": int(np.isfinite(new[q]).sum()),
-                     "rel_diff": est.value, "se": est.se, "dof": est.dof, "tolerance": tolerance,
-                     "p_equal": p_holds, "p_different": p_fails, "_est": est, "_est_k": est})
-    p = [min(r["p_equal"], r["p_different"]) if math.isfinite(r["p_equal"]) else math.nan for r in rows]
-    levels, passes = holm_levels(p, alpha)
-    for rank, i in enumerate(holm_order(p), 1):
-        r = rows[i]
-        r["level"], r["holm_rank"] = levels[i], rank
-        r["low"], r["high"] = interval(r.pop("_est"), levels[i])
-        outcome = decide(r["p_equal"], r["p_different"], levels[i]) if passes[i] else "unresolved"
-        r["verdict"] = VERDICTS.get(outcome, "not resolved")
-        est, sets = r.pop("_est_k"), min(r["sets_old"], r["sets_new"])
-        c = clearance(levels[i], est.dof, power) if est.ok else math.nan
+    for q, t in zip(QUANTITIES, tests):
+        est, n_old, n_new = t.estimate, int(np.isfinite(old[q]).sum()), int(np.isfinite(new[q]).sum())
+        sets = min(n_old, n_new)
+        row = {"quantity": q, "old": float(np.nanmean(old[q])), "new": float(np.nanmean(new[q])),
+               "sets_old": n_old, "sets_new": n_new,
+               "rel_diff": est.value, "se": est.se, "dof": est.dof, "tolerance": tolerance,
+               "p_equal": t.p_holds, "p_different": t.p_fails, "level": t.level, "holm_rank": t.holm_rank,
+               "low": t.low, "high": t.high, "verdict": VERDICTS.get(t.outcome, "not resolved")}
+        c = clearance(t.level, est.dof, power) if est.ok else math.nan
         for column, truth in (("sets_needed", est.value), ("sets_needed_if_same", 0.0)):
             k = factor_plain(truth, est.se, -tolerance, tolerance, c)[0] if est.ok else math.nan
-            r[column] = max(sets, math.ceil(k * sets)) if math.isfinite(k) else math.inf
+            row[column] = max(sets, math.ceil(k * sets)) if math.isfinite(k) else math.inf
+        rows.append(row)
     return pd.DataFrame(rows)
 
 

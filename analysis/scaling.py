@@ -9,7 +9,6 @@ grain against the grain count, one line per thread count, log-scaled grain axis.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import pandas as pd
 
@@ -51,7 +50,12 @@ def main(argv=None) -> int:
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[2], file=sys.stderr)
         return 2
-    plot(read(argv[0]), argv[1])
+    try:
+        table = read(argv[0])
+    except (OSError, ValueError) as e:
+        print(f"analysis.scaling: {e}", file=sys.stderr)
+        return 2
+    plot(table, argv[1])
     return 0
 
 

@@ -16,7 +16,9 @@ THREADS_LIST=${THREADS_LIST:-1 2}
 SIZES=${SIZES:-paper-smooth-ho5-short:1 paper-smooth-ho5:1 paper-smooth-ho5:11 paper-smooth-ho5:53}
 mkdir -p "$out"
 [ -x build/bin/bench_scaling ] || cmake --build build --target bench_scaling -j2 >/dev/null
-echo "grains,threads,ns_per_particle_step,bytes_per_grain,rss_mb,scene,copies,rep" > "$out/scaling.csv"
+table="$out/scaling.csv.partial"   # renamed when every size is measured: no table that looks finished
+echo "grains,threads,ns_per_particle_step,bytes_per_grain,rss_mb,scene,copies,rep" > "$table"
+: > "$out/passes.log"
 for size in $SIZES; do
   scene=${size%%:*} copies=${size#*:}
   [ -f "build/bench/$scene.steady.h5" ] || bench/solver.sh --scene "bench/scenes/$scene.yaml" --steps 10 >/dev/null
@@ -26,10 +28,11 @@ for size in $SIZES; do
         --state "build/bench/$scene.steady.h5" --tiles "$copies" --steps "$STEPS" --threads "$th" 2>"$out/last.log" | tail -n 1)
       echo "scaling: $scene x$copies rep=$rep $line ($(sed -n 1p "$out/last.log" | cut -d: -f2 | xargs))" >&2
       eval "$(echo "$line" | tr ' ' '\n' | sed -n 's/^\(grains\|threads\|ns_per_particle_step\|rss_mb\|bytes_per_grain\)=/\1=/p')"
-      echo "$grains,$threads,$ns_per_particle_step,$bytes_per_grain,$rss_mb,$scene,$copies,$rep" >> "$out/scaling.csv"
+      echo "$grains,$threads,$ns_per_particle_step,$bytes_per_grain,$rss_mb,$scene,$copies,$rep" >> "$table"
       cat "$out/last.log" >> "$out/passes.log"
     done
   done
 done
+mv "$table" "$out/scaling.csv"
 /usr/bin/python3 -m analysis.scaling "$out/scaling.csv" "$out/scaling.png"
 echo "scaling: $out/scaling.csv, $out/scaling.png (where the time goes: $out/passes.log)"
