@@ -7,10 +7,10 @@
 # Cost model (what it simulates; dt = 1e-4, so one time unit is 1e4 steps of ~18 700 grains):
 #   fill         4 runs (2 fills per wall type), settling ~25 time units each      100 time units
 #   equilibrate  12 runs x 2 fills x 10 time units                                 240
-#   sample       12 runs x 10 sets x 4 time units (80 frames x 500 steps)          480
+#   sample       12 runs x 10 sets x 3 time units (60 frames x 500 steps)          360
 #   snapshot     2 side runs x 20 frames x 200 steps                                  1
-#   analysis     coarse graining, tables, figures, report: 120 sets x 80 frames
-# ~ 820 time units = 8.2e6 steps ~ 1.5e11 grain-steps, 2 jobs at a time (snakemake -c2,
+#   analysis     coarse graining, tables, figures, report: 120 sets x 60 frames
+# ~ 700 time units = 7.0e6 steps ~ 1.3e11 grain-steps, 2 jobs at a time (snakemake -c2,
 # solver.threads = 1); a cluster job's runtime prices them with the schema's `resources:` rates. The
 # fill is the least certain term: it lasts until the packing is at rest, bounded by fill.max_time.
 # The LAMMPS cross-validation and the accuracy-cost study are off here (report: below); they reuse
@@ -51,9 +51,11 @@ scene:                # everything of docs/scene.md except name, grains.count, s
   equilibrate: {criterion: fixed_time, time: 10, window: 5, windows: 3, tolerance: 0.1, max_time: 200}
   sample:
     # frames per set (paper: 10 000): fewer frames only widen the error bars; the accuracy-cost study
-    # finds no bias from halving them, nor from a coarser frame interval or w = 2 d
-    frames: 80
-    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 4 time units
+    # finds no bias from halving them, nor from a coarser frame interval or w = 2 d. 60 (3 time units),
+    # not 80: with 80 the DAG took 87-100 min on 2 cores (slower days of the VM), beyond the 90-minute
+    # budget; 60 cuts the sample stage (62 % of the CPU) by a quarter (docs/performance.md)
+    frames: 60
+    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 3 time units
     snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
     exit_region: {margin: 2.0, half_height: 2.0}
   output: {progress_seconds: 10}
