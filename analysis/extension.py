@@ -24,11 +24,16 @@ The plan (fixed before the run; plan()). After round r < R, a claim not resolved
 open tests are expected to resolve within the fills the remaining rounds can add: each test's fills_needed
 (analysis/power.py:fills_of, at the next round's Bonferroni level alpha_{r+1} / open tests, from the fills
 its runs have now); a claim expected to hold needs every open test (the most fills), one expected to fail
-one test expected "no" (the fewest). Candidates, fewest fills first (ties: the lower claim), are taken
-while the round's price, fills_per_round more fills for the union of the runs their open tests read at
-the base design's measured costs (power.fills_cpu_hours on tables/power_cost.csv), plus what the earlier
-rounds were priced, stays within claims.extend.budget_cpu_hours. A round extends every run of each system
-it touches (whole_systems), so that a system's runs keep the same fills. No candidate fits: the rounds
+one test expected "no" (the fewest). A candidate is priced at the fills it needs, not at the next round
+alone: it needs n = ceil((fills_needed - fills now) / fills_per_round) rounds (at least 1), and round k of
+the plan adds fills_per_round fills to the runs of every chosen claim that needs k rounds or more, at the
+base design's measured costs (power.fills_cpu_hours on tables/power_cost.csv; price_to_need). Candidates,
+fewest fills first (ties: the lower claim), are taken while that price of all the chosen, plus what the
+earlier rounds were priced, stays within claims.extend.budget_cpu_hours: a claim whose rounds the budget
+cannot pay for is not begun (a round spent on it would buy no verdict). The next round extends the runs
+of every chosen claim; the plan after it prices them again from the new estimates. A round extends every
+run of each system it touches (whole_systems), so that a system's runs keep the same fills. No candidate
+fits: the rounds
 left add no sets (they decide the same data again at their smaller levels, which can only resolve less). The plan reads measured costs only to check the budget: on another
 machine it may differ only for a claim priced at the budget's edge; each round's plan is written
 (extension/round=<r>/plan.yaml) and read again when a run resumes.
@@ -47,8 +52,8 @@ from .power import edges_to_clear, fills_cpu_hours, fills_of, test_runs
 from .sampling import extension_fills
 
 ROUND_COLUMNS = ["round", "alpha", "claim", "verdict", "tests", "tests_open", "tests_decided_now"]
-PLAN_KEYS = ("round", "alpha_next", "runs", "fills", "claims", "fills_needed", "cpu_hours", "cpu_hours_before",
-             "budget_cpu_hours", "reason")
+PLAN_KEYS = ("round", "alpha_next", "runs", "fills", "claims", "fills_needed", "rounds_needed", "cpu_hours",
+             "cpu_hours_to_need", "cpu_hours_before", "budget_cpu_hours", "reason")
 
 
 def look_levels(alpha: float, rounds: int) -> list[float]:
@@ -122,6 +127,22 @@ def whole_systems(runs: list[str], all_runs: list[str]) -> list[str]:
     return [r for w in systems for r in all_runs if r.split("/")[0] == w]
 
 
+def rounds_to_need(need: float, fewest: int, per_round: int) -> int:
+    """The rounds of per_round fills that take runs with `fewest` fills to `need` (at least one)."""
+    return max(1, math.ceil((need - fewest) / per_round))
+
+
+def price_to_need(chosen: list[tuple[int, list[str]]], all_runs: list[str], per_round: int, base_fills: int,
+                  cost: pd.DataFrame) -> float:
+    """CPU hours of the rounds that the chosen claims, (rounds needed, runs) each, need: round k adds per_round
+    fills to the whole systems of those that need k rounds or more (module text)."""
+    total = 0.0
+    for k in range(1, max((n for n, _ in chosen), default=0) + 1):
+        union = whole_systems([r for n, rs in chosen if n >= k for r in rs], all_runs)
+        total += fills_cpu_hours(base_fills + per_round, union, cost)
+    return total
+
+
 def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: pd.DataFrame, *, round_: int,
          rounds: int, per_round: int, base_fills: int, alpha: float, power: float, budget: float,
          spent: float) -> dict:
@@ -130,8 +151,9 @@ def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: 
     spent: the CPU hours earlier rounds were priced."""
     levels = look_levels(alpha, rounds)
     out = {"round": round_, "alpha_next": levels[round_ + 1] if round_ < rounds else math.nan, "runs": [],
-           "fills": [], "claims": [], "fills_needed": {}, "cpu_hours": 0.0, "cpu_hours_before": float(spent),
-           "budget_cpu_hours": float(budget), "reason": ""}
+           "fills": [], "claims": [], "fills_needed": {}, "rounds_needed": {}, "cpu_hours": 0.0,
+           "cpu_hours_to_need": 0.0, "cpu_hours_before": float(spent), "budget_cpu_hours": float(budget),
+           "reason": ""}
     if round_ >= rounds:
         out["reason"] = "the last round: nothing left to plan"
         return out
@@ -149,21 +171,24 @@ def plan(tests: pd.DataFrame, verdicts: pd.DataFrame, sets: pd.DataFrame, cost: 
         need, runs, fewest = claim_need(open_tests[open_tests["claim"].astype(int) == c], fills, level, power)
         out["fills_needed"][c] = need
         if runs and math.isfinite(need) and need <= fewest + per_round * (rounds - round_):
-            candidates.append((need, c, runs))
-    chosen, runs, cheapest = [], [], math.inf
-    for need, c, rs in sorted(candidates):
-        union = whole_systems(runs + rs, list(fills))
-        price = fills_cpu_hours(base_fills + per_round, union, cost)
-        cheapest = min(cheapest, price)
-        if spent + price <= budget:
-            chosen, runs = chosen + [c], union
+            candidates.append((need, c, runs, rounds_to_need(need, fewest, per_round)))
+    chosen, taken, cheapest = [], [], (math.inf, 0)
+    for need, c, rs, n in sorted(candidates):
+        alone = price_to_need([(n, rs)], list(fills), per_round, base_fills, cost)
+        cheapest = min(cheapest, (alone, n))
+        if spent + price_to_need(taken + [(n, rs)], list(fills), per_round, base_fills, cost) <= budget:
+            chosen, taken = chosen + [c], taken + [(n, rs)]
+            out["rounds_needed"][c] = n
     if not chosen:
         out["reason"] = ("no open claim is expected to resolve within the rounds left" if not candidates else
                          f"the budget left ({budget - spent:.2f} CPU h) is less than the cheapest candidate's "
-                         f"next round ({cheapest:.2f} CPU h)")
+                         f"price to its fills needed ({cheapest[0]:.2f} CPU h over {cheapest[1]} "
+                         f"round{'s' * (cheapest[1] != 1)})")
         return out
+    runs = whole_systems([r for _, rs in taken for r in rs], list(fills))
     out.update(runs=runs, claims=chosen, fills=extension_fills(base_fills, per_round, round_ + 1),
                cpu_hours=fills_cpu_hours(base_fills + per_round, runs, cost),
+               cpu_hours_to_need=price_to_need(taken, list(fills), per_round, base_fills, cost),
                reason=f"claims {', '.join(map(str, chosen))}: their open tests' runs get {per_round} more fills")
     return out
 
@@ -241,13 +266,15 @@ def markdown(rounds: list[pd.DataFrame], plans: list[dict], calibration: pd.Data
     rows = [head, "| --- |" + " --- |" * len(hist.columns)]
     rows += [f"| {c} | " + " | ".join(f"**{v}**" if v != VERDICT[UNRESOLVED] else v for v in hist.loc[c]) + " |"
              for c in hist.index]
-    prows = ["| after round | claims pursued | runs extended | fills added | CPU h (priced) | CPU h (measured) "
-             "| CPU h before (priced) | budget | why |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    prows = ["| after round | claims pursued (rounds they need) | runs extended | fills added | CPU h (priced) "
+             "| CPU h (measured) | CPU h to their need (priced) | CPU h before (priced) | budget | why |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for p, took in zip(plans, measured, strict=True):
-        prows.append(f"| {p['round']} | {', '.join(map(str, p['claims'])) or '—'} | {'; '.join(p['runs']) or '—'} | "
+        pursued = ", ".join(f"{c} ({p['rounds_needed'][c]})" for c in p["claims"]) or "—"
+        prows.append(f"| {p['round']} | {pursued} | {'; '.join(p['runs']) or '—'} | "
                      f"{', '.join(map(str, p['fills'])) or '—'} | {p['cpu_hours']:.2f} | {took:.2f} | "
-                     f"{p['cpu_hours_before']:.2f} | {p['budget_cpu_hours']:.2f} | {p['reason']} |")
+                     f"{p['cpu_hours_to_need']:.2f} | {p['cpu_hours_before']:.2f} | {p['budget_cpu_hours']:.2f} | "
+                     f"{p['reason']} |")
     cal = calibration[calibration["truth"] == "at the edge"]
     seq = cal[cal["design"] == "sequential"].iloc[0]
     naive = cal[cal["design"] != "sequential"].iloc[0]
@@ -276,6 +303,7 @@ def write_plan(path, p: dict) -> None:
 
     clean = {k: p[k] for k in PLAN_KEYS}
     clean["fills_needed"] = {int(c): float(f) for c, f in p["fills_needed"].items()}
+    clean["rounds_needed"] = {int(c): int(n) for c, n in p["rounds_needed"].items()}
     with open(path, "w") as fh:
         yaml.safe_dump(clean, fh, sort_keys=False)
 
@@ -293,9 +321,11 @@ def read_plan(path) -> dict:
 
 def plans_frame(plans: list[dict], measured: list[float]) -> pd.DataFrame:
     """One row per plan (extension/plans.csv), with cpu_hours_measured: what the round it started took."""
-    return pd.DataFrame([{**{k: p[k] for k in PLAN_KEYS if k not in ("runs", "fills", "claims", "fills_needed")},
+    return pd.DataFrame([{**{k: p[k] for k in PLAN_KEYS if k not in ("runs", "fills", "claims", "fills_needed",
+                                                                   "rounds_needed")},
                           "cpu_hours_measured": float(took),
                           "claims": " ".join(map(str, p["claims"])), "runs": "; ".join(p["runs"]),
                           "fills": " ".join(map(str, p["fills"])),
-                          "fills_needed": "; ".join(f"{c}: {f:g}" for c, f in p["fills_needed"].items())}
+                          "fills_needed": "; ".join(f"{c}: {f:g}" for c, f in p["fills_needed"].items()),
+                          "rounds_needed": "; ".join(f"{c}: {n}" for c, n in p["rounds_needed"].items())}
                          for p, took in zip(plans, measured, strict=True)])

@@ -122,10 +122,19 @@ def test_the_plan_pursues_what_can_resolve_within_the_budget():
     assert p["claims"] == [1] and p["runs"] == whole and p["fills"] == [2, 3]
     assert p["cpu_hours"] == pytest.approx(price) and p["alpha_next"] == 0.0125
     assert math.isfinite(p["fills_needed"][1]) and not math.isfinite(p["fills_needed"][2])
+    # claim 1 needs 5 fills from 2: two rounds of 2, both priced against the budget before the first
+    assert p["fills_needed"][1] == 5 and p["rounds_needed"] == {1: 2}
+    assert p["cpu_hours_to_need"] == pytest.approx(2 * price)
+    # a budget that pays for one of the two rounds begins neither (the round would buy no verdict)
+    one = plan(tests, verdicts, sets, cost(), budget=1.5 * price, **kw)
+    assert one["claims"] == [] and f"({2 * price:.2f} CPU h over 2 rounds)" in one["reason"]
+    assert plan(tests, verdicts, sets, cost(), budget=2 * price, **kw)["claims"] == [1]
     # the price against the budget, earlier rounds counted
     short = plan(tests, verdicts, sets, cost(), budget=0.99 * price, **kw)
-    assert short["runs"] == [] and short["reason"].startswith("the budget left") and f"({price:.2f} CPU h)" in short["reason"]
-    assert plan(tests, verdicts, sets, cost(), budget=1.5 * price, **{**kw, "spent": 0.6 * price})["claims"] == []
+    assert short["runs"] == [] and short["reason"].startswith("the budget left")
+    assert plan(tests, verdicts, sets, cost(), budget=2.5 * price, **{**kw, "spent": 0.6 * price})["claims"] == []
+    # at the last plan claim 1 has one round left: its need is out of reach, so it is no candidate
+    assert plan(tests, verdicts, sets, cost(), budget=10 * price, **{**kw, "round_": 1})["claims"] == []
     done = tests.assign(outcome=[YES, NO, YES])
     assert plan(done, verdicts, sets, cost(), budget=10 * price, **kw)["reason"] == "every claim is resolved"
     # a claim that fails is resolved, its other tests open or not
@@ -143,6 +152,7 @@ def test_a_plan_is_read_back_as_written(tmp_path):
     write_plan(tmp_path / "plan.yaml", p)
     back = read_plan(tmp_path / "plan.yaml")
     assert back["runs"] == p["runs"] and back["fills"] == p["fills"] and back["fills_needed"][2] == math.inf
+    assert back["rounds_needed"] == p["rounds_needed"] and back["cpu_hours_to_need"] == p["cpu_hours_to_need"]
     frame = plans_frame([back], [0.25])
     assert frame["claims"].iloc[0] == "1" and frame["cpu_hours_measured"].iloc[0] == 0.25
     with pytest.raises(ValueError):   # a plan without its round's measured cost, or a cost without its plan
