@@ -56,10 +56,10 @@ scene:                # everything of docs/scene.md except name, grains.count, s
   # re-entering grains from top_y onto the free surface (~40 d: ~9 time units)
   equilibrate: {criterion: fixed_time, time: 10, window: 5, windows: 3, tolerance: 0.1, max_time: 200}
   sample:
-    # frames per set (paper: 10 000): fewer frames only widen the error bars; the accuracy-cost study
-    # finds no bias from halving them, nor from a coarser frame interval or w = 2 d
-    frames: 80
-    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 4 time units
+    # frames per set: the default's (config/config.yaml), so that its run is round 0. The published study
+    # (docs/studies/extension/) ran on the default of 2026-12-24 with 80 frames, before the default's were 60
+    frames: 60
+    frame_interval: 500   # steps between frames: 0.05 time units, so a set covers 3 time units
     snapshot_every: 0     # the sets carry no full snapshots; the snapshot rule makes them
     exit_region: {margin: 2.0, half_height: 2.0}
   output: {progress_seconds: 10}

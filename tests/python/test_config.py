@@ -202,3 +202,12 @@ def test_the_snakefile_includes_every_rule_file_by_name():
     assert included[:2] == ["config.smk", "common.smk"]
     assert sorted(included) == sorted(p.name for p in (REPO / "workflow/rules").glob("*.smk"))
     assert "glob" not in text
+
+
+def test_the_extension_config_is_the_default_with_its_rounds():
+    # config/extension.yaml reuses the default run as its round 0 (same `run:`): any other difference
+    # would make Snakemake simulate the base design again, under the default's name
+    default, extension = load("config.yaml"), load("extension.yaml")
+    assert extension["claims"].pop("extend")["rounds"] >= 1
+    assert extension["report"].pop("publish") != default["report"].pop("publish")
+    assert extension == default
