@@ -1,6 +1,8 @@
 # Sized to resolve every claim the default run leaves open: the default config (config/config.yaml, the
-# paper's design) with sets 87.5 times longer, from the default run's power analysis
-# (docs/reproduction/tables/power_claims.csv; docs/statistics.md, "Power analysis"): at 4 time units a set,
+# paper's design) with sets 87.5 times longer, from the default run's power analysis as published when the
+# default's sets were 4 time units (docs/statistics.md, "Power analysis"; docs/reproduction/ has been remade
+# since with sets of 3 and the fills' two-level errors, under which longer sets no longer resolve these
+# claims: README, "Beyond the default run"): at 4 time units a set,
 # claims 2, 5 and 7 were not resolved, and for each of their deciding tests to resolve with probability
 # 0.8 they need k = 3.3, 86.7 and 32.2 times longer sets; claim 5's (the rough no-obstacle v_y profile
 # against its mirror image: D = 0.059 +- 0.029 on a tolerance of 0.05) sets the length: 350 time units

@@ -66,7 +66,10 @@ def synthetic(rate, lay=None, noise=0.5, seed=0, n_sigma=2.0):
 def test_window_from_the_configs_layout():
     # CI: 3 of equilibration, 10 sets of 50 frames over 1 time unit -> 6 + 20 windows of 0.5
     assert st.choose_window(3.0, 1.0, 50, 10) == pytest.approx(0.5)
-    # default: 10 of equilibration, 10 sets of 80 frames over 4 -> 5 + 20 windows of 2
+    # default: 10 of equilibration, a fill's chain of 5 sets of 60 frames over 3 -> 10 + 15 windows of 1
+    # (1.5 would give 16.7 in all, short of 20)
+    assert st.choose_window(10.0, 3.0, 60, 5) == pytest.approx(1.0)
+    # 10 sets of 80 frames over 4 (the default before the fills) -> 5 + 20 windows of 2
     assert st.choose_window(10.0, 4.0, 80, 10) == pytest.approx(2.0)
     # the paper's: sets of 10 000 frames over 200, at least 30 of equilibration -> windows of 5
     assert st.choose_window(30.0, 200.0, 10000, 10) == pytest.approx(5.0)
