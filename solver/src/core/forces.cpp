@@ -15,30 +15,34 @@ namespace silo {
 
 namespace {
 
-// The pair pass in blocks: each block's gathered inputs are copied into contiguous lanes (structure
-// of arrays), the contact law runs over the lanes with no gathers, so that it vectorises, and writes
-// the pairs' forces and histories in place. Every lane does the scalar law's IEEE operations: the
-// same bits, whatever the vector width or the thread count.
+// The pair pass in blocks: each block's listed pairs are tested for touching first (the centres'
+// distance against the reach, as the law's record computes it), and only the touching ones are copied
+// into contiguous lanes (structure of arrays) with the rest of their record; the contact law runs over
+// those lanes with no gathers, so that it vectorises, and its forces and histories are written back to
+// the pairs' slots. A pair apart gets what the law's blend gives it (join: zero force, torque lever and
+// history) without the law: about a fifth of the listed pairs are apart in the paper's steady flow.
+// Every lane does the scalar law's IEEE operations: the same bits, whatever the vector width or the
+// thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
-enum Lane { RX, RY, RZ, REACH, ME, RE, DVX, DVY, DVZ, LX, LY, LZ, OVERLAP, lane_fields };
+enum Lane { RX, RY, RZ, REACH, ME, RE, DVX, DVY, DVZ, LX, LY, LZ, SX, SY, SZ, FX, FY, FZ, NX, NY, NZ, OVERLAP, lane_fields };
 struct alignas(64) PairLanes {
   double a[lane_fields][lanes];
+  uint32_t slot[lanes], i[lanes], j[lanes];  // lane k: the block's pair slot[k], grains i and j
 };
 
-// Pairs q0 .. q0 + n - 1; shear, force and nxft point at pair q0's packed xyz. One copy per
-// instruction set, picked when the program loads; all give the same bits.
+// The law on the first n lanes (all touching): the history SX.. in, the force FX.., n x F_t NX.., the
+// history SX.. and the overlap out. One copy per instruction set, picked when the program loads; all give
+// the same bits.
 template <class Law, bool Friction>
-[[gnu::target_clones("avx512f", "avx2", "default")]] long law_on_lanes(const Law& law_in, double dt, int n, PairLanes& L,
-                                                                        double* __restrict shear,
-                                                                        double* __restrict force,
-                                                                        double* __restrict nxft) {
+[[gnu::target_clones("avx512f", "avx2", "default")]] long law_on_lanes(const Law& law_in, double dt, int n,
+                                                                        PairLanes& L) {
   using law::V3;
   auto& a = L.a;
   const Law law = law_in;  // a local: nothing the loop stores can alias it
   long touching = 0;
 #pragma GCC ivdep
   for (int l = 0; l < n; ++l) {
-    const V3 s0 = Friction ? V3{shear[3 * l], shear[3 * l + 1], shear[3 * l + 2]} : V3{0, 0, 0};
+    const V3 s0 = Friction ? V3{a[SX][l], a[SY][l], a[SZ][l]} : V3{0, 0, 0};
     const V3 lever = Friction ? V3{a[LX][l], a[LY][l], a[LZ][l]} : V3{0, 0, 0};
     law::ContactPoint record;
     const bool touch = law::sphere_sphere<Friction>(V3{a[RX][l], a[RY][l], a[RZ][l]}, a[REACH][l],
@@ -46,10 +50,10 @@ template <class Law, bool Friction>
                                                     Law::uses_radius ? a[RE][l] : 0.0, record);
     const law::Contact c = law::join<Friction>(law, touch, record, s0, dt);
     touching += c.touching;
-    force[3 * l] = c.f.force.x, force[3 * l + 1] = c.f.force.y, force[3 * l + 2] = c.f.force.z;
+    a[FX][l] = c.f.force.x, a[FY][l] = c.f.force.y, a[FZ][l] = c.f.force.z;
     if (Friction) {
-      nxft[3 * l] = c.f.n_cross_ft.x, nxft[3 * l + 1] = c.f.n_cross_ft.y, nxft[3 * l + 2] = c.f.n_cross_ft.z;
-      shear[3 * l] = c.shear.x, shear[3 * l + 1] = c.shear.y, shear[3 * l + 2] = c.shear.z;  // 0 if open
+      a[NX][l] = c.f.n_cross_ft.x, a[NY][l] = c.f.n_cross_ft.y, a[NZ][l] = c.f.n_cross_ft.z;
+      a[SX][l] = c.shear.x, a[SY][l] = c.shear.y, a[SZ][l] = c.shear.z;
     }
     a[OVERLAP][l] = c.overlap;
   }
@@ -122,28 +126,49 @@ void Simulation::pair_pass(size_t) {
     for (long b = 0; b < nb; ++b) {
       const long q0 = b * lanes;
       const int n = (int)std::min<long>(lanes, np - q0);
+      // Which pairs touch, packed into the first m lanes without a branch (a pair apart is overwritten).
+      int m = 0;
       for (int l = 0; l < n; ++l) {
         const uint32_t i = nl_.pair_i[q0 + l], j = nl_.pair_j[q0 + l];
+        const law::V3 r{g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j)};
+        const double reach = g_.radius[i] + g_.radius[j];
+        a[RX][m] = r.x, a[RY][m] = r.y, a[RZ][m] = r.z, a[REACH][m] = reach;
+        L.slot[m] = (uint32_t)l, L.i[m] = i, L.j[m] = j;
+        m += law::dot(r, r) < reach * reach;  // sphere_sphere's test, the same operations
+      }
+      // The rest of the touching pairs' records.
+      for (int k = 0; k < m; ++k) {
+        const uint32_t i = L.i[k], j = L.j[k];
         const double R_i = g_.radius[i], R_j = g_.radius[j];
-        a[RX][l] = g_.pos.x(i) - g_.pos.x(j);
-        a[RY][l] = grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j));
-        a[RZ][l] = g_.pos.z(i) - g_.pos.z(j);
-        a[REACH][l] = R_i + R_j;
-        a[ME][l] = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
-        if (Law::uses_radius) a[RE][l] = R_i * R_j / (R_i + R_j);
-        a[DVX][l] = g_.vel.x(i) - g_.vel.x(j);
-        a[DVY][l] = g_.vel.y(i) - g_.vel.y(j);
-        a[DVZ][l] = g_.vel.z(i) - g_.vel.z(j);
+        a[ME][k] = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
+        if (Law::uses_radius) a[RE][k] = R_i * R_j / (R_i + R_j);
+        a[DVX][k] = g_.vel.x(i) - g_.vel.x(j);
+        a[DVY][k] = g_.vel.y(i) - g_.vel.y(j);
+        a[DVZ][k] = g_.vel.z(i) - g_.vel.z(j);
         if (Friction) {
-          a[LX][l] = R_i * g_.omega.x(i) + R_j * g_.omega.x(j);
-          a[LY][l] = R_i * g_.omega.y(i) + R_j * g_.omega.y(j);
-          a[LZ][l] = R_i * g_.omega.z(i) + R_j * g_.omega.z(j);
+          a[LX][k] = R_i * g_.omega.x(i) + R_j * g_.omega.x(j);
+          a[LY][k] = R_i * g_.omega.y(i) + R_j * g_.omega.y(j);
+          a[LZ][k] = R_i * g_.omega.z(i) + R_j * g_.omega.z(j);
+          const Vec3 s0 = pair_shear_.get(q0 + L.slot[k]);
+          a[SX][k] = s0.x(), a[SY][k] = s0.y(), a[SZ][k] = s0.z();
         }
       }
-      double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
+      contacts += law_on_lanes<Law, Friction>(law, dt, m, L);
+      // Apart: what the law's blend gives (zero); touching: the law's answer.
+      double* force = &pair_force_.x(q0);
       double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
-      contacts += law_on_lanes<Law, Friction>(law, dt, n, L, shear, &pair_force_.x(q0), nxft);
-      for (int l = 0; l < n; ++l) worst = std::max(worst, a[OVERLAP][l]);
+      double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
+      std::fill(force, force + 3 * n, 0.0);
+      if (Friction) std::fill(nxft, nxft + 3 * n, 0.0), std::fill(shear, shear + 3 * n, 0.0);
+      for (int k = 0; k < m; ++k) {
+        const long o = 3L * L.slot[k];
+        force[o] = a[FX][k], force[o + 1] = a[FY][k], force[o + 2] = a[FZ][k];
+        if (Friction) {
+          nxft[o] = a[NX][k], nxft[o + 1] = a[NY][k], nxft[o + 2] = a[NZ][k];
+          shear[o] = a[SX][k], shear[o + 1] = a[SY][k], shear[o + 2] = a[SZ][k];
+        }
+        worst = std::max(worst, a[OVERLAP][k]);
+      }
     }
   }
   contacts_ += contacts;
