@@ -20,7 +20,8 @@ namespace {
 // into contiguous lanes (structure of arrays) with the rest of their record; the contact law runs over
 // those lanes with no gathers, so that it vectorises, and its forces and histories are written back to
 // the pairs' slots. A pair apart gets what the law's blend gives it (join: zero force, torque lever and
-// history) without the law: about a fifth of the listed pairs are apart in the paper's steady flow.
+// history) without the law: in the paper's steady flow about half the listed pairs are apart with smooth
+// walls, three quarters with rough ones (bench states: 1.44 and 0.72 touching pairs a grain of 2.61 listed).
 // Every lane does the scalar law's IEEE operations: the same bits, whatever the vector width or the
 // thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
