@@ -31,16 +31,15 @@ struct alignas(64) PairLanes {
   uint32_t slot[lanes], i[lanes], j[lanes];  // lane k: the block's pair slot[k], grains i and j
 };
 
-// The law on the first n lanes (all touching): the history SX.. in, the force FX.., n x F_t NX.., the
-// history SX.. and the overlap out. One copy per instruction set, picked when the program loads; all give
+// The law on the first n lanes (all touching, so the caller counts them): the history SX.. in, the force
+// FX.., n x F_t NX.., the history SX.. and the overlap out. One copy per instruction set, picked when the program loads; all give
 // the same bits.
 template <class Law, bool Friction>
-[[gnu::target_clones("avx512f", "avx2", "default")]] long law_on_lanes(const Law& law_in, double dt, int n,
+[[gnu::target_clones("avx512f", "avx2", "default")]] void law_on_lanes(const Law& law_in, double dt, int n,
                                                                         PairLanes& L) {
   using law::V3;
   auto& a = L.a;
   const Law law = law_in;  // a local: nothing the loop stores can alias it
-  long touching = 0;
 #pragma GCC ivdep
   for (int l = 0; l < n; ++l) {
     const V3 s0 = Friction ? V3{a[SX][l], a[SY][l], a[SZ][l]} : V3{0, 0, 0};
@@ -50,7 +49,6 @@ template <class Law, bool Friction>
                                                     V3{a[DVX][l], a[DVY][l], a[DVZ][l]}, lever, a[ME][l],
                                                     Law::uses_radius ? a[RE][l] : 0.0, record);
     const law::Contact c = law::join<Friction>(law, touch, record, s0, dt);
-    touching += c.touching;
     a[FX][l] = c.f.force.x, a[FY][l] = c.f.force.y, a[FZ][l] = c.f.force.z;
     if (Friction) {
       a[NX][l] = c.f.n_cross_ft.x, a[NY][l] = c.f.n_cross_ft.y, a[NZ][l] = c.f.n_cross_ft.z;
@@ -58,7 +56,6 @@ template <class Law, bool Friction>
     }
     a[OVERLAP][l] = c.overlap;
   }
-  return touching;
 }
 
 // What one contact adds to a grain: the force, the torque (-R n x F_t, R the grain's radius), and
@@ -154,7 +151,8 @@ void Simulation::pair_pass(size_t) {
           a[SX][k] = s0.x(), a[SY][k] = s0.y(), a[SZ][k] = s0.z();
         }
       }
-      contacts += law_on_lanes<Law, Friction>(law, dt, m, L);
+      law_on_lanes<Law, Friction>(law, dt, m, L);
+      contacts += m;
       // Apart: what the law's blend gives (zero); touching: the law's answer.
       double* force = &pair_force_.x(q0);
       double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
