@@ -31,7 +31,8 @@ using namespace silo;
 namespace {
 
 // `silo --version`: the version, the git revision of the build (", dirty" when tracked files differed
-// from it) and the clone of the pair pass the loader picks (solver/src/core/forces.cpp; the same bits on each).
+// from it) and the clone of the pair pass's law and of the per-grain visit the loader picks (the same test
+// for both: solver/src/core/forces.cpp; the same bits on each).
 std::string version_line() {
   __builtin_cpu_init();
   const char* lanes = __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";

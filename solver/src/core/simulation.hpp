@@ -63,6 +63,9 @@ void set_adaptive_threads(bool on);
 bool fold_silo_walls();
 void set_fold_silo_walls(bool on);
 
+template <class Law>
+struct GrainVisit;  // forces.cpp: one thread's setup of the per-grain visit
+
 class Simulation {
  public:
   // `top_y` overrides the top of the periodic box (the fill uses a taller box than the flow).
@@ -166,6 +169,8 @@ class Simulation {
   // Per grain, once: the pair forces gathered, gravity, the obstacle's bumps.
   template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
   void grain_pass(size_t);
+  template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
+  void visit_block(GrainVisit<Law>& v, long block);
   template <class Law, class Kind, bool Friction, bool Moving> void surface_pass(size_t surface);
   using SurfacePass = void (Simulation::*)(size_t);
   template <class Law> static SurfacePass surface_pass_for(const Plane& p, bool friction, bool moving);
