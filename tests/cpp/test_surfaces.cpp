@@ -270,6 +270,40 @@ TEST(Surfaces, FoldedAndSeparateSurfacePassesAgreeBitForBit) {
   EXPECT_GT(stored, 0);
 }
 
+// The folded visit runs a block of 64 grains at a time (forces.cpp): with many grains, several blocks,
+// some touching the front wall, some the rear, some neither, the run is bit for bit the generic passes',
+// contacts counted alike.
+TEST(Surfaces, FoldedVisitInBlocksAgreesBitForBitWithTheGenericPasses) {
+  std::vector<GrainInit> list;
+  for (int j = 0; j < 30; ++j)
+    for (int i = 0; i < 9; ++i) {
+      const double d = 0.9 + 0.02 * ((7 * i + 3 * j) % 11);
+      const double R = 0.5 * d, z = std::vector<double>{R - 0.02, 0.6, 1.2 - R + 0.02}[(i + 2 * j) % 3];  // front, neither, rear
+      list.push_back({{-4.5 + 1.12 * i, 0.6 + 1.12 * j, z}, {0.1 * ((i % 3) - 1), 0, 0.3 * (((i + j) % 5) - 2)},
+                      {0, 0.5 * ((j % 3) - 1), 0}, d});
+    }
+  ASSERT_GT(list.size(), 4u * 64u);
+  auto run = [&](bool fold) {
+    set_fold_silo_walls(fold);
+    Simulation sim(scene_from(with(format2_text(), "count", std::to_string(list.size()))));
+    sim.set_outlet_open(true);
+    sim.set_grains(grains(list));
+    long contacts = 0;
+    for (int s = 0; s < 300; ++s) sim.step(), contacts += sim.contact_count();
+    set_fold_silo_walls(true);
+    return std::make_pair(sim.grains_by_id(), contacts);
+  };
+  const auto folded = run(true), separate = run(false);
+  EXPECT_EQ(folded.second, separate.second);
+  EXPECT_GT(folded.second, 300L * 20);  // the walls touched throughout (about 40 contacts a step)
+  for (size_t i = 0; i < list.size(); ++i) {
+    EXPECT_EQ(folded.first.position[i], separate.first.position[i]) << i;
+    EXPECT_EQ(folded.first.velocity[i], separate.first.velocity[i]) << i;
+    EXPECT_EQ(folded.first.omega[i], separate.first.omega[i]) << i;
+    EXPECT_EQ(folded.first.force[i], separate.first.force[i]) << i;
+  }
+}
+
 // Where the fill places grains and what a state's positions are checked against: between the side
 // walls across x and between the front and rear walls across z, as the surfaces put them; the base,
 // open through its aperture, bounds nothing.
