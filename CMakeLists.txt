@@ -37,6 +37,10 @@ if(SILO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
                       -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
+  # One copy of the per-grain visit, not one per instruction set (forces.cpp): the sanitizers check
+  # memory, the copies are the same source, and three copies of each of its instantiations took
+  # the assembler 15 minutes and 7 GB here.
+  add_compile_definitions(SILO_ONE_VISIT_COPY)
 endif()
 
 add_subdirectory(solver)

@@ -227,8 +227,13 @@ void Simulation::grain_pass(size_t) {
 // The visit of the grains of block b (b lanes .. b lanes + lanes - 1). One copy per instruction set,
 // picked when the program loads: on this machine the avx512f copy's visit is 5-11 % faster than the
 // x86-64 baseline's (measured), and all give the same bits (no fused multiply-adds: -ffp-contract=off).
+#ifdef SILO_ONE_VISIT_COPY  // the sanitizer build (CMakeLists.txt says why)
+#define SILO_VISIT_COPIES
+#else
+#define SILO_VISIT_COPIES [[gnu::target_clones("avx512f", "avx2", "default")]]
+#endif
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
-[[gnu::target_clones("avx512f", "avx2", "default")]] void Simulation::visit_block(GrainVisit<Law>& v, long b) {
+SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
   constexpr size_t S = GrainVisit<Law>::S;
   const long k0 = b * lanes;
   const int nk = (int)std::min<long>(lanes, (long)g_.size() - k0);
