@@ -174,6 +174,10 @@ void Simulation::pair_pass(size_t) {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
+// The visit's blocks: grains visited by one call of visit_block (the call, through the loader's pick of
+// the copy, is paid once a block).
+constexpr long visit_grains = 64;
+
 // One thread's visit: the laws and the surfaces, typed once a pass, and its tallies.
 template <class Law>
 struct GrainVisit {
@@ -209,7 +213,7 @@ void Simulation::grain_pass(size_t) {
   }
   setup.open = outlet_open_;
   setup.gravity = scene_.gravity, setup.dt = scene_.integration.dt, setup.Rb = bumps_.radius;
-  const long nb = ((long)g_.size() + lanes - 1) / lanes;
+  const long nb = ((long)g_.size() + visit_grains - 1) / visit_grains;
   long contacts = 0;
   double worst = 0;
 #pragma omp parallel if (parallel_) reduction(+ : contacts) reduction(max : worst)
@@ -224,9 +228,9 @@ void Simulation::grain_pass(size_t) {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-// The visit of the grains of block b (b lanes .. b lanes + lanes - 1). One copy per instruction set,
-// picked when the program loads: on this machine the avx512f copy's visit is 5-11 % faster than the
-// x86-64 baseline's (measured), and all give the same bits (no fused multiply-adds: -ffp-contract=off).
+// The visit of the grains of block b. One copy per instruction set, picked when the program loads: on
+// this machine the avx512f copy's visit is 12-17 % faster than the x86-64 baseline's (measured,
+// docs/performance.md), and all give the same bits (no fused multiply-adds: -ffp-contract=off).
 #ifdef SILO_ONE_VISIT_COPY  // the sanitizer build (CMakeLists.txt says why)
 #define SILO_VISIT_COPIES
 #else
@@ -235,12 +239,11 @@ void Simulation::grain_pass(size_t) {
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
   constexpr size_t S = GrainVisit<Law>::S;
-  const long k0 = b * lanes;
-  const int nk = (int)std::min<long>(lanes, (long)g_.size() - k0);
+  const long k0 = b * visit_grains, k1 = std::min<long>(k0 + visit_grains, (long)g_.size());
   const double dt = v.dt, Rb = v.Rb;
   long& contacts = v.contacts;
   double& worst = v.worst;
-  for (long k = k0; k < k0 + nk; ++k) {
+  for (long k = k0; k < k1; ++k) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     // The pair's force acts on its lower-id grain; the other gets the reaction. One loop over the
     // entries: f - F == f + (-1 F) exactly, so the sign is a factor, not a branch.
