@@ -34,8 +34,11 @@ if(SILO_WERROR)
 endif()
 if(SILO_SANITIZE)
   # GCC 12 reports false -Wmaybe-uninitialized inside <regex> and Eigen under the sanitizers.
+  # -O1, AddressSanitizer's recommended level (after the build type's -O2, so it wins), and no
+  # variable-location tracking (the line tables of the reports' stack traces stay): forces.cpp then
+  # compiles in ~2 minutes instead of ~10, the tests run no slower (measured, docs/performance.md).
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-                      -Wno-maybe-uninitialized)
+                      -Wno-maybe-uninitialized -O1 -fno-var-tracking-assignments)
   add_link_options(-fsanitize=address,undefined)
   # One copy of the per-grain visit, not one per instruction set (forces.cpp): the sanitizers check
   # memory, the copies are the same source, and three copies of each of its instantiations took
