@@ -25,6 +25,10 @@ namespace {
 // Every lane does the scalar law's IEEE operations: the same bits, whatever the vector width or the
 // thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
+
+// One copy per instruction set, picked when the program loads (main.cpp's version_line names the one
+// picked); every copy gives the same bits (no fused multiply-adds: -ffp-contract=off).
+#define SILO_COPIES_PER_ISA [[gnu::target_clones("avx512f", "avx2", "default")]]
 enum Lane { RX, RY, RZ, REACH, ME, RE, DVX, DVY, DVZ, LX, LY, LZ, SX, SY, SZ, FX, FY, FZ, NX, NY, NZ, OVERLAP, lane_fields };
 struct alignas(64) PairLanes {
   double a[lane_fields][lanes];
@@ -32,11 +36,9 @@ struct alignas(64) PairLanes {
 };
 
 // The law on the first n lanes (all touching, so the caller counts them): the history SX.. in, the force
-// FX.., n x F_t NX.., the history SX.. and the overlap out. One copy per instruction set, picked when the program loads; all give
-// the same bits.
+// FX.., n x F_t NX.., the history SX.. and the overlap out. One copy per instruction set.
 template <class Law, bool Friction>
-[[gnu::target_clones("avx512f", "avx2", "default")]] void law_on_lanes(const Law& law_in, double dt, int n,
-                                                                        PairLanes& L) {
+SILO_COPIES_PER_ISA void law_on_lanes(const Law& law_in, double dt, int n, PairLanes& L) {
   using law::V3;
   auto& a = L.a;
   const Law law = law_in;  // a local: nothing the loop stores can alias it
@@ -228,13 +230,12 @@ void Simulation::grain_pass(size_t) {
   max_overlap_ = std::max(max_overlap_, worst);
 }
 
-// The visit of the grains of block b. One copy per instruction set, picked when the program loads: on
-// this machine the avx512f copy's visit is 12-17 % faster than the x86-64 baseline's (measured,
-// docs/performance.md), and all give the same bits (no fused multiply-adds: -ffp-contract=off).
+// The visit of the grains of block b. One copy per instruction set: on this machine the avx512f copy's
+// visit is 12-17 % faster than the x86-64 baseline's (measured, docs/performance.md).
 #ifdef SILO_ONE_VISIT_COPY  // the sanitizer build (CMakeLists.txt says why)
 #define SILO_VISIT_COPIES
 #else
-#define SILO_VISIT_COPIES [[gnu::target_clones("avx512f", "avx2", "default")]]
+#define SILO_VISIT_COPIES SILO_COPIES_PER_ISA
 #endif
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
