@@ -1,5 +1,7 @@
 #include "core/neighbour.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -57,16 +59,28 @@ void NeighbourList::sort_order(const CellGrid& grid, const Grains& g, const std:
 
 namespace {
 
-// Calls f(m) for every grain m in the 3x3 cells around (x, y).
-template <class F>
-inline void for_each_nearby(const CellGrid& grid, const std::vector<uint32_t>& cell_start,
-                            const std::vector<uint32_t>& in_cell, double x, double y, F&& f) {
+// What a grain's scan finds: each candidate is written, and kept (counted) where it passes its test,
+// without a branch on the test, which is as often true as not.
+struct Found {
+  std::vector<uint32_t> v;
+  size_t used = 0;
+  void room(size_t n) {
+    if (used + n > v.size()) v.resize(2 * (used + n));
+  }
+  void keep(uint32_t m, bool yes) { v[used] = m, used += yes; }
+};
+
+// Keeps each m of the 3x3 cells around (x, y) for which test(m) holds.
+template <class Test>
+inline void scan_nearby(const CellGrid& grid, const std::vector<uint32_t>& cell_start,
+                        const std::vector<uint32_t>& in_cell, double x, double y, Found& found, Test&& test) {
   const int cx = grid.cell_x(x), cy = grid.cell_y(y);
   for (int dy = -1; dy <= 1; ++dy) {
     const int yy = (cy + dy + grid.ny) % grid.ny;
     for (int xx = std::max(0, cx - 1); xx <= std::min(grid.nx - 1, cx + 1); ++xx) {
       const int c = yy * grid.nx + xx;
-      for (uint32_t e = cell_start[c]; e < cell_start[c + 1]; ++e) f(in_cell[e]);
+      found.room(cell_start[c + 1] - cell_start[c]);
+      for (uint32_t e = cell_start[c]; e < cell_start[c + 1]; ++e) found.keep(in_cell[e], test(in_cell[e]));
     }
   }
 }
@@ -76,25 +90,38 @@ inline bool within(const CellGrid& grid, double dx, double dy, double dz, double
   return dx * dx + dy * dy + dz * dz < reach * reach;
 }
 
-// Compressed lists: entries [start[k], start[k+1]) of `out` are what scan(k, emit) emits for grain
-// k, sorted by `less`. A counting pass, a prefix sum and a filling pass, each parallel over grains.
+// Compressed lists: entries [start[k], start[k+1]) of `out` are what scan(k, found) keeps for grain
+// k, sorted by `less`. One scan a grain, into its thread's buffer (the scan is the build's cost: the
+// distance tests of every grain in the 3x3 cells); then a prefix sum, and each thread copies its grains'
+// runs into place. Both loops are one static schedule in one region, so a thread's buffer holds the
+// grains it copies, in order; the lists are the same whatever the thread count.
 template <class Scan, class Less>
 void build_lists(long n, Scan&& scan, Less&& less, std::vector<uint32_t>& start, std::vector<uint32_t>& out) {
   const long threshold = parallel_threshold();
   start.assign(n + 1, 0);
-#pragma omp parallel for schedule(static) if (n >= threshold)
-  for (long k = 0; k < n; ++k) {
-    uint32_t c = 0;
-    scan(k, [&](uint32_t) { ++c; });
-    start[k + 1] = c;
-  }
-  for (long k = 0; k < n; ++k) start[k + 1] += start[k];
-  out.resize(start[n]);
-#pragma omp parallel for schedule(static) if (n >= threshold)
-  for (long k = 0; k < n; ++k) {
-    uint32_t e = start[k];
-    scan(k, [&](uint32_t m) { out[e++] = m; });
-    std::sort(out.begin() + start[k], out.begin() + start[k + 1], less);
+#pragma omp parallel if (n >= threshold)
+  {
+    Found found;
+    found.v.resize(12 * (size_t)(n / omp_get_num_threads() + 1));  // ~5 kept a grain, and a cell's room
+#pragma omp for schedule(static)
+    for (long k = 0; k < n; ++k) {
+      const size_t c0 = found.used;
+      scan(k, found);
+      start[k + 1] = (uint32_t)(found.used - c0);
+    }
+#pragma omp single
+    {
+      for (long k = 0; k < n; ++k) start[k + 1] += start[k];
+      out.resize(start[n]);
+    }
+    size_t f = 0;
+#pragma omp for schedule(static)
+    for (long k = 0; k < n; ++k) {
+      const uint32_t e0 = start[k], e1 = start[k + 1];
+      std::copy(found.v.begin() + f, found.v.begin() + f + (e1 - e0), out.begin() + e0);
+      f += e1 - e0;
+      std::sort(out.begin() + e0, out.begin() + e1, less);
+    }
   }
 }
 
@@ -109,10 +136,10 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
   in_cell_.resize(n);
   for (long k = 0; k < n; ++k) in_cell_[k] = (uint32_t)k;
 
-  auto scan = [&](long k, auto&& emit) {
+  auto scan = [&](long k, Found& found) {
     const double xk = g.pos.x(k), yk = g.pos.y(k), zk = g.pos.z(k), rk = g.radius[k] + skin;
-    for_each_nearby(grid, cell_start_, in_cell_, xk, yk, [&](uint32_t m) {
-      if ((long)m != k && within(grid, xk - g.pos.x(m), yk - g.pos.y(m), zk - g.pos.z(m), rk + g.radius[m])) emit(m);
+    scan_nearby(grid, cell_start_, in_cell_, xk, yk, found, [&](uint32_t m) {
+      return ((long)m != k) & within(grid, xk - g.pos.x(m), yk - g.pos.y(m), zk - g.pos.z(m), rk + g.radius[m]);
     });
   };
 
@@ -164,11 +191,10 @@ void NeighbourList::bin_fixed(const CellGrid& grid, FixedGrains& f) const {
 
 void NeighbourList::build_fixed(const CellGrid& grid, const Grains& g, const FixedGrains& f, double skin) {
   const long n = (long)g.size();
-  auto scan = [&](long k, auto&& emit) {
+  auto scan = [&](long k, Found& found) {
     const double xk = g.pos.x(k), yk = g.pos.y(k), zk = g.pos.z(k), reach = g.radius[k] + f.radius + skin;
-    for_each_nearby(grid, f.cell_start, f.in_cell, xk, yk, [&](uint32_t b) {
-      if (within(grid, xk - f.pos.x(b), yk - f.pos.y(b), zk - f.pos.z(b), reach)) emit(b);
-    });
+    scan_nearby(grid, f.cell_start, f.in_cell, xk, yk, found,
+                [&](uint32_t b) { return within(grid, xk - f.pos.x(b), yk - f.pos.y(b), zk - f.pos.z(b), reach); });
   };
   build_lists(n, scan, std::less<uint32_t>(), fixed_start, fixed_bump);
 }
