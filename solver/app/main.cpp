@@ -31,12 +31,11 @@ using namespace silo;
 namespace {
 
 // `silo --version`: the version, the git revision of the build (", dirty" when tracked files differed
-// from it) and the clone of the pair pass's law and of the per-grain visit the loader picks (the same test
-// for both: solver/src/core/forces.cpp; the same bits on each).
+// from it) and the copies of the pair pass's law and of the per-grain visit the loader picked
+// (solver/src/core/forces.cpp; the same bits on each).
 std::string version_line() {
-  __builtin_cpu_init();
-  const char* lanes = __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";
-  return std::string("silo ") + SILO_VERSION + " (git " + SILO_REVISION + ") (contact law on " + lanes + " lanes)";
+  return std::string("silo ") + SILO_VERSION + " (git " + SILO_REVISION + ") (contact law on " + silo::law_copy() +
+         ", per-grain visit on " + silo::visit_copy() + ")";
 }
 
 // The options, each with its value's name and its help; every command takes a subset.

@@ -26,8 +26,8 @@ namespace {
 // thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
 
-// One copy per instruction set, picked when the program loads (main.cpp's version_line names the one
-// picked); every copy gives the same bits (no fused multiply-adds: -ffp-contract=off).
+// One copy per instruction set, picked when the program loads (copy_picked() below names it; silo
+// --version prints it); every copy gives the same bits (no fused multiply-adds: -ffp-contract=off).
 #define SILO_COPIES_PER_ISA [[gnu::target_clones("avx512f", "avx2", "default")]]
 enum Lane { RX, RY, RZ, REACH, ME, RE, DVX, DVY, DVZ, LX, LY, LZ, SX, SY, SZ, FX, FY, FZ, NX, NY, NZ, OVERLAP, lane_fields };
 struct alignas(64) PairLanes {
@@ -462,6 +462,21 @@ void Simulation::assemble_for() {
 void Simulation::assemble() {
   if (!with_law_type(scene_.contact.law, [&](auto tag) { assemble_for<typename decltype(tag)::type>(); }))
     throw InputError(scene_.source + ": contact.law: no law called '" + scene_.contact.law + "'");
+}
+
+// The loader's pick among SILO_COPIES_PER_ISA's copies: the newest instruction set of its list that
+// the CPU has ("default" is the x86-64 baseline, SSE2).
+const char* law_copy() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";
+}
+
+const char* visit_copy() {
+#ifdef SILO_ONE_VISIT_COPY
+  return "sse2";
+#else
+  return law_copy();
+#endif
 }
 
 }  // namespace silo

@@ -54,6 +54,10 @@ struct PairHistory {
 
 // The threads a scene of `grains` grains runs on: all of OpenMP's, or one below the parallel threshold.
 int threads_for(long grains);
+// The instruction set of the copy the loader picked of the pair pass's law and of the per-grain visit
+// (forces.cpp; the same bits on each): avx512f, avx2 or sse2.
+const char* law_copy();
+const char* visit_copy();
 // Whether step() may run on one thread where that is faster (thread_governor.hpp); on by default,
 // off for benchmarks that time a fixed thread count (silo: SILO_FIXED_THREADS in the environment).
 bool adaptive_threads();
