@@ -1,7 +1,9 @@
 // The machine's own ceilings, for the step's roofline (docs/performance.md, "The floor"): memory and
 // cache bandwidth (a triad, a[i] = b[i] + s c[i], per working-set size, 1 and 2 threads), load
 // latency (a dependent chase through a random cycle of cache lines, per size), the arithmetic peak
-// (independent multiplies and adds on vector lanes, unfused as in the solver) and the vector division and square root rates. No library; the best of several repetitions.
+// (independent multiplies and adds on vector lanes, unfused as in the solver), the vector division and
+// square root rates, the core's clock and the most instructions a cycle it retires on a mix like the
+// passes'. No library; the best of several repetitions.
 //
 //   build/bin/bench_machine            # key=value lines, one measurement each
 //
@@ -120,6 +122,54 @@ template <bool Sqrt>
   return (double)k * iterations / best / 1e9;
 }
 
+// The core's clock (GHz): a chain of dependent integer adds, one cycle each on any x86-64 core; the
+// loop's own counter and branch run beside it. The instruction rate below is read against it.
+double clock_ghz() {
+  const long iterations = 20000000;
+  double best = 1e30;
+  uint64_t x = 0;
+  for (int rep = 0; rep < 5; ++rep) {
+    const double t0 = seconds();
+    for (long i = 0; i < iterations; ++i) asm volatile(".rept 32\n\tadd $1, %0\n\t.endr" : "+r"(x));
+    best = std::min(best, seconds() - t0);
+  }
+  volatile uint64_t sink = x;
+  (void)sink;
+  return 32.0 * iterations / best / 1e9;
+}
+
+// Instructions per cycle the core sustains at best on a mix like the passes' (docs/performance.md,
+// "Instructions"): independent integer adds, loads from the L1 cache and scalar double adds, four of
+// each in a group, none waiting on another; the loop's counter and branch counted too.
+double peak_ipc(double ghz) {
+  const long iterations = 5000000;
+  double best = 1e30;
+  uint64_t a = 1, b = 2, c = 3, d = 4;
+  double f0 = 1, f1 = 2, f2 = 3, f3 = 4;
+  const double add = 1e-9;
+  const uint64_t memory[4] = {5, 6, 7, 8};
+  for (int rep = 0; rep < 5; ++rep) {
+    const double t0 = seconds();
+    for (long i = 0; i < iterations; ++i) {
+      uint64_t t0r, t1r, t2r, t3r;
+      asm volatile(
+          ".rept 16\n\t"
+          "add $1, %[a]\n\tadd $1, %[b]\n\tadd $1, %[c]\n\tadd $1, %[d]\n\t"
+          "mov %[m0], %[t0]\n\tmov %[m1], %[t1]\n\tmov %[m2], %[t2]\n\tmov %[m3], %[t3]\n\t"
+          "addsd %[s], %[f0]\n\taddsd %[s], %[f1]\n\taddsd %[s], %[f2]\n\taddsd %[s], %[f3]\n\t"
+          ".endr"
+          : [a] "+r"(a), [b] "+r"(b), [c] "+r"(c), [d] "+r"(d), [t0] "=&r"(t0r), [t1] "=&r"(t1r), [t2] "=&r"(t2r),
+            [t3] "=&r"(t3r), [f0] "+x"(f0), [f1] "+x"(f1), [f2] "+x"(f2), [f3] "+x"(f3)
+          : [m0] "m"(memory[0]), [m1] "m"(memory[1]), [m2] "m"(memory[2]), [m3] "m"(memory[3]), [s] "x"(add));
+    }
+    best = std::min(best, seconds() - t0);
+  }
+  volatile double sink = (double)(a + b + c + d) + f0 + f1 + f2 + f3;
+  (void)sink;
+  // 16 groups of 12, and the loop's increment, compare and branch (about 2 after fusion).
+  return (16.0 * 12 + 2) * iterations / best / (ghz * 1e9);
+}
+
 }  // namespace
 
 int main() {
@@ -136,5 +186,8 @@ int main() {
   std::printf("muladd_Gops threads=1 value=%.2f\n", muladd_gops());
   std::printf("div_Gops threads=1 value=%.3f\n", divsqrt_gops<false>());
   std::printf("sqrt_Gops threads=1 value=%.3f\n", divsqrt_gops<true>());
+  const double ghz = clock_ghz();
+  std::printf("clock_GHz threads=1 value=%.3f\n", ghz);
+  std::printf("peak_instructions_per_cycle threads=1 value=%.2f\n", peak_ipc(ghz));
   return 0;
 }
