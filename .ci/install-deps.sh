@@ -10,6 +10,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev help2man
   lammps openmpi-bin
   pandoc chromium
+  valgrind
 )
 missing=()
 for p in "${packages[@]}"; do
