@@ -246,14 +246,18 @@ SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
   double& worst = v.worst;
   for (long k = k0; k < k1; ++k) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    // The pair's force acts on its lower-id grain; the other gets the reaction. One loop over the
-    // entries: f - F == f + (-1 F) exactly, so the sign is a factor, not a branch.
+    // The pair's force acts on its lower-id grain; the other gets the reaction. Partners in id order:
+    // those of lower id first (the reactions), then ours; f - F == f + (-1 F) exactly.
     const uint32_t e0 = nl_.start[k], e1 = nl_.higher[k], e2 = nl_.start[k + 1];
     const double R = g_.radius[k], m = g_.mass[k];
-    for (uint32_t e = e0; e < e2; ++e) {
+    for (uint32_t e = e0; e < e1; ++e) {
       const uint32_t p = nl_.entry_pair[e];
-      const double sign = e < e1 ? -1.0 : 1.0;
-      f += sign * pair_force_.get(p);
+      f -= pair_force_.get(p);
+      if (PairTorque) t -= R * pair_nxft_.get(p);
+    }
+    for (uint32_t e = e1; e < e2; ++e) {
+      const uint32_t p = nl_.entry_pair[e];
+      f += pair_force_.get(p);
       if (PairTorque) t -= R * pair_nxft_.get(p);
     }
     f.y() -= m * v.gravity;

@@ -49,7 +49,7 @@ class NeighbourList {
 
   // Per grain k, entries [start[k], start[k+1]): partners sorted by id, with the pair they belong to.
   // Entries [start[k], higher[k]) have partners of lower id (k is the pair's second grain), the rest
-  // higher id (k is the pair's first grain): the sign of the pair force, without a branch.
+  // higher id (k is the pair's first grain): the visit subtracts the first run's forces, adds the rest.
   std::vector<uint32_t> start, higher, partner, entry_pair;
   // Pairs: memory indices, id(pair_i) < id(pair_j).
   std::vector<uint32_t> pair_i, pair_j;
