@@ -28,30 +28,7 @@ for sc in $SCENES; do
     > "$out/$sc.log" 2>&1 || { echo "bench/instructions.sh: valgrind failed on $sc (log: $out/$sc.log)" >&2; exit 1; }
   grains=$(sed -n -E 's/.*seconds=.* grains=([0-9]+) .*/\1/p' "$out/$sc.log")
   [ -n "$grains" ] || { echo "bench/instructions.sh: no run summary in $out/$sc.log" >&2; exit 1; }
-  # Inclusive costs: a pass with what it calls (the law on lanes, memset); columns as "Events shown" names them.
+  # Inclusive costs: a pass with what it calls (the law on lanes, memset); analysis/instructions.py reads them.
   callgrind_annotate --inclusive=yes --threshold=100 "$out/$sc.callgrind" > "$out/$sc.annotate" 2>/dev/null
-  awk -v sc="$sc" -v n=$((grains * STEPS)) '
-    function pass(name) {
-      if (name ~ /Simulation::step\(long\)/) return "step";
-      if (name ~ /Simulation::pair_pass</) return "pairs";
-      if (name ~ /Simulation::grain_pass</) return "visit";
-      if (name ~ /Simulation::kick_drift<|Simulation::kick</) return "integration";
-      if (name ~ /Simulation::rebuild\(\)/) return "rebuild";
-      return "";
-    }
-    /^Events shown:/ { for (f = 3; f <= NF; ++f) col[$f] = f - 2; next }
-    /^ *[0-9,]+ / && !/_omp_fn/ {
-      p = pass($0); if (p == "") next;
-      line = $0; gsub(/\( *[0-9.]+%\)/, "", line); gsub(",", "", line);
-      k = split(line, v, " ");
-      for (j = 1; j <= k && v[j] ~ /^[0-9]+$/; ++j) s[p, j] += v[j];
-      seen[p] = 1
-    }
-    END {
-      split("step pairs visit integration rebuild", order, " ");
-      for (o = 1; o <= 5; ++o) { p = order[o]; if (!(p in seen)) continue;
-        printf "instructions: scene=%s pass=%s per_particle_step=%.1f branch_misses=%.2f L1_misses=%.2f L2_misses=%.2f\n",
-          sc, p, s[p, col["Ir"]] / n, (s[p, col["Bcm"]] + s[p, col["Bim"]]) / n,
-          (s[p, col["D1mr"]] + s[p, col["D1mw"]] + s[p, col["I1mr"]]) / n, (s[p, col["DLmr"]] + s[p, col["DLmw"]] + s[p, col["ILmr"]]) / n }
-    }' "$out/$sc.annotate"
+  /usr/bin/python3 -m analysis.instructions "$out/$sc.annotate" --scene "$sc" --particle-steps $((grains * STEPS))
 done
