@@ -26,7 +26,7 @@ namespace {
 // thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
 
-// One copy per instruction set, picked when the program loads (copy_picked() below names it; silo
+// One copy per instruction set, picked when the program loads (law_copy() below names it; silo
 // --version prints it); every copy gives the same bits (no fused multiply-adds: -ffp-contract=off).
 #define SILO_COPIES_PER_ISA [[gnu::target_clones("avx512f", "avx2", "default")]]
 enum Lane { RX, RY, RZ, REACH, ME, RE, DVX, DVY, DVZ, LX, LY, LZ, SX, SY, SZ, FX, FY, FZ, NX, NY, NZ, OVERLAP, lane_fields };
