@@ -9,6 +9,7 @@ a pass: instructions, branch misses, L1 and L2 misses (valgrind's simulated cach
 """
 from __future__ import annotations
 
+import argparse
 import re
 import sys
 
@@ -78,7 +79,6 @@ def per_particle_step(sums: dict[str, dict[str, int]], particle_steps: int) -> d
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    import argparse
     parser = argparse.ArgumentParser(prog="analysis.instructions", description=__doc__.strip().splitlines()[0])
     parser.add_argument("annotate")
     parser.add_argument("--scene", required=True)
