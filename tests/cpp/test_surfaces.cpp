@@ -304,6 +304,40 @@ TEST(Surfaces, FoldedVisitInBlocksAgreesBitForBitWithTheGenericPasses) {
   }
 }
 
+// The folded visit skips the left and right walls and the base for a grain that cannot reach them before
+// the next rebuild (forces.cpp: find_near_walls). Grains thrown at them from two grains away cross that
+// boundary between rebuilds: each still bounces off its wall, and the run is bit for bit the generic
+// passes', which test every surface for every grain at every step.
+TEST(Surfaces, GrainsThrownAtTheSideWallsAndBaseFromAfarBounceAsTheGenericPassesSay) {
+  auto run = [](bool fold) {
+    set_fold_silo_walls(fold);
+    Simulation sim(scene_from(with(format2_text(), "count", "3")));
+    sim.set_outlet_open(true);
+    sim.set_grains(grains({{{-3.0, 3.0, 0.6}, {-5, 0, 0}, Vec3::Zero(), 1.0},    // at the left wall (x = -5)
+                           {{3.2, 6.0, 0.6}, {4, 0, 0}, {0, 0, 2}, 1.0},         // the right wall (x = 5)
+                           {{3.5, 2.0, 0.6}, {0.5, -6, 0}, Vec3::Zero(), 1.0}}));  // the base beside the aperture
+    sim.step(5000);
+    set_fold_silo_walls(true);
+    return std::make_tuple(sim.grains_by_id(), sim.surface_histories(), sim.neighbour_rebuilds());
+  };
+  const auto [folded, folded_shear, rebuilds] = run(true);
+  const auto [separate, separate_shear, separate_rebuilds] = run(false);
+  EXPECT_GT(rebuilds, 20);  // the approach spans many rebuilds (a rebuild every 0.1 d travelled)
+  EXPECT_EQ(rebuilds, separate_rebuilds);
+  EXPECT_GT(folded.velocity[0].x(), 0);   // bounced off the left wall
+  EXPECT_LT(folded.velocity[1].x(), 0);   // and the right one
+  EXPECT_GT(folded.velocity[2].y(), -1);  // stopped or bounced by the base (it fell at 6 d per time unit)
+  EXPECT_GT(folded.position[0].x(), -5 + 0.4);  // none went through its wall
+  EXPECT_LT(folded.position[1].x(), 5 - 0.4);
+  EXPECT_GT(folded.position[2].y(), 0.4);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(folded.position[i], separate.position[i]) << i;
+    EXPECT_EQ(folded.velocity[i], separate.velocity[i]) << i;
+    EXPECT_EQ(folded.omega[i], separate.omega[i]) << i;
+  }
+  EXPECT_EQ(folded_shear, separate_shear);
+}
+
 // Where the fill places grains and what a state's positions are checked against: between the side
 // walls across x and between the front and rear walls across z, as the surfaces put them; the base,
 // open through its aperture, bounds nothing.

@@ -179,6 +179,8 @@ void Simulation::pair_pass(size_t) {
 // The visit's blocks: grains visited by one call of visit_block (the call, through the loader's pick of
 // the copy, is paid once a block).
 constexpr long visit_grains = 64;
+// The silo's faces, its front and rear walls: the first two of SiloWalls.
+constexpr size_t faces = 2;
 
 // One thread's visit: the laws and the surfaces, typed once a pass, and its tallies.
 template <class Law>
@@ -287,15 +289,51 @@ SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
     }
     if constexpr (Walls) {
       const Vec3 x = g_.pos.get(k);
+      const unsigned near = near_walls_[k];  // a surface not near cannot touch: nothing to add, its history zero
       unrolled(  // each surface's term inlined (GCC would otherwise call the largest, the base's)
           [&](auto s) __attribute__((always_inline)) {
-            surface_term(v.laws[s], std::get<s>(v.walls), v.friction[s], v.history[s], g_, k, x, R, m, v.open, dt, f, t,
-                         contacts, worst);
+            if (s < faces || near >> s & 1u)
+              surface_term(v.laws[s], std::get<s>(v.walls), v.friction[s], v.history[s], g_, k, x, R, m, v.open, dt, f,
+                           t, contacts, worst);
           },
           std::make_index_sequence<S>{});
     }
     g_.force.set(k, f);
     if (Rotation) g_.torque.set(k, t);
+  }
+}
+
+// Which of the silo's left and right walls and base each grain may touch before the next rebuild. Until
+// then no grain is more than half the skin from where it is now (step(): the rebuild's criterion), so a
+// grain whose clearance from a surface exceeds R + skin/2 does not touch it: the visit skips it, and its
+// history against it (zero while apart, what surface_term writes at every visit) is zeroed here, once. The
+// margin, a millionth of a grain, covers the rounding of the criterion and of the gaps; a NaN position
+// counts as near. The faces, the front and rear walls, are near nearly every grain of a quasi-2D silo,
+// and not all: a test of their bit would be one more mispredicted branch (measured), so the visit tests
+// them always.
+void Simulation::find_near_walls() {
+  constexpr size_t S = std::tuple_size_v<SiloWalls>;
+  static_assert(S <= 8, "one bit a surface in a byte");
+  const SiloWalls walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
+  const double half_skin = 0.5 * scene_.integration.skin, margin = 1e-6 * scene_.grains.diameter_max;
+  const long n = (long)g_.size();
+  near_walls_.resize(n);
+#pragma omp parallel for schedule(static) if (parallel_)
+  for (long k = 0; k < n; ++k) {
+    const Vec3 x = g_.pos.get(k);
+    const double reach = g_.radius[k] + half_skin + margin;
+    unsigned near = 0;
+    unrolled(
+        [&](auto s) {
+          if constexpr (s < faces) return;
+          using Kind = std::tuple_element_t<s, SiloWalls>;
+          // y is the periodic axis (CellGrid): a plane across it is at its minimum image.
+          const double clear = std::get<s>(walls).clearance(x, [&](double d) { return Kind::axis == 1 ? grid_.wrap_dy(d) : d; });
+          if (!(clear > reach)) near |= 1u << s;
+          else if (effects_.surface_friction[s]) surface_shear_[s].zero(k);
+        },
+        std::make_index_sequence<S>{});
+    near_walls_[k] = (uint8_t)near;
   }
 }
 
@@ -429,6 +467,7 @@ void Simulation::assemble_for() {
   const bool any_moving = std::any_of(e.surface_moving.begin(), e.surface_moving.end(), [](bool b) { return b; });
   const bool silo_walls = fold_silo_walls() && !any_moving &&
                           are_kinds<SiloWalls>(surfaces_, std::make_index_sequence<std::tuple_size_v<SiloWalls>>{});
+  folded_walls_ = silo_walls;
   // The grain pass this scene needs: PairTorque, Rotation, Obstacle, ObstacleFriction, Walls.
 #define SILO_GRAIN_PASS(pt, rot)                                                                                       \
   (silo_walls ? (!e.obstacle            ? &Simulation::grain_pass<Law, pt, rot, false, false, true>                   \

@@ -267,6 +267,7 @@ void Simulation::rebuild() {
     }
   }
   reference_ = g_.pos;
+  if (folded_walls_) find_near_walls();
   need_rebuild_ = false;
   ++rebuilds_;
 }

@@ -212,6 +212,11 @@ class Simulation {
   VecArray pair_force_, pair_nxft_;
   std::vector<Surface> surfaces_;
   std::vector<VecArray> surface_shear_;  // per surface; empty for a frictionless one
+  // With the silo's walls folded into the visit: per grain (memory order), bit s set where the silo's
+  // surface s may touch it before the next rebuild (forces.cpp, find_near_walls).
+  bool folded_walls_ = false;
+  std::vector<uint8_t> near_walls_;
+  void find_near_walls();
   std::vector<PairHistory> pending_;  // histories to attach at the next rebuild
   VecArray reference_;                // positions at the last rebuild
 

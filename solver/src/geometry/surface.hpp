@@ -86,8 +86,20 @@ struct AxisPlane {
   static Vec3 normal() { return Sign > 0 ? Vec3(Vec3::Unit(Axis)) : Vec3(-Vec3::Unit(Axis)); }
   [[gnu::always_inline]] bool matches(const Plane& p) const { return p.normal == normal(); }
 
+  // The signed distance of a point x from the plane, along its normal.
+  [[gnu::always_inline]] double gap(const Vec3& x) const { return Sign > 0 ? x[Axis] - at : at - x[Axis]; }
+  // How far a grain centred at x is from every point of the surface, at least: a grain of radius R whose
+  // clearance is at least R does not touch it (contact() is false). A wall's gap; the gap's size for a
+  // plane with an aperture (both faces solid, the rims in the plane). `wrap` maps the gap to its periodic
+  // minimum image where the plane's axis is periodic.
+  template <class Wrap>
+  [[gnu::always_inline]] double clearance(const Vec3& x, Wrap&& wrap) const {
+    const double g = wrap(gap(x));
+    return Across < 0 ? g : std::abs(g);
+  }
+
   [[gnu::always_inline]] bool contact(const Vec3& x, double R, bool aperture_open, SurfaceContact& c) const {
-    const double gap = Sign > 0 ? x[Axis] - at : at - x[Axis];
+    const double gap = this->gap(x);
     if constexpr (Across < 0) {
       if (gap >= R) return false;
       c = {R - gap, normal()};
