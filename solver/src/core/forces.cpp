@@ -25,6 +25,7 @@ namespace {
 // Every lane does the scalar law's IEEE operations: the same bits, whatever the vector width or the
 // thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
+static_assert(lanes <= 64, "a block's pairs are the bits of one word (Simulation::pair_answered_)");
 
 // One copy per instruction set, picked when the program loads (law_copy() below names it; silo
 // --version prints it); every copy gives the same bits (no fused multiply-adds: -ffp-contract=off).
@@ -116,6 +117,8 @@ void Simulation::pair_pass(size_t) {
   const Law law = std::get<LawsOf<Law>>(laws_).grains;
   const double dt = scene_.integration.dt;
   const long nb = (np + lanes - 1) / lanes;
+  // After a rebuild any slot may hold a history (the carry): every pair apart is zeroed once.
+  if (pair_answered_.empty()) pair_answered_.assign(nb, ~uint64_t(0));
   long contacts = 0;
   double worst = 0;
 #pragma omp parallel if (parallel_) reduction(+ : contacts) reduction(max : worst)
@@ -155,12 +158,21 @@ void Simulation::pair_pass(size_t) {
       }
       law_on_lanes<Law, Friction>(law, dt, m, L);
       contacts += m;
-      // Apart: what the law's blend gives (zero); touching: the law's answer.
+      // Apart: what the law's blend gives (zero); touching: the law's answer. A pair apart whose slots
+      // the last pass left zero is not written again: only those that touched then (bit l of the block's
+      // word) are zeroed.
       double* force = &pair_force_.x(q0);
       double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
       double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
-      std::fill(force, force + 3 * n, 0.0);
-      if (Friction) std::fill(nxft, nxft + 3 * n, 0.0), std::fill(shear, shear + 3 * n, 0.0);
+      uint64_t touching = 0;
+      for (int k = 0; k < m; ++k) touching |= uint64_t(1) << L.slot[k];
+      const uint64_t listed = n == lanes ? ~uint64_t(0) : (uint64_t(1) << n) - 1;
+      for (uint64_t parted = pair_answered_[b] & ~touching & listed; parted; parted &= parted - 1) {
+        const long o = 3L * __builtin_ctzll(parted);
+        force[o] = force[o + 1] = force[o + 2] = 0;
+        if (Friction) nxft[o] = nxft[o + 1] = nxft[o + 2] = 0, shear[o] = shear[o + 1] = shear[o + 2] = 0;
+      }
+      pair_answered_[b] = touching;
       for (int k = 0; k < m; ++k) {
         const long o = 3L * L.slot[k];
         force[o] = a[FX][k], force[o + 1] = a[FY][k], force[o + 2] = a[FZ][k];

@@ -245,6 +245,7 @@ void Simulation::rebuild() {
   const long np = (long)nl_.pair_i.size();
   pair_force_.resize(np);
   pair_nxft_.resize(np);
+  pair_answered_.clear();  // the pair pass clears every slot apart once
   if (effects_.grain_friction) {
     pair_shear_.resize(np);
     if (!keep.empty()) {

@@ -210,6 +210,9 @@ class Simulation {
   VecArray pair_shear_, fixed_shear_;
   // Per-pair results of the pair pass, gathered per grain in id order.
   VecArray pair_force_, pair_nxft_;
+  // Per block of the pair pass's lanes, bit l: pair l's slots may hold nonzero answers (it touched at
+  // the last pass); all set after a rebuild, when the carry may have left a history anywhere.
+  std::vector<uint64_t> pair_answered_;
   std::vector<Surface> surfaces_;
   std::vector<VecArray> surface_shear_;  // per surface; empty for a frictionless one
   // With the silo's walls folded into the visit: per grain (memory order), bit s set where the silo's
