@@ -216,7 +216,8 @@ class Simulation {
   std::vector<Surface> surfaces_;
   std::vector<VecArray> surface_shear_;  // per surface; empty for a frictionless one
   // With the silo's walls folded into the visit: per grain (memory order), bit s set where the silo's
-  // surface s may touch it before the next rebuild (forces.cpp, find_near_walls).
+  // surface s, the left or right wall or the base, may touch it before the next rebuild (forces.cpp,
+  // find_near_walls). The faces' bits stay clear: the visit tests the front and rear walls always.
   bool folded_walls_ = false;
   std::vector<uint8_t> near_walls_;
   void find_near_walls();
