@@ -327,7 +327,7 @@ void Simulation::find_near_walls() {
   constexpr size_t S = std::tuple_size_v<SiloWalls>;
   static_assert(S <= 8, "one bit a surface in a byte");
   const SiloWalls walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
-  const double half_skin = 0.5 * scene_.integration.skin, margin = 1e-6 * scene_.grains.diameter_max;
+  const double half_skin = rebuild_drift(), margin = 1e-6 * scene_.grains.diameter_max;
   const long n = (long)g_.size();
   near_walls_.resize(n);
 #pragma omp parallel for schedule(static) if (parallel_)

@@ -300,7 +300,7 @@ struct RestoreThreads {
 }  // namespace
 
 void Simulation::step(long n) {
-  const double half_skin = 0.5 * scene_.integration.skin;
+  const double half_skin = rebuild_drift();
   // The thread count of each step (thread_governor.hpp): the result does not depend on it. A fixed
   // count is the caller's (omp_set_num_threads) and is left alone.
   const bool govern = parallel_ && governor_.adaptive();

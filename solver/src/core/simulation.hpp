@@ -150,6 +150,9 @@ class Simulation {
 
  private:
   void rebuild();
+  // How far a grain may move from where it was at the last rebuild before the next one: half the skin, so
+  // that no pair closer than their reach goes unlisted. step() rebuilds beyond it; find_near_walls relies on it.
+  double rebuild_drift() const { return 0.5 * scene_.integration.skin; }
   // The histories of the current lists (or of a state's, before the first rebuild) by the lower id
   // of their pair: bucket lo holds (higher id, shear), by higher id. Bumps have ids N + index.
   struct HistoryIndex {
