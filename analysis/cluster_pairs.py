@@ -88,6 +88,9 @@ def from_state(path, sizes=(2, 4, 8)):
     except (KeyError, TypeError) as e:
         raise ValueError(f"{path}: its scene lacks {e} (integration.skin, grains.diameter_max, silo.width, "
                          "recirculation.exit_y and top_y are read)")
+    if len(ids) == 0 or len(position) != len(ids) or len(radius) != len(ids):
+        raise ValueError(f"{path}: grains/position, grains/diameter and grains/id must hold the same number "
+                         f"of grains, at least one (they hold {len(position)}, {len(radius)}, {len(ids)})")
     i, j, touching = listed_pairs(position, radius, skin, y_lo, y_hi)
     rank = cell_rank(position, ids, -half_width, half_width, y_lo, y_hi, cutoff)
     n = len(ids)

@@ -64,3 +64,8 @@ def test_a_state_is_read_with_its_scene_and_a_bad_one_refused(tmp_path):
     with pytest.raises(ValueError, match="bare.h5: not a solver state"):
         cp.from_state(tmp_path / "bare.h5")
     assert cp.main([str(tmp_path / "bare.h5")]) == 2
+    with h5py.File(tmp_path / "empty.h5", "w") as f:
+        f["grains/position"], f["grains/diameter"], f["grains/id"] = np.zeros((0, 3)), np.zeros(0), np.zeros(0, int)
+        f["scene"] = np.bytes_(scene)
+    with pytest.raises(ValueError, match="empty.h5: .* at least one \\(they hold 0, 0, 0\\)"):
+        cp.from_state(tmp_path / "empty.h5")
