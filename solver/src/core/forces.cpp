@@ -316,8 +316,8 @@ SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
 }
 
 // Which of the silo's left and right walls and base each grain may touch before the next rebuild. Until
-// then no grain is more than half the skin from where it is now (step(): the rebuild's criterion), so a
-// grain whose clearance from a surface exceeds R + skin/2 does not touch it: the visit skips it, and its
+// then no grain moves more than rebuild_drift() from where it is now (step(): the rebuild's criterion), so
+// a grain whose clearance from a surface exceeds R + that drift does not touch it: the visit skips it, and its
 // history against it (zero while apart, what surface_term writes at every visit) is zeroed here, once. The
 // margin, a millionth of a grain, covers the rounding of the criterion and of the gaps; a NaN position
 // counts as near. The faces, the front and rear walls, are near nearly every grain of a quasi-2D silo,
@@ -327,13 +327,13 @@ void Simulation::find_near_walls() {
   constexpr size_t S = std::tuple_size_v<SiloWalls>;
   static_assert(S <= 8, "one bit a surface in a byte");
   const SiloWalls walls = kinds_of<SiloWalls>(surfaces_, std::make_index_sequence<S>{});
-  const double half_skin = rebuild_drift(), margin = 1e-6 * scene_.grains.diameter_max;
+  const double drift = rebuild_drift(), margin = 1e-6 * scene_.grains.diameter_max;
   const long n = (long)g_.size();
   near_walls_.resize(n);
 #pragma omp parallel for schedule(static) if (parallel_)
   for (long k = 0; k < n; ++k) {
     const Vec3 x = g_.pos.get(k);
-    const double reach = g_.radius[k] + half_skin + margin;
+    const double reach = g_.radius[k] + drift + margin;
     unsigned near = 0;
     unrolled(
         [&](auto s) {

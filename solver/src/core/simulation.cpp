@@ -300,7 +300,7 @@ struct RestoreThreads {
 }  // namespace
 
 void Simulation::step(long n) {
-  const double half_skin = rebuild_drift();
+  const double drift = rebuild_drift();
   // The thread count of each step (thread_governor.hpp): the result does not depend on it. A fixed
   // count is the caller's (omp_set_num_threads) and is left alone.
   const bool govern = parallel_ && governor_.adaptive();
@@ -316,7 +316,7 @@ void Simulation::step(long n) {
     ++step_;
     double t1 = omp_get_wtime();
     integrate_seconds_ += t1 - t0;
-    if (need_rebuild_ || max_displacement2_ > half_skin * half_skin) {
+    if (need_rebuild_ || max_displacement2_ > drift * drift) {
       rebuild();
       t0 = omp_get_wtime();
       rebuild_seconds_ += t0 - t1;
