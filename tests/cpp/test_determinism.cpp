@@ -34,9 +34,9 @@ std::string flowing_scene(const TempDir& dir) {
   t = with(t, "top_y", "25");
   t = with_mu(t, "front", "0.4");  // frictional front wall: wall histories too
   t = with(t, "frames", "20");
-  // Seed 8: it rests by its total energy (t = 12.85). Seed 7 (the fixture's) keeps 7.6e-5 per grain of
-  // spin (one grain between two others, spinning about their contact normals, which Eqs. (1)-(2) do not
-  // resist) and rests by its translation instead (test_fill.cpp).
+  // Seed 8: it rests by its total energy (t = 11.25). Some seeds keep their energy as spin (one grain
+  // between two others, spinning about their contact normals, which Eqs. (1)-(2) do not resist) and rest
+  // by their translation instead (test_fill.cpp); which ones is the realization's.
   t = with(t, "seed", "8");
   t += obstacle_block(3.0, 2.0);
   const std::string path = dir / "scene.yaml";
@@ -106,6 +106,104 @@ TEST_F(Determinism, OneAndTwoThreadsGiveBitwiseEqualResults) {
   const State st = read_state(*dir / "s1.h5");
   ASSERT_GT(st.outflow_count, 0) << "the test silo must be flowing to be a test";
   expect_same_state(*dir / "s1.h5", *dir / "s2.h5");
+}
+
+// The pair pass sums each tile's pairs into the tile's grains and leaves a cross pair's reaction for its
+// second grain to gather (NeighbourList::tile_grains). The suite's silo is one tile; this one is more
+// than three, packed, so that cross pairs touch from the first step. Threads take whole tiles; the bits must not see how many, nor
+// whether the step keeps every pair's force for a snapshot (Simulation::keep_pair_forces).
+namespace {
+// A wide silo's lattice, `spacing` apart (1: every grain touching its neighbours), moving (velocities
+// up to `speed` / 2 d/tau), with friction everywhere: more than three of the pair pass's tiles.
+Simulation::GrainState tiles_lattice(double speed, double spacing) {
+  Simulation::GrainState lattice;
+  uint64_t state = 12345;
+  auto uniform = [&] {  // a fixed sequence in [-0.5, 0.5): the same start for every run
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return double(state >> 11) / double(1ULL << 53) - 0.5;
+  };
+  for (int row = 0; 0.5 + spacing * row < 39.5; ++row)
+    for (int col = 0; spacing * col <= 58; ++col) {
+      lattice.position.push_back({-29.0 + spacing * col, 0.5 + spacing * row, 0.6});
+      lattice.velocity.push_back({speed * uniform(), speed * uniform(), 0.1 * uniform()});
+      lattice.omega.push_back({uniform(), uniform(), uniform()});
+      lattice.diameter.push_back(1.0);
+    }
+  return lattice;
+}
+// Its silo, the outlet to be opened and gravity strong: the lattice pours out within a few hundred
+// steps, grains changing cells and partners and holding three and more contacts, whose order shows in
+// the sums' last bits (two terms add alike in either order).
+Scene pouring_scene(const Simulation::GrainState& lattice) {
+  std::string t = with(base_scene_text(), "width", "60");
+  t = with(t, "exit_y", "-5");
+  t = with(t, "top_y", "40");
+  t = with(t, "gravity", "100.0");
+  t = with(t, "count", std::to_string(lattice.position.size()));
+  return scene_from(with_mu(t, "front", "0.4"));
+}
+void expect_same_grains(const Simulation::GrainState& a, const Simulation::GrainState& b) {
+  ASSERT_EQ(a.position.size(), b.position.size());
+  for (size_t k = 0; k < a.position.size(); ++k) {
+    ASSERT_EQ(a.position[k], b.position[k]) << "grain " << k;
+    ASSERT_EQ(a.velocity[k], b.velocity[k]) << "grain " << k;
+    ASSERT_EQ(a.omega[k], b.omega[k]) << "grain " << k;
+    ASSERT_EQ(a.force[k], b.force[k]) << "grain " << k;
+  }
+}
+}  // namespace
+
+TEST(DeterminismTiles, ASiloOfManyTilesGivesTheSameBitsOnOneAndTwoThreads) {
+  const Simulation::GrainState lattice = tiles_lattice(1.0, 1.0);
+  const Scene sc = pouring_scene(lattice);
+  ASSERT_GT((long)lattice.position.size(), 3 * NeighbourList::tile_grains) << "the test must span more than three tiles";
+  auto run = [&](int threads, bool keep) {
+    set_parallel_threshold(1);
+    set_adaptive_threads(false);
+    omp_set_num_threads(threads);
+    Simulation sim(sc);
+    sim.set_outlet_open(true);
+    sim.keep_pair_forces(keep);
+    sim.set_grains(lattice);
+    sim.step(800);
+    EXPECT_GT(sim.contact_count(), 1000) << "the lattice must be packed";
+    return sim.grains_by_id();
+  };
+  const Simulation::GrainState one = run(1, false), two = run(2, false), kept = run(2, true);
+  set_parallel_threshold(2000);
+  set_adaptive_threads(true);
+  omp_set_num_threads(2);
+  expect_same_grains(one, two);
+  expect_same_grains(two, kept);
+}
+
+// The sums' order follows the memory order, which the lists' builds set (grains sorted by cell), so a
+// continued run must build its lists where the run that did not stop last built them: the state keeps
+// those positions (grains/reference_position). Stopped between builds and continued through a file,
+// the run is the one that did not stop, bit for bit.
+TEST(DeterminismTiles, AContinuedRunOfManyTilesIsTheRunThatDidNotStop) {
+  const Simulation::GrainState lattice = tiles_lattice(1.0, 1.0);
+  const Scene sc = pouring_scene(lattice);
+  ASSERT_GT((long)lattice.position.size(), 3 * NeighbourList::tile_grains) << "the test must span more than three tiles";
+  Simulation whole(sc);
+  whole.set_outlet_open(true);
+  whole.set_grains(lattice);
+  whole.step(1600);
+  Simulation first(sc);
+  first.set_outlet_open(true);
+  first.set_grains(lattice);
+  first.step(800);
+  const long builds = first.neighbour_rebuilds();
+  char tmpl[] = "/tmp/silo-tiles-XXXXXX";
+  const std::string dir = mkdtemp(tmpl), path = dir + "/state.h5";
+  write_state(path, first, "sample", Rng(1));
+  Simulation rest = resume(sc, read_state(path), path);
+  std::filesystem::remove_all(dir);
+  rest.step(800);
+  std::printf("[measured] neighbour builds: %ld in the first 800 steps, %ld in 1600\n", builds, whole.neighbour_rebuilds());
+  ASSERT_GE(builds, 2) << "the lists must have been built again before the stop, or the test proves nothing";
+  ASSERT_GT(whole.neighbour_rebuilds(), builds) << "and again after it";
+  expect_same_grains(whole.grains_by_id(), rest.grains_by_id());
 }
 
 TEST_F(Determinism, StopAndContinueEqualsOneLongRun) {

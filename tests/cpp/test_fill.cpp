@@ -23,10 +23,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The 150-grain silo of test_determinism.cpp with the fixture's seed 7: its fill used to keep 7.6e-5
-// per grain from t ~ 80 to fill.max_time (200), nearly all of it one grain's spin.
-std::string seed7_scene() {
+// The 150-grain silo of test_determinism.cpp with seed 29, a fill that keeps its energy as spin. Which
+// seeds do is the realization's, so it follows the summation order: the fixture's seed 7 kept 7.6e-5 per
+// grain from t ~ 80 to fill.max_time (200), nearly all of it one grain's spin, until the pair pass summed
+// by tiles (NeighbourList::tile_grains); since then seeds 6, 29, 30, 36 and 40 of 1-40 keep 2.4e-5 to
+// 3.6e-4 as spin at rest, and 29 (8.1e-5) is the one most like the old seed 7 (measured).
+std::string spinning_scene() {
   std::string t = base_scene_text();
+  t = with(t, "seed", "29");
   t = with(t, "count", "150");
   t = with(t, "top_y", "25");
   t = with_mu(t, "front", "0.4");
@@ -84,16 +88,16 @@ TEST(FillRest, SpinAboutAContactNormalIsNeverDamped) {
   EXPECT_LT(across.norm(), 0.5);  // a roll on the lower grain: rubbed away (friction), not kept
 }
 
-// The seed-7 fill now rests (at t = 17.75: measured), with its translation at rest, the energy it
-// keeps nearly all spin; it used to run to fill.max_time and fail.
-TEST(FillRest, TheSeed7FillRestsOnceItsEnergyStopsFalling) {
+// The spinning fill rests (at t = 15.55: measured), with its translation at rest, the energy it keeps
+// nearly all spin; such a fill used to run to fill.max_time and fail.
+TEST(FillRest, ASpinningFillRestsOnceItsEnergyStopsFalling) {
   TempDir dir;
-  const Scene sc = Scene::from_yaml(seed7_scene(), "seed7.yaml");
+  const Scene sc = Scene::from_yaml(spinning_scene(), "spinning.yaml");
   const FillReport r = run_fill(sc, dir / "fill.h5");
   EXPECT_LT(r.simulated_time, 40.0);
   const State st = read_state(dir / "fill.h5");
   const Energies e = energies_of(st);
-  std::printf("[measured] seed-7 fill at rest at t = %g: translational %.3g, rotational %.3g per grain, fastest %.3g\n",
+  std::printf("[measured] spinning fill at rest at t = %g: translational %.3g, rotational %.3g per grain, fastest %.3g\n",
               r.simulated_time, e.translational, e.rotational, e.fastest);
   EXPECT_LT(e.translational, sc.fill.kinetic_energy_per_grain);
   EXPECT_LT(e.fastest, sc.fill.max_grain_speed);
@@ -103,12 +107,14 @@ TEST(FillRest, TheSeed7FillRestsOnceItsEnergyStopsFalling) {
 }
 
 // A fill that rests by its total energy stops where it always did: the new path needs a plateau, and
-// a settling packing's energy falls. Steps measured with the binary before this criterion
-// (7c28ed9): the 150-grain silo with seed 8 (test_determinism's fill) and the CI scene's smooth system.
+// a settling packing's energy falls. Steps measured with the binary before this criterion (7c28ed9):
+// the 150-grain silo with seed 8 (test_determinism's fill) and the CI scene's smooth system; the first
+// measured again when the pair pass came to sum by tiles (its realization follows the summation order),
+// the fill resting by its total energy ("kinetic energy per grain ... < fill.kinetic_energy_per_grain").
 TEST(FillRest, FillsThatRestedBeforeStopAtTheSameStep) {
   TempDir dir;
-  std::string t = with(seed7_scene(), "seed", "8");
-  EXPECT_EQ(run_fill(Scene::from_yaml(t, "seed8.yaml"), dir / "a.h5").steps, 128500);
+  std::string t = with(spinning_scene(), "seed", "8");
+  EXPECT_EQ(run_fill(Scene::from_yaml(t, "seed8.yaml"), dir / "a.h5").steps, 112500);
   std::string b = with(with(base_scene_text(), "count", "20"), "kinetic_energy_per_grain", "1.0e-3");
   EXPECT_EQ(run_fill(Scene::from_yaml(b, "faults.yaml"), dir / "b.h5").steps, 68000);
 }
@@ -118,7 +124,7 @@ TEST(FillRest, FillsThatRestedBeforeStopAtTheSameStep) {
 // fastest grain is set below any motion a packing has.
 TEST(FillRest, AFillThatCannotRestEndsEarlyWithItsCause) {
   TempDir dir;
-  std::string t = seed7_scene();
+  std::string t = spinning_scene();
   t.replace(t.find("  max_time: 200\n"), 16, "  max_time: 200\n  max_grain_speed: 1.0e-9\n");
   std::ofstream(dir / "scene.yaml") << t;
   const Result r = sh(std::string(SILO_BINARY) + " fill --scene " + (dir / "scene.yaml") + " --out " + (dir / "fill.h5"));
@@ -129,9 +135,9 @@ TEST(FillRest, AFillThatCannotRestEndsEarlyWithItsCause) {
       << line;
   EXPECT_TRUE(contains(line, "and its translation is not at rest: ")) << line;
   EXPECT_TRUE(contains(line, "% of it spin, translational energy per grain ")) << line;
-  EXPECT_TRUE(contains(line, "(fill.max_grain_speed 1e-09); grain 15 at (")) << line;
+  EXPECT_TRUE(contains(line, "(fill.max_grain_speed 1e-09); grain 149 at (")) << line;
   EXPECT_TRUE(contains(line, "; the fill would run to fill.max_time")) << line;
-  // Early: by t = 30.5 (measured), not at 200.
+  // Early: by t = 22.6 (measured), not at 200.
   const size_t at = line.find("by t = ");
   ASSERT_NE(at, std::string::npos) << line;
   EXPECT_LT(std::stod(line.substr(at + 7)), 60.0) << line;

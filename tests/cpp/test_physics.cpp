@@ -645,6 +645,10 @@ TEST(Motion, RestingColumnContactsAndNormalForce) {
   const double y0 = R - 2 * m * g / kn, y1 = y0 + d - m * g / kn;  // the column's equilibrium (Eq. 1 springs)
   sim.set_grains(grains({{{3, y0, 0.6}, Vec3::Zero(), Vec3::Zero(), d}, {{3, y1, 0.6}, Vec3::Zero(), Vec3::Zero(), d}}));
   sim.step(20000);  // 2 time units: any start-up transient damped (2 / gamma_n = 0.01)
+  // The contacts read the pair forces, which a step keeps only when asked (its cross pairs' alone else).
+  EXPECT_THROW(sim.contact_snapshot(), RunError);
+  sim.keep_pair_forces(true);
+  sim.step(1);
   const Simulation::ContactSnapshot c = sim.contact_snapshot();
   const auto s = sim.grains_by_id();
   std::printf("[measured] column: counts %d %d, pair normal force %.12g (m g = %.12g), net force on the top %.3g\n",
@@ -662,6 +666,7 @@ TEST(Motion, RestingColumnContactsAndNormalForce) {
 
   Simulation wall(make_scene({{"gravity", "0"}}));
   wall.set_grains(grains({{{-4, R - 1e-4, R - 1e-4}, Vec3::Zero(), Vec3::Zero(), d}}));  // into the base and the front wall
+  wall.keep_pair_forces(true);
   wall.step(1);
   const Simulation::ContactSnapshot w = wall.contact_snapshot();
   EXPECT_EQ(w.count, (std::vector<int32_t>{2}));

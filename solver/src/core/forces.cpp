@@ -1,8 +1,9 @@
-// The force passes of one step: the pair pass (the law on vector lanes), then one visit per grain
-// (the pair forces gathered, gravity, the obstacle's bumps, the surfaces). Each grain's force is
-// summed in a fixed order (pairs by partner id, gravity, bumps by index, then the surfaces in the
-// scene's order), and every pass is a loop whose iterations are independent, so the result is
-// bitwise the same for any thread count. Where a contact is (the geometry: a record, contact_law.hpp)
+// The force passes of one step: the pair pass (the law on vector lanes, its forces summed per grain),
+// then one visit per grain (those sums, gravity, the obstacle's bumps, the surfaces). Each grain's force
+// is summed in a fixed order (its tile's pairs in pair order, then its cross pairs by partner id:
+// NeighbourList's tiles; gravity, bumps by index, then the surfaces in the scene's order), and each pass
+// is a loop whose iterations (tiles, grains) are independent, so the result is bitwise the same for
+// any thread count. Where a contact is (the geometry: a record, contact_law.hpp)
 // and what force it gives (the law) are apart; law::join, one function, joins them for pairs, bumps
 // and surfaces alike. The laws are typed once, when the scene is assembled (LawsOf).
 #include <algorithm>
@@ -15,11 +16,12 @@ namespace silo {
 
 namespace {
 
-// The pair pass in blocks: each block's listed pairs are tested for touching first (the centres'
+// The pair pass by tiles (NeighbourList), each in blocks: each block's listed pairs are tested for touching first (the centres'
 // distance against the reach, as the law's record computes it), and only the touching ones are copied
 // into contiguous lanes (structure of arrays) with the rest of their record; the contact law runs over
 // those lanes with no gathers, so that it vectorises, and its forces and histories are written back to
-// the pairs' slots. A pair apart gets what the law's blend gives it (join: zero force, torque lever and
+// the pairs' slots, the forces also summed into the grains' sums (the visit read them through an index
+// before: 20.4 -> 9.9 ns a grain, the pair pass 23.0 -> 28.1; docs/performance.md). A pair apart gets what the law's blend gives it (join: zero force, torque lever and
 // history) without the law: in the paper's steady flow about half the listed pairs are apart with smooth
 // walls, three quarters with rough ones (bench states: 1.44 and 0.72 touching pairs a grain of 2.61 listed).
 // Every lane does the scalar law's IEEE operations: the same bits, whatever the vector width or the
@@ -113,79 +115,121 @@ template <class F, size_t... I>
 
 template <class Law, bool Friction>
 void Simulation::pair_pass(size_t) {
-  const long np = (long)nl_.pair_i.size();
+  const long ntiles = nl_.tile_pair.empty() ? 0 : (long)nl_.tile_pair.size() - 1, T = NeighbourList::tile_grains;
   const Law law = std::get<LawsOf<Law>>(laws_).grains;
   const double dt = scene_.integration.dt;
-  const long nb = (np + lanes - 1) / lanes;
+  const bool keep = keep_pair_forces_;
   // After a rebuild any slot may hold a history (the carry): every pair apart is zeroed once.
-  if (pair_answered_.empty()) pair_answered_.assign(nb, ~uint64_t(0));
+  if (pair_answered_.empty()) {
+    tile_block_.assign(ntiles + 1, 0);
+    for (long t = 0; t < ntiles; ++t)
+      tile_block_[t + 1] = tile_block_[t] + (nl_.tile_pair[t + 1] - nl_.tile_pair[t] + lanes - 1) / lanes;
+    pair_answered_.assign(tile_block_[ntiles], ~uint64_t(0));
+  }
   long contacts = 0;
   double worst = 0;
 #pragma omp parallel if (parallel_) reduction(+ : contacts) reduction(max : worst)
   {
     PairLanes L;
     auto& a = L.a;
+    double sink[6] = {};  // where a cross pair's second grain's share goes: that grain gathers it from the slots
+    double* const sum_f = pair_sum_force_.v.data();
+    double* const sum_t = pair_sum_torque_.v.data();
 #pragma omp for schedule(static)
-    for (long b = 0; b < nb; ++b) {
-      const long q0 = b * lanes;
-      const int n = (int)std::min<long>(lanes, np - q0);
-      // Which pairs touch, packed into the first m lanes without a branch (a pair apart is overwritten).
-      int m = 0;
-      for (int l = 0; l < n; ++l) {
-        const uint32_t i = nl_.pair_i[q0 + l], j = nl_.pair_j[q0 + l];
-        const law::V3 r{g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j)};
-        const double reach = g_.radius[i] + g_.radius[j];
-        a[RX][m] = r.x, a[RY][m] = r.y, a[RZ][m] = r.z, a[REACH][m] = reach;
-        L.slot[m] = (uint32_t)l, L.i[m] = i, L.j[m] = j;
-        m += law::dot(r, r) < reach * reach;  // sphere_sphere's test, the same operations
-      }
-      // The rest of the touching pairs' records.
-      for (int k = 0; k < m; ++k) {
-        const uint32_t i = L.i[k], j = L.j[k];
-        const double R_i = g_.radius[i], R_j = g_.radius[j];
-        a[ME][k] = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
-        if (Law::uses_radius) a[RE][k] = R_i * R_j / (R_i + R_j);
-        a[DVX][k] = g_.vel.x(i) - g_.vel.x(j);
-        a[DVY][k] = g_.vel.y(i) - g_.vel.y(j);
-        a[DVZ][k] = g_.vel.z(i) - g_.vel.z(j);
-        if (Friction) {
-          a[LX][k] = R_i * g_.omega.x(i) + R_j * g_.omega.x(j);
-          a[LY][k] = R_i * g_.omega.y(i) + R_j * g_.omega.y(j);
-          a[LZ][k] = R_i * g_.omega.z(i) + R_j * g_.omega.z(j);
-          const Vec3 s0 = pair_shear_.get(q0 + L.slot[k]);
-          a[SX][k] = s0.x(), a[SY][k] = s0.y(), a[SZ][k] = s0.z();
+    for (long t = 0; t < ntiles; ++t) {
+      const long p1 = nl_.tile_pair[t + 1];
+      for (long b = tile_block_[t], q0 = nl_.tile_pair[t]; q0 < p1; ++b, q0 += lanes) {
+        const int n = (int)std::min<long>(lanes, p1 - q0);
+        // Which pairs touch, packed into the first m lanes without a branch (a pair apart is overwritten).
+        int m = 0;
+        for (int l = 0; l < n; ++l) {
+          const uint32_t i = nl_.pair_i[q0 + l], j = nl_.pair_j[q0 + l];
+          const law::V3 r{g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j)};
+          const double reach = g_.radius[i] + g_.radius[j];
+          a[RX][m] = r.x, a[RY][m] = r.y, a[RZ][m] = r.z, a[REACH][m] = reach;
+          L.slot[m] = (uint32_t)l, L.i[m] = i, L.j[m] = j;
+          m += law::dot(r, r) < reach * reach;  // sphere_sphere's test, the same operations
+        }
+        // The rest of the touching pairs' records.
+        for (int k = 0; k < m; ++k) {
+          const uint32_t i = L.i[k], j = L.j[k];
+          const double R_i = g_.radius[i], R_j = g_.radius[j];
+          a[ME][k] = 1.0 / (g_.inv_mass[i] + g_.inv_mass[j]);
+          if (Law::uses_radius) a[RE][k] = R_i * R_j / (R_i + R_j);
+          a[DVX][k] = g_.vel.x(i) - g_.vel.x(j);
+          a[DVY][k] = g_.vel.y(i) - g_.vel.y(j);
+          a[DVZ][k] = g_.vel.z(i) - g_.vel.z(j);
+          if (Friction) {
+            a[LX][k] = R_i * g_.omega.x(i) + R_j * g_.omega.x(j);
+            a[LY][k] = R_i * g_.omega.y(i) + R_j * g_.omega.y(j);
+            a[LZ][k] = R_i * g_.omega.z(i) + R_j * g_.omega.z(j);
+            const Vec3 s0 = pair_shear_.get(q0 + L.slot[k]);
+            a[SX][k] = s0.x(), a[SY][k] = s0.y(), a[SZ][k] = s0.z();
+          }
+        }
+        law_on_lanes<Law, Friction>(law, dt, m, L);
+        contacts += m;
+        // Apart: what the law's blend gives (zero); touching: the law's answer. A pair apart whose slots
+        // the last pass left zero is not written again: only those that touched then (bit l of the block's
+        // word) are zeroed. (Without keep, a touching pair's force slot that nothing reads may hold an
+        // older answer until the pair parts.)
+        double* force = &pair_force_.x(q0);
+        double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
+        double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
+        uint64_t touching = 0;
+        for (int k = 0; k < m; ++k) touching |= uint64_t(1) << L.slot[k];
+        const uint64_t listed = n == lanes ? ~uint64_t(0) : (uint64_t(1) << n) - 1;
+        for (uint64_t parted = pair_answered_[b] & ~touching & listed; parted; parted &= parted - 1) {
+          const long o = 3L * __builtin_ctzll(parted);
+          force[o] = force[o + 1] = force[o + 2] = 0;
+          if (Friction) nxft[o] = nxft[o + 1] = nxft[o + 2] = 0, shear[o] = shear[o + 1] = shear[o + 2] = 0;
+        }
+        pair_answered_[b] = touching;
+        // Each answer to its slot, and to the sums in pair order: the force on the first grain, the reaction
+        // on the second (f - F == f + (-1 F) exactly), the torque -R n x F_t on each. A cross pair's second
+        // grain's share goes to the sink, without a branch (that grain gathers it from the slot, below).
+        for (int k = 0; k < m; ++k) {
+          const long o = 3L * L.slot[k];
+          const uint32_t i = L.i[k], j = L.j[k];
+          const bool ours = (long)j / T == t;
+          const double Fx = a[FX][k], Fy = a[FY][k], Fz = a[FZ][k];
+          const bool slot = keep || !ours;  // the slot's force is read by the cross gather and snapshots alone
+          if (slot) force[o] = Fx, force[o + 1] = Fy, force[o + 2] = Fz;
+          double* fi = sum_f + 3L * i;
+          double* fj = ours ? sum_f + 3L * j : sink;
+          fi[0] += Fx, fi[1] += Fy, fi[2] += Fz;
+          fj[0] -= Fx, fj[1] -= Fy, fj[2] -= Fz;
+          if (Friction) {
+            const double Nx = a[NX][k], Ny = a[NY][k], Nz = a[NZ][k], R_i = g_.radius[i], R_j = g_.radius[j];
+            if (slot) nxft[o] = Nx, nxft[o + 1] = Ny, nxft[o + 2] = Nz;
+            shear[o] = a[SX][k], shear[o + 1] = a[SY][k], shear[o + 2] = a[SZ][k];
+            double* ti = sum_t + 3L * i;
+            double* tj = ours ? sum_t + 3L * j : sink + 3;
+            ti[0] -= R_i * Nx, ti[1] -= R_i * Ny, ti[2] -= R_i * Nz;
+            tj[0] -= R_j * Nx, tj[1] -= R_j * Ny, tj[2] -= R_j * Nz;
+          }
+          worst = std::max(worst, a[OVERLAP][k]);
         }
       }
-      law_on_lanes<Law, Friction>(law, dt, m, L);
-      contacts += m;
-      // Apart: what the law's blend gives (zero); touching: the law's answer. A pair apart whose slots
-      // the last pass left zero is not written again: only those that touched then (bit l of the block's
-      // word) are zeroed.
-      double* force = &pair_force_.x(q0);
-      double* nxft = Friction ? &pair_nxft_.x(q0) : nullptr;
-      double* shear = Friction ? &pair_shear_.x(q0) : nullptr;
-      uint64_t touching = 0;
-      for (int k = 0; k < m; ++k) touching |= uint64_t(1) << L.slot[k];
-      const uint64_t listed = n == lanes ? ~uint64_t(0) : (uint64_t(1) << n) - 1;
-      for (uint64_t parted = pair_answered_[b] & ~touching & listed; parted; parted &= parted - 1) {
-        const long o = 3L * __builtin_ctzll(parted);
-        force[o] = force[o + 1] = force[o + 2] = 0;
-        if (Friction) nxft[o] = nxft[o + 1] = nxft[o + 2] = 0, shear[o] = shear[o + 1] = shear[o + 2] = 0;
+    }
+    // Then each cross pair's reaction on its second grain, from the slots, in partner id order.
+#pragma omp for schedule(static)
+    for (long c = 0; c < (long)nl_.cross_grain.size(); ++c) {
+      const uint32_t k = nl_.cross_grain[c];
+      const double R = g_.radius[k];
+      Vec3 f = pair_sum_force_.get(k), tq = pair_sum_torque_.get(k);
+      for (uint32_t e = nl_.cross_start[c]; e < nl_.cross_start[c + 1]; ++e) {
+        const uint32_t p = nl_.cross_pair[e];
+        f -= pair_force_.get(p);
+        if (Friction) tq -= R * pair_nxft_.get(p);
       }
-      pair_answered_[b] = touching;
-      for (int k = 0; k < m; ++k) {
-        const long o = 3L * L.slot[k];
-        force[o] = a[FX][k], force[o + 1] = a[FY][k], force[o + 2] = a[FZ][k];
-        if (Friction) {
-          nxft[o] = a[NX][k], nxft[o + 1] = a[NY][k], nxft[o + 2] = a[NZ][k];
-          shear[o] = a[SX][k], shear[o + 1] = a[SY][k], shear[o + 2] = a[SZ][k];
-        }
-        worst = std::max(worst, a[OVERLAP][k]);
-      }
+      pair_sum_force_.set(k, f);
+      if (Friction) pair_sum_torque_.set(k, tq);
     }
   }
   contacts_ += contacts;
   max_overlap_ = std::max(max_overlap_, worst);
+  pair_forces_kept_ = keep;
 }
 
 // The visit's blocks: grains visited by one call of visit_block (the call, through the loader's pick of
@@ -209,8 +253,7 @@ struct GrainVisit {
   double worst = 0;
 };
 
-// The rest of a force evaluation, one visit per grain: the pair forces gathered (partners in id
-// order), gravity, the obstacle's bumps (by index), then, with Walls, the silo's five surfaces in
+// The rest of a force evaluation, one visit per grain: the pair pass's sums, gravity, the obstacle's bumps (by index), then, with Walls, the silo's five surfaces in
 // their order (front, rear, left, right, base), their kinds known to the compiler (SiloWalls).
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 void Simulation::grain_pass(size_t) {
@@ -259,21 +302,11 @@ SILO_VISIT_COPIES void Simulation::visit_block(GrainVisit<Law>& v, long b) {
   long& contacts = v.contacts;
   double& worst = v.worst;
   for (long k = k0; k < k1; ++k) {
-    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    // The pair's force acts on its lower-id grain; the other gets the reaction. Partners in id order:
-    // those of lower id first (the reactions), then ours; f - F == f + (-1 F) exactly.
-    const uint32_t e0 = nl_.start[k], e1 = nl_.higher[k], e2 = nl_.start[k + 1];
+    // The pair pass's sums: the grain's pairs (read and zeroed).
+    Vec3 f = pair_sum_force_.get(k), t = PairTorque ? pair_sum_torque_.get(k) : Vec3::Zero();
+    pair_sum_force_.zero(k);
+    if (PairTorque) pair_sum_torque_.zero(k);
     const double R = g_.radius[k], m = g_.mass[k];
-    for (uint32_t e = e0; e < e1; ++e) {
-      const uint32_t p = nl_.entry_pair[e];
-      f -= pair_force_.get(p);
-      if (PairTorque) t -= R * pair_nxft_.get(p);
-    }
-    for (uint32_t e = e1; e < e2; ++e) {
-      const uint32_t p = nl_.entry_pair[e];
-      f += pair_force_.get(p);
-      if (PairTorque) t -= R * pair_nxft_.get(p);
-    }
     f.y() -= m * v.gravity;
     if constexpr (Obstacle) {
       // Against a fixed grain, m_e is the grain's own mass.

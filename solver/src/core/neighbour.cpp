@@ -177,6 +177,27 @@ void NeighbourList::build(const CellGrid& grid, const Grains& g, double skin) {
       }
     }
   }
+  // The tiles' pairs, and each grain's cross pairs: those of its lower-id partners in another tile.
+  const long ntiles = (n + tile_grains - 1) / tile_grains;
+  tile_pair.resize(ntiles + 1);
+  for (long t = 0; t <= ntiles; ++t) tile_pair[t] = pair_start[std::min(t * tile_grains, n)];
+  std::vector<uint32_t> crossing(n + 1, 0);  // per grain k, at k + 1: its cross pairs
+  auto crosses = [&](long k, uint32_t q) { return partner[q] / tile_grains != k / tile_grains; };
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long k = 0; k < n; ++k)
+    for (uint32_t q = start[k]; q < higher[k]; ++q) crossing[k + 1] += crosses(k, q);
+  cross_grain.clear();
+  cross_start.assign(1, 0);
+  for (long k = 0; k < n; ++k)
+    if (crossing[k + 1]) cross_grain.push_back((uint32_t)k), cross_start.push_back(cross_start.back() + crossing[k + 1]);
+  cross_pair.resize(cross_start.back());
+#pragma omp parallel for schedule(static) if (n >= threshold)
+  for (long c = 0; c < (long)cross_grain.size(); ++c) {
+    const long k = cross_grain[c];
+    uint32_t e = cross_start[c];
+    for (uint32_t q = start[k]; q < higher[k]; ++q)
+      if (crosses(k, q)) cross_pair[e++] = entry_pair[q];
+  }
 }
 
 void NeighbourList::bin_fixed(const CellGrid& grid, FixedGrains& f) const {

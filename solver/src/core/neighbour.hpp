@@ -51,8 +51,16 @@ class NeighbourList {
   // Entries [start[k], higher[k]) have partners of lower id (k is the pair's second grain), the rest
   // higher id (k is the pair's first grain): the visit subtracts the first run's forces, adds the rest.
   std::vector<uint32_t> start, higher, partner, entry_pair;
-  // Pairs: memory indices, id(pair_i) < id(pair_j).
+  // Pairs: memory indices, id(pair_i) < id(pair_j), in order of pair_i.
   std::vector<uint32_t> pair_i, pair_j;
+  // The pair pass's tiles: grains [t tile_grains, (t+1) tile_grains) in memory order. A pair is its first
+  // grain's tile's; tile t's pairs are [tile_pair[t], tile_pair[t+1]). The pair pass sums a tile's pairs
+  // into its own grains; a pair whose second grain lies in another tile is a cross pair, and that grain
+  // gathers it: the grains with cross pairs are cross_grain, and cross_grain[c]'s cross pairs are
+  // [cross_start[c], cross_start[c+1]) of cross_pair, in partner id order. The tiles are fixed (not the
+  // threads' shares), so the sums are the same bits whatever the thread count.
+  static constexpr long tile_grains = 512;
+  std::vector<uint32_t> tile_pair, cross_grain, cross_start, cross_pair;
   // Per grain k, candidate bumps [fixed_start[k], fixed_start[k+1]), by bump index.
   std::vector<uint32_t> fixed_start, fixed_bump;
 

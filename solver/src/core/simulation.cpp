@@ -78,7 +78,8 @@ Simulation::Simulation(const Scene& scene, double top_y) : scene_(scene) {
 void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>& pairs,
                             const SurfaceHistories& surface_shear) {
   const size_t n = s.position.size();
-  if (s.velocity.size() != n || s.omega.size() != n || s.diameter.size() != n)
+  if (s.velocity.size() != n || s.omega.size() != n || s.diameter.size() != n ||
+      (!s.reference.empty() && s.reference.size() != n))
     throw InputError("grain arrays of unequal length");
   g_ = Grains();
   g_.id.resize(n);
@@ -91,9 +92,10 @@ void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>&
   g_.mass.resize(n);
   g_.inv_mass.resize(n);
   g_.inv_inertia.resize(n);
+  const bool from_reference = !s.reference.empty();
   for (size_t i = 0; i < n; ++i) {
     g_.id[i] = (int64_t)i;
-    g_.pos.set(i, s.position[i]);
+    g_.pos.set(i, from_reference ? s.reference[i] : s.position[i]);
     g_.vel.set(i, s.velocity[i]);
     g_.omega.set(i, s.omega[i]);
     g_.radius[i] = 0.5 * s.diameter[i];
@@ -127,7 +129,12 @@ void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>&
   nl_.pair_i.clear();
   nl_.fixed_start.clear();
   need_rebuild_ = true;
+  // Sorted and listed where the grains were at the last build (reference_), then moved on. The next
+  // step's drift is measured from there, so it rebuilds where the run that did not stop did (and at
+  // once where a grain is already beyond the criterion: another skin, say).
   rebuild();
+  if (from_reference)
+    for (size_t i = 0; i < n; ++i) g_.pos.set(index_of_id_[i], s.position[i]);
   if (!s.force.empty()) {
     // Continuing a run: the forces of the last step are part of the state (velocity Verlet).
     for (size_t i = 0; i < n; ++i) {
@@ -136,6 +143,7 @@ void Simulation::set_grains(const GrainState& s, const std::vector<PairHistory>&
       g_.torque.set(k, s.torque[i]);
     }
   } else {
+    if (from_reference) rebuild();  // the forces of these positions need lists of these positions
     compute_forces();
   }
 }
@@ -151,6 +159,7 @@ Simulation::GrainState Simulation::grains_by_id() const {
     s.force.push_back(g_.force.get(k));
     s.torque.push_back(g_.torque.get(k));
     s.diameter.push_back(2 * g_.radius[k]);
+    if (!reference_.empty()) s.reference.push_back(reference_.get(k));
   }
   return s;
 }
@@ -245,6 +254,7 @@ void Simulation::rebuild() {
   const long np = (long)nl_.pair_i.size();
   pair_force_.resize(np);
   pair_nxft_.resize(np);
+  if (pair_sum_force_.size() != g_.size()) pair_sum_force_.resize(g_.size()), pair_sum_torque_.resize(g_.size());
   pair_answered_.clear();  // the pair pass clears every slot apart once
   if (effects_.grain_friction) {
     pair_shear_.resize(np);
@@ -371,6 +381,9 @@ double Simulation::kinetic_energy() const {
 
 Simulation::ContactSnapshot Simulation::contact_snapshot() const {
   if (pair_force_.size() != nl_.pair_i.size()) throw RunError("internal: contacts asked for before a force evaluation");
+  if (!pair_forces_kept_)
+    throw RunError("internal: contacts asked for of a force evaluation that kept only the cross pairs' forces "
+                   "(Simulation::keep_pair_forces)");
   const size_t n = g_.size();
   ContactSnapshot out;
   out.count.assign(n, 0);

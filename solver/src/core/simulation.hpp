@@ -87,6 +87,10 @@ class Simulation {
   struct GrainState {
     std::vector<Vec3> position, velocity, omega, force, torque;
     std::vector<double> diameter;
+    // Where the grains were at the last neighbour-list build. Given, set_grains builds the lists from
+    // them, so that a continued run sums in the order (NeighbourList's tiles) and rebuilds at the steps
+    // of the run that did not stop; empty, from the positions.
+    std::vector<Vec3> reference;
   };
   void set_grains(const GrainState& s, const std::vector<PairHistory>& pairs = {},
                   const SurfaceHistories& surface_shear = {});
@@ -130,6 +134,10 @@ class Simulation {
     std::vector<double> normal_force;  // per contact: the pair force's normal part, > 0 pushing apart
   };
   ContactSnapshot contact_snapshot() const;
+  // Whether the force evaluations keep every touching pair's force in its slot, which contact_snapshot
+  // reads. Off (the default) they keep only the cross pairs' (NeighbourList's tiles), all a step needs;
+  // either way the same bits. The sample stage turns it on for the frames that end in a snapshot.
+  void keep_pair_forces(bool on) { keep_pair_forces_ = on; }
   double max_overlap() const { return max_overlap_; }
   long neighbour_rebuilds() const { return rebuilds_; }
   size_t neighbour_pairs() const { return nl_.pair_i.size(); }
@@ -173,7 +181,7 @@ class Simulation {
   template <class Law> void assemble_for();
   // A force pass and its argument (the surface's index for a surface pass).
   template <class Law, bool Friction> void pair_pass(size_t);
-  // Per grain, once: the pair forces gathered, gravity, the obstacle's bumps.
+  // Per grain, once: the pair pass's sums, gravity, the obstacle's bumps.
   template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
   void grain_pass(size_t);
   template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
@@ -211,11 +219,18 @@ class Simulation {
 
   // Contact histories, aligned with the neighbour list's pairs and fixed candidates.
   VecArray pair_shear_, fixed_shear_;
-  // Per-pair results of the pair pass, gathered per grain in id order.
+  // Per-pair results of the pair pass: what a cross pair's second grain gathers (NeighbourList's tiles),
+  // and the contact snapshot.
   VecArray pair_force_, pair_nxft_;
+  // Per grain: the force and torque of its tile's pairs, summed by the pair pass, read and zeroed by the
+  // visit (zero between steps).
+  VecArray pair_sum_force_, pair_sum_torque_;
   // Per block of the pair pass's lanes, bit l: pair l's slots may hold nonzero answers (it touched at
-  // the last pass); all set after a rebuild, when the carry may have left a history anywhere.
+  // the last pass); all set after a rebuild, when the carry may have left a history anywhere. Tile t's
+  // blocks start at tile_block_[t].
   std::vector<uint64_t> pair_answered_;
+  std::vector<uint32_t> tile_block_;
+  bool keep_pair_forces_ = false, pair_forces_kept_ = false;  // asked for; done at the last pair pass
   std::vector<Surface> surfaces_;
   std::vector<VecArray> surface_shear_;  // per surface; empty for a frictionless one
   // With the silo's walls folded into the visit: per grain (memory order), bit s set where the silo's

@@ -15,6 +15,9 @@ class SampleWriter {
   SampleWriter(const Simulation& sim, long snapshot_every);
   // Record the current state as the next frame.
   void record(const Simulation& sim);
+  // Whether the next frame is a full snapshot, whose contacts need the pair forces kept
+  // (Simulation::keep_pair_forces).
+  bool snapshot_next() const { return snapshot_every_ > 0 && ((long)rows_.size() + 1) % snapshot_every_ == 0; }
   // Write the frames into an open output file (h5::AtomicFile; the caller commits it).
   void write(hid_t file, const Simulation& sim) const;
 

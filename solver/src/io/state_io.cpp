@@ -58,6 +58,7 @@ void write_state(hid_t f, const Simulation& sim, const std::string& stage, const
   h5::write(f, "grains/force", flatten(s.force), {n, 3});
   h5::write(f, "grains/torque", flatten(s.torque), {n, 3});
   h5::write(f, "grains/diameter", s.diameter, {n});
+  if (!s.reference.empty()) h5::write(f, "grains/reference_position", flatten(s.reference), {n, 3});
 
   const auto pairs = sim.pair_histories();
   std::vector<int64_t> keys;
@@ -206,6 +207,8 @@ void validate(const State& st, const std::vector<int64_t>& ids, double time, con
                                                                          {"grains/torque", &st.grains.torque}};
     for (const auto& [name, v] : vectors)
       if (!(*v)[i].allFinite()) bad(name, "grain " + std::to_string(i) + " has a non-finite value");
+    if (!st.grains.reference.empty() && !st.grains.reference[i].allFinite())
+      bad("grains/reference_position", "grain " + std::to_string(i) + " has a non-finite value");
   }
   check_overlaps(st, path);
   const int64_t bumps = sc.obstacle ? (int64_t)make_obstacle(*sc.obstacle, sc.silo.thickness).size() : 0;
@@ -307,9 +310,13 @@ State read_state(const std::string& path) {
   st.grains.force = unflatten(h5::read_doubles(f, "grains/force"));
   st.grains.torque = unflatten(h5::read_doubles(f, "grains/torque"));
   st.grains.diameter = h5::read_doubles(f, "grains/diameter");
+  // Optional (written since 25 December 2026): without it, a continued run builds its lists anew.
+  if (h5::exists(f, "grains/reference_position"))
+    st.grains.reference = unflatten(h5::read_doubles(f, "grains/reference_position"));
   const size_t n = st.grains.position.size();
   if (st.grains.velocity.size() != n || st.grains.omega.size() != n || st.grains.force.size() != n ||
-      st.grains.torque.size() != n || st.grains.diameter.size() != n)
+      st.grains.torque.size() != n || st.grains.diameter.size() != n ||
+      (!st.grains.reference.empty() && st.grains.reference.size() != n))
     throw InputError(path + ": grain datasets of unequal length");
   if ((long)n != st.scene.grains.count)
     throw InputError(path + ": holds " + std::to_string(n) + " grains, its scene says " +

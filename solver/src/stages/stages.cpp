@@ -560,6 +560,7 @@ void run_sample(const Scene& sc, const std::string& state_in, const std::string&
   Progress progress("sample", total, sc.progress_seconds);
   double output_seconds = 0;
   for (long f = 0; f < sp.frames; ++f) {
+    sim.keep_pair_forces(writer.snapshot_next());
     sim.step(sp.frame_interval);
     const auto t0 = std::chrono::steady_clock::now();
     writer.record(sim);
