@@ -6,7 +6,9 @@
 #   SETS=10 FRAMES=80 FRAME_INTERVAL=500 SCENE=paper-rough-ho5 bench/physics-equal.sh old/silo build/bin/silo
 # The steady state is bench/solver.sh's cache (build/bench/<scene>.steady.h5, made there if missing).
 # Output in WORK (default build/bench/physics-equal/<scene>): the sets, table.csv; exit status that of
-# analysis.physics_equal (0 equal, 1 different, 3 not resolved).
+# analysis.physics_equal (0 equal, 1 different, 3 not resolved). With CONTINUE=1 the sets already in WORK
+# are kept and each chain goes on from its last state to SETS sets (the same binaries: their versions
+# are in WORK/binaries), so that a check too long for one sitting is made in several.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ $# -eq 2 ] || { sed -n '2,9p' "$0" >&2; exit 2; }
@@ -19,10 +21,22 @@ FRAME_INTERVAL=${FRAME_INTERVAL:-500}
 WORK=${WORK:-build/bench/physics-equal/$SCENE}
 scene=bench/scenes/$SCENE.yaml
 [ -f "build/bench/$SCENE.steady.h5" ] || bench/solver.sh --scene "$scene" --steps 10 >/dev/null
-rm -rf "$WORK" && mkdir -p "$WORK/old" "$WORK/new"
-chain() {  # binary dir core: SETS consecutive sets from the steady state
-  local bin=$1 dir=$2 core=$3 state="build/bench/$SCENE.steady.h5"
-  for i in $(seq -f %02g 0 $((SETS - 1))); do
+versions="old $("$old" --version)
+new $("$new" --version)"
+if [ "${CONTINUE:-0}" = 1 ]; then
+  [ -f "$WORK/binaries" ] || { echo "physics-equal: CONTINUE=1: no $WORK/binaries: no check there to continue" >&2; exit 2; }
+  [ "$(cat "$WORK/binaries")" = "$versions" ] ||
+    { echo "physics-equal: CONTINUE=1: $WORK/binaries names other binaries than these:" >&2; cat "$WORK/binaries" >&2; exit 2; }
+else
+  rm -rf "$WORK" && mkdir -p "$WORK/old" "$WORK/new"
+  echo "$versions" >"$WORK/binaries"
+fi
+chain() {  # binary dir core: consecutive sets from the steady state, or from the last one kept, to SETS
+  local bin=$1 dir=$2 core=$3 state="build/bench/$SCENE.steady.h5" first=0
+  while [ -f "$dir/state_$(printf %02d $first).h5" ] && [ -f "$dir/set_$(printf %02d $first).h5" ]; do
+    state="$dir/state_$(printf %02d $first).h5" first=$((first + 1))
+  done
+  for i in $(seq -f %02g "$first" $((SETS - 1))); do
     SILO_FIXED_THREADS=1 taskset -c "$core" "$bin" sample --scene "$scene" --state "$state" --out "$dir/state_$i.h5" \
       --frames-out "$dir/set_$i.h5" --frames "$FRAMES" --frame-interval "$FRAME_INTERVAL" --threads 1 >"$dir/sample_$i.log" 2>&1
     state="$dir/state_$i.h5"
