@@ -116,6 +116,31 @@ def validation_table(out, val_dir, runs, sets, cg, nsigma, lmp_found, log):
                   f"{r['lammps']:.4g} +- {r['lammps_err']:.2g}  z = {r['z']:.2f} {'agree' if r['agree'] else 'DISAGREE'}",
                   file=log)
 
+def family_disagrees(rows, alpha):
+    """Do the two engines differ on any of these rows (each: diff, ours_err, lammps_err, sets_ours,
+    sets_lammps), the rows one family? Welch's t of each difference, its degrees of freedom from the
+    two engines' sets (Welch-Satterthwaite: a few sets give heavy tails), then Holm's step-down at alpha.
+    The per-row `agree` (|z| <= nsigma) is a per-quantity reading; over three quantities from 3 sets each
+    it calls a difference in about 30 % of the runs where there is none (tests/python/test_lammps_compare.py).
+    Returns (any difference, the p-values)."""
+    from scipy import stats
+
+    from analysis.inference import holm_levels
+
+    p = []
+    for r in rows:
+        ea, eb, d = float(r["ours_err"]), float(r["lammps_err"]), float(r["diff"])
+        na, nb = int(r["sets_ours"]), int(r["sets_lammps"])
+        var = ea ** 2 + eb ** 2
+        if var == 0:
+            p.append(1.0 if d == 0 else 0.0)
+            continue
+        dof = var ** 2 / (ea ** 4 / (na - 1) + eb ** 4 / (nb - 1))
+        p.append(float(2 * stats.t.sf(abs(d) / math.sqrt(var), dof)))
+    _, resolved = holm_levels(p, alpha)
+    return any(resolved), p
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--variant", action="append", required=True)

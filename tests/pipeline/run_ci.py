@@ -49,6 +49,7 @@ import yaml  # noqa: E402
 from analysis.claims import is_verdict  # noqa: E402
 from analysis.figures import load as figure_registry  # noqa: E402
 from analysis.h5md import read_state_info  # noqa: E402
+from analysis.lammps.compare import family_disagrees  # noqa: E402
 from analysis.tables import read  # noqa: E402
 
 CONFIG = REPO / "config" / "ci.yaml"
@@ -378,8 +379,12 @@ def check_other_physics(check, copy, work, cores):
           "other physics: the LAMMPS deck lacks gran/hertz/history or the moving base")
     table = pd.read_csv(res / "validation" / "lammps.csv")
     main = table[table["quantity"].isin(["Q", "v_c", "phi_c"])]
-    check(len(main) == 3 and main["agree"].all(),
-          f"other physics: ours and LAMMPS disagree: {main[['quantity', 'ours', 'ours_err', 'lammps', 'lammps_err', 'z']].to_dict('records')}")
+    # One family at the claims' alpha, Welch's t with the sets' degrees of freedom (3 sets an engine
+    # here): the rows' 2-sigma `agree` would fail 30 % of these runs with no difference.
+    differ, p = family_disagrees(main.to_dict("records"), 0.05)
+    check(len(main) == 3 and not differ,
+          f"other physics: ours and LAMMPS differ (Welch, Holm at 0.05; p = {[f'{x:.3g}' for x in p]}): "
+          f"{main[['quantity', 'ours', 'ours_err', 'lammps', 'lammps_err', 'z']].to_dict('records')}")
 
 
 def rerun_derived(copy, work, run, derived, name, cores):
