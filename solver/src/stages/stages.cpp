@@ -181,17 +181,18 @@ void refuse_obstacle_above(const Scene& sc, double surface, const char* what) {
 namespace {
 // Bytes per grain and per listed pair of the solver's arrays (grains.hpp, neighbour.hpp, simulation.hpp),
 // counted from the code: a simulation's grain arrays (id, 5 vectors, 4 scalars), index, rebuild
-// reference, neighbour bookkeeping and the cell sort's scratch; a listed pair's indices, entries, shear,
-// force and torque lever, and at a rebuild the carried histories (PairHistory, the index, pending).
-constexpr double simulation_bytes_per_grain = 160 + 4 + 24 + 40;
+// reference, neighbour bookkeeping and the cell sort's scratch, the pair pass's sums (2 vectors) and the
+// cross lists' grains; a listed pair's indices, entries, shear, force and torque lever, its place in a
+// cross list, and at a rebuild the carried histories (PairHistory, the index, pending).
+constexpr double simulation_bytes_per_grain = 160 + 4 + 24 + 40 + 48 + 8;
 constexpr double history_bytes_per_surface = 24;
-constexpr double bytes_per_listed_pair = 8 + 16 + 3 * 24 + 3 * 40;
+constexpr double bytes_per_listed_pair = 8 + 16 + 3 * 24 + 3 * 40 + 4;
 // Pairs within R_i + R_j + skin per grain: settled fills list 2.2 (150 grains, seed 7) to 2.6; twice
 // the first leaves room for a denser packing.
 constexpr double listed_pairs_per_grain = 4;
-// A state in the file: grain datasets (id, diameter, 5 vectors), per-surface histories; the HDF5 image
+// A state in the file: grain datasets (id, diameter, 6 vectors), per-surface histories; the HDF5 image
 // is built in memory (core driver, grown in 1 MiB steps) and copied out once to be written.
-constexpr double state_file_bytes_per_grain = 16 + 5 * 24;
+constexpr double state_file_bytes_per_grain = 16 + 6 * 24;
 constexpr double file_copies = 3;  // the core driver's buffer, its growth, the image handed to the writer
 // The program, its libraries, HDF5's and OpenMP's own: the resident size of a fill of one grain
 // (16.3 MiB measured with /usr/bin/time -v), rounded up.
