@@ -16,16 +16,17 @@ namespace silo {
 
 namespace {
 
-// The pair pass by tiles (NeighbourList), each in blocks: each block's listed pairs are tested for touching first (the centres'
-// distance against the reach, as the law's record computes it), and only the touching ones are copied
-// into contiguous lanes (structure of arrays) with the rest of their record; the contact law runs over
-// those lanes with no gathers, so that it vectorises, and its forces and histories are written back to
-// the pairs' slots, the forces also summed into the grains' sums (the visit read them through an index
-// before: 20.4 -> 9.9 ns a grain, the pair pass 23.0 -> 28.1; docs/performance.md). A pair apart gets what the law's blend gives it (join: zero force, torque lever and
-// history) without the law: in the paper's steady flow about half the listed pairs are apart with smooth
-// walls, three quarters with rough ones (bench states: 1.44 and 0.72 touching pairs a grain of 2.61 listed).
-// Every lane does the scalar law's IEEE operations: the same bits, whatever the vector width or the
-// thread count.
+// The pair pass by tiles (NeighbourList), each in blocks: each block's listed pairs are tested for
+// touching first (the centres' distance against the reach, as the law's record computes it), and only
+// the touching ones are copied into contiguous lanes (structure of arrays) with the rest of their record;
+// the contact law runs over those lanes with no gathers, so that it vectorises, and its forces and
+// histories are written back to the pairs' slots, the forces also summed into the grains' sums (the visit
+// read them through an index before: 20.4 -> 10.0 ns a grain, the pair pass 23.1 -> 27.4;
+// docs/performance.md). A pair apart gets what the law's blend gives it (join: zero force, torque lever
+// and history) without the law: in the paper's steady flow about half the listed pairs are apart with
+// smooth walls, three quarters with rough ones (bench states: 1.44 and 0.72 touching pairs a grain of
+// 2.61 listed). Every lane does the scalar law's IEEE operations: the same bits, whatever the vector
+// width or the thread count.
 constexpr int lanes = 64;  // a block's lanes stay in the L1 cache
 static_assert(lanes <= 64, "a block's pairs are the bits of one word (Simulation::pair_answered_)");
 
@@ -253,8 +254,9 @@ struct GrainVisit {
   double worst = 0;
 };
 
-// The rest of a force evaluation, one visit per grain: the pair pass's sums, gravity, the obstacle's bumps (by index), then, with Walls, the silo's five surfaces in
-// their order (front, rear, left, right, base), their kinds known to the compiler (SiloWalls).
+// The rest of a force evaluation, one visit per grain: the pair pass's sums, gravity, the obstacle's
+// bumps (by index), then, with Walls, the silo's five surfaces in their order (front, rear, left, right,
+// base), their kinds known to the compiler (SiloWalls).
 template <class Law, bool PairTorque, bool Rotation, bool Obstacle, bool ObstacleFriction, bool Walls>
 void Simulation::grain_pass(size_t) {
   const LawsOf<Law>& typed = std::get<LawsOf<Law>>(laws_);
