@@ -127,7 +127,8 @@ class Simulation {
   int64_t most_energetic_grain() const;
   long contact_count() const { return contacts_; }
   // The contacts of the last force evaluation, for full snapshots (docs/output-format.md): made on
-  // demand from the positions and the pair pass's forces, so the step pays nothing for them.
+  // demand from the positions and the pair forces that evaluation kept (keep_pair_forces, below), so
+  // the steps that end in no snapshot pay nothing for them.
   struct ContactSnapshot {
     std::vector<int32_t> count;        // per grain, id order: the grains, bumps and surfaces it touches
     std::vector<int64_t> pairs;        // each grain-grain contact once: lower id, higher id; by id
