@@ -23,7 +23,7 @@ run() {  # scene core: ns per particle-step of one job on one thread, pinned to 
     tail -n 1 | sed -E 's/.*ns_per_particle_step=([0-9.]+).*/\1/'
 }
 runs=$(mktemp)
-trap 'rm -f "$runs"' EXIT
+trap 'rm -f "$runs" "$runs.s" "$runs.r"' EXIT
 for r in $(seq "$REPS"); do
   a_smooth=$(run paper-smooth-ho5 0)
   a_rough=$(run paper-rough-ho5 0)
