@@ -116,6 +116,7 @@ def validation_table(out, val_dir, runs, sets, cg, nsigma, lmp_found, log):
                   f"{r['lammps']:.4g} +- {r['lammps_err']:.2g}  z = {r['z']:.2f} {'agree' if r['agree'] else 'DISAGREE'}",
                   file=log)
 
+
 def family_disagrees(rows, alpha):
     """Do the two engines differ on any of these rows (each: diff, ours_err, lammps_err, sets_ours,
     sets_lammps), the rows one family? Welch's t of each difference, its degrees of freedom from the
