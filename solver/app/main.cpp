@@ -31,11 +31,11 @@ using namespace silo;
 namespace {
 
 // `silo --version`: the version, the git revision of the build (", dirty" when tracked files differed
-// from it) and the copies of the pair pass's law and of the per-grain visit the loader picked
+// from it), the copies of the pair pass's law and of the per-grain visit the loader picked and the pair test's
 // (solver/src/core/forces.cpp; the same bits on each).
 std::string version_line() {
   return std::string("silo ") + SILO_VERSION + " (git " + SILO_REVISION + ") (contact law on " + silo::law_copy() +
-         ", per-grain visit on " + silo::visit_copy() + ")";
+         ", per-grain visit on " + silo::visit_copy() + ", pair test " + silo::pair_test_copy() + ")";
 }
 
 // The options, each with its value's name and its help; every command takes a subset.

@@ -9,6 +9,7 @@
 
 #include "fixture.hpp"
 #include "core/neighbour.hpp"
+#include "core/settings.hpp"
 #include "stages/stages.hpp"
 #include "io/state_io.hpp"
 
@@ -134,14 +135,15 @@ Simulation::GrainState tiles_lattice(double speed, double spacing) {
 // Its silo, the outlet to be opened and gravity strong: the lattice pours out within a few hundred
 // steps, grains changing cells and partners and holding three and more contacts, whose order shows in
 // the sums' last bits (two terms add alike in either order).
-Scene pouring_scene(const Simulation::GrainState& lattice) {
+std::string pouring_text(const Simulation::GrainState& lattice) {
   std::string t = with(base_scene_text(), "width", "60");
   t = with(t, "exit_y", "-5");
   t = with(t, "top_y", "40");
   t = with(t, "gravity", "100.0");
   t = with(t, "count", std::to_string(lattice.position.size()));
-  return scene_from(with_mu(t, "front", "0.4"));
+  return with_mu(t, "front", "0.4");
 }
+Scene pouring_scene(const Simulation::GrainState& lattice) { return scene_from(pouring_text(lattice)); }
 void expect_same_grains(const Simulation::GrainState& a, const Simulation::GrainState& b) {
   ASSERT_EQ(a.position.size(), b.position.size());
   for (size_t k = 0; k < a.position.size(); ++k) {
@@ -175,6 +177,57 @@ TEST(DeterminismTiles, ASiloOfManyTilesGivesTheSameBitsOnOneAndTwoThreads) {
   omp_set_num_threads(2);
   expect_same_grains(one, two);
   expect_same_grains(two, kept);
+}
+
+// Where the CPU has AVX-512, the pair pass tests its listed pairs 8 at a time from its copy of the
+// centres and radii (forces.cpp, Simulation::centre_radius_); elsewhere, and with the knob off, the
+// portable loop tests them one at a time from the grains' own arrays. Both give the same bits: with
+// friction, without it, and with the Hertzian law. So the copy is never stale (it is made at each
+// rebuild and kept by the drift). On a CPU without AVX-512 both runs are the portable
+// loop's, and the test says so.
+TEST(DeterminismTiles, ThePairPassVectorTestGivesThePortableLoopsBits) {
+  // Packed and polydisperse, its rows above y = 38 left out to make room for the last four grains.
+  const Simulation::GrainState packed = tiles_lattice(1.0, 0.98);
+  Simulation::GrainState lattice;
+  for (size_t k = 0; k < packed.position.size(); ++k)
+    if (packed.position[k].y() < 38) {
+      lattice.position.push_back(packed.position[k]);
+      lattice.velocity.push_back(packed.velocity[k]);
+      lattice.omega.push_back(packed.omega[k]);
+      lattice.diameter.push_back(0.98 + 0.002 * double(k % 11));
+    }
+  // And two pairs that touch across the periodic box (exit_y -5, top_y 40), its minimum image both ways:
+  // one below the outlet, its partner at the top (ids in either order).
+  for (const auto& [x, y] : {std::pair{-0.5, -4.58}, {-0.5, 39.45}, {0.5, 39.45}, {0.5, -4.58}}) {
+    lattice.position.push_back({x, y, 0.6});
+    lattice.velocity.push_back(Vec3::Zero());
+    lattice.omega.push_back({0, 0, 1});
+    lattice.diameter.push_back(1.0);
+  }
+  const std::string text = pouring_text(lattice);
+  const Scene frictional = scene_from(text), frictionless = scene_from(with(text, "mu", "0.0")),
+              hertz = scene_from(with(text, "k_n", "1.0e6\n  law: hertz_history\n  impact_speed: 1.0"));
+  core_settings().vector_pair_test = true;
+  std::printf("[measured] the pair test on this CPU: %s\n", pair_test_copy());
+  for (const auto& [name, sc] : {std::pair{"frictional", frictional}, {"frictionless", frictionless}, {"hertz", hertz}}) {
+    auto run = [&](bool vector_test) {
+      core_settings().vector_pair_test = vector_test;
+      Simulation sim(sc);
+      sim.set_outlet_open(true);
+      sim.set_grains(lattice);
+      long contacts = 0;
+      for (int s = 0; s < 8; ++s) sim.step(100), contacts += sim.contact_count();
+      core_settings().vector_pair_test = true;
+      return std::make_tuple(sim.grains_by_id(), contacts, sim.neighbour_rebuilds());
+    };
+    const auto [on, on_contacts, on_builds] = run(true);
+    const auto [off, off_contacts, off_builds] = run(false);
+    SCOPED_TRACE(name);
+    EXPECT_GT(on_contacts, 8 * 1000) << "the lattice must be packed";
+    EXPECT_GE(on_builds, 3) << "the lists must be built again during the run (the copy made anew)";
+    EXPECT_EQ(on_contacts, off_contacts);
+    expect_same_grains(on, off);
+  }
 }
 
 // The sums' order follows the memory order, which the lists' builds set (grains sorted by cell), so a

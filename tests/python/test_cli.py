@@ -35,9 +35,11 @@ This page is the binary's own help (`silo --help`, `silo COMMAND --help`), writt
 `silo --version` (or `-V`) prints the version, the git revision the binary was built from (`, dirty` when
 tracked files differed from that revision, `unknown` when it was not built from a git checkout) and the
 instruction set of the copies the loader picked of the contact law's lanes and of the per-grain visit
-(avx512f, avx2 or sse2: the same bits on each; the sanitizer build has one copy of the visit, sse2), e.g.
-`silo 0.1.0 (git 50ed51d, dirty) (contact law on avx2, per-grain visit on avx2)`. The revision is found
-at build time, so a rebuild after a commit prints the new one.
+(avx512f, avx2 or sse2: the same bits on each; the sanitizer build has one copy of the visit, sse2), and
+how the pair pass tests its listed pairs (avx512f: 8 at a time, where the CPU has it; scalar elsewhere;
+the same bits), e.g.
+`silo 0.1.0 (git 50ed51d, dirty) (contact law on avx2, per-grain visit on avx2, pair test scalar)`. The
+revision is found at build time, so a rebuild after a commit prints the new one.
 """
 
 
@@ -181,7 +183,8 @@ def test_help_and_version():
         r = silo(flag)
         assert r.returncode == 0, r.stderr
         m = re.fullmatch(r"silo (\d+\.\d+\.\d+) \(git ([0-9a-f]{7,}(?:, dirty)?|unknown)\) "
-                         r"\(contact law on (avx512f|avx2|sse2), per-grain visit on (avx512f|avx2|sse2)\)\n", r.stdout)
+                         r"\(contact law on (avx512f|avx2|sse2), per-grain visit on (avx512f|avx2|sse2), "
+                         r"pair test (avx512f|scalar)\)\n", r.stdout)
         assert m, r.stdout
     revision = m.group(2)
     inside_git = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--show-toplevel"],

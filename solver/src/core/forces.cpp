@@ -8,8 +8,13 @@
 // and surfaces alike. The laws are typed once, when the scene is assembled (LawsOf).
 #include <algorithm>
 #include <cmath>
+#include <string_view>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "law/contact_law.hpp"
+#include "core/settings.hpp"
 #include "core/simulation.hpp"
 
 namespace silo {
@@ -38,6 +43,80 @@ struct alignas(64) PairLanes {
   double a[lane_fields][lanes];
   uint32_t slot[lanes], i[lanes], j[lanes];  // lane k: the block's pair slot[k], grains i and j
 };
+
+// The test of a block's listed pairs, 8 at a time, where the CPU has AVX-512 (pair_test_copy()): each
+// pair's two centres and radii are two 32-byte loads of the centres' copy (Simulation::centre_radius_),
+// transposed into lanes, and the touching pairs are packed with compress in registers. GCC makes neither
+// from the scalar loop in pair_pass, which does the same operations and is the path elsewhere. On this
+// machine 8 gathers per 8 pairs were slower than the scalar loop; these loads are not (docs/performance.md).
+#if defined(__x86_64__)
+#define SILO_PAIR_TEST_AVX512 1
+// GCC 12 reports its own intrinsics' _mm512_undefined_* (in the casts) as maybe uninitialized.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// Grains g[0..8)'s (x, y, z, R) rows of `rows` as four vectors, lane k grain g[k].
+[[gnu::target("avx512f"), gnu::always_inline]] inline void columns8(const double* rows, const uint32_t* g, __m512d& X,
+                                                                     __m512d& Y, __m512d& Z, __m512d& R) {
+#define SILO_ROW(k) _mm256_loadu_pd(rows + 4 * (size_t)g[k])
+  const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(SILO_ROW(0)), SILO_ROW(2), 1);
+  const __m512d t1 = _mm512_insertf64x4(_mm512_castpd256_pd512(SILO_ROW(1)), SILO_ROW(3), 1);
+  const __m512d t2 = _mm512_insertf64x4(_mm512_castpd256_pd512(SILO_ROW(4)), SILO_ROW(6), 1);
+  const __m512d t3 = _mm512_insertf64x4(_mm512_castpd256_pd512(SILO_ROW(5)), SILO_ROW(7), 1);
+#undef SILO_ROW
+  const __m512d u0 = _mm512_unpacklo_pd(t0, t1), u1 = _mm512_unpackhi_pd(t0, t1);  // x0 x1 z0 z1 x2 x3 z2 z3
+  const __m512d u2 = _mm512_unpacklo_pd(t2, t3), u3 = _mm512_unpackhi_pd(t2, t3);  // x4 x5 z4 z5 x6 x7 z6 z7
+  X = _mm512_shuffle_f64x2(u0, u2, 0x88);  // 128-bit lanes 0 and 2 of u0, then of u2
+  Z = _mm512_shuffle_f64x2(u0, u2, 0xdd);  // lanes 1 and 3
+  Y = _mm512_shuffle_f64x2(u1, u3, 0x88);
+  R = _mm512_shuffle_f64x2(u1, u3, 0xdd);
+}
+
+// The block's n listed pairs (grains pi[l], pj[l]) tested; the touching ones' centres' distance, reach,
+// slot and grains in the first m lanes, m returned. The scalar loop's operations: the minimum image
+// (CellGrid::wrap_dy), then sphere_sphere's test.
+[[gnu::target("avx512f")]] int touching_avx512(const uint32_t* pi, const uint32_t* pj, int n, const double* centres,
+                                               double Ly, PairLanes& L) {
+  auto& a = L.a;
+  const __m512d half = _mm512_set1_pd(0.5 * Ly), minus_half = _mm512_set1_pd(-0.5 * Ly), ly = _mm512_set1_pd(Ly);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  uint32_t tail_i[8], tail_j[8];
+  int m = 0;
+  for (int l = 0; l < n; l += 8) {
+    const int c = std::min(8, n - l);
+    const __mmask8 listed = __mmask8((1u << c) - 1);
+    const uint32_t *I = pi + l, *J = pj + l;
+    if (c < 8) {  // the block's last pairs: the lanes past n read grain 0 and are masked out
+      for (int k = 0; k < 8; ++k) tail_i[k] = k < c ? I[k] : 0, tail_j[k] = k < c ? J[k] : 0;
+      I = tail_i, J = tail_j;
+    }
+    __m512d Xi, Yi, Zi, Ri, Xj, Yj, Zj, Rj;
+    columns8(centres, I, Xi, Yi, Zi, Ri);
+    columns8(centres, J, Xj, Yj, Zj, Rj);
+    const __m512d rx = _mm512_sub_pd(Xi, Xj), rz = _mm512_sub_pd(Zi, Zj);
+    __m512d ry = _mm512_sub_pd(Yi, Yj);
+    const __mmask8 above = _mm512_cmp_pd_mask(ry, half, _CMP_GT_OQ), below = _mm512_cmp_pd_mask(ry, minus_half, _CMP_LT_OQ);
+    ry = _mm512_mask_sub_pd(ry, above, ry, ly);
+    ry = _mm512_mask_add_pd(ry, below, ry, ly);
+    const __m512d reach = _mm512_add_pd(Ri, Rj);
+    const __m512d rr = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)), _mm512_mul_pd(rz, rz));
+    const __mmask8 touch = _mm512_mask_cmp_pd_mask(listed, rr, _mm512_mul_pd(reach, reach), _CMP_LT_OQ);
+    // m <= l: the 8 lanes stored end within the block's.
+    _mm512_storeu_pd(&a[RX][m], _mm512_maskz_compress_pd(touch, rx));
+    _mm512_storeu_pd(&a[RY][m], _mm512_maskz_compress_pd(touch, ry));
+    _mm512_storeu_pd(&a[RZ][m], _mm512_maskz_compress_pd(touch, rz));
+    _mm512_storeu_pd(&a[REACH][m], _mm512_maskz_compress_pd(touch, reach));
+#define SILO_PACK(out, v) \
+  _mm256_storeu_si256((__m256i*)(out), _mm512_castsi512_si256(_mm512_maskz_compress_epi32(touch, _mm512_castsi256_si512(v))))
+    SILO_PACK(&L.slot[m], _mm256_add_epi32(lane, _mm256_set1_epi32(l)));
+    SILO_PACK(&L.i[m], _mm256_loadu_si256((const __m256i*)I));
+    SILO_PACK(&L.j[m], _mm256_loadu_si256((const __m256i*)J));
+#undef SILO_PACK
+    m += __builtin_popcount(touch);
+  }
+  return m;
+}
+#pragma GCC diagnostic pop
+#endif
 
 // The law on the first n lanes (all touching, so the caller counts them): the history SX.. in, the force
 // FX.., n x F_t NX.., the history SX.. and the overlap out. One copy per instruction set.
@@ -120,6 +199,7 @@ void Simulation::pair_pass(size_t) {
   const Law law = std::get<LawsOf<Law>>(laws_).grains;
   const double dt = scene_.integration.dt;
   const bool keep = keep_pair_forces_;
+  const bool vector_test = std::string_view(pair_test_copy()) == "avx512f";
   // After a rebuild any slot may hold a history (the carry): every pair apart is zeroed once.
   if (pair_answered_.empty()) {
     tile_block_.assign(ntiles + 1, 0);
@@ -143,6 +223,10 @@ void Simulation::pair_pass(size_t) {
         const int n = (int)std::min<long>(lanes, p1 - q0);
         // Which pairs touch, packed into the first m lanes without a branch (a pair apart is overwritten).
         int m = 0;
+#ifdef SILO_PAIR_TEST_AVX512
+        if (vector_test) m = touching_avx512(&nl_.pair_i[q0], &nl_.pair_j[q0], n, centre_radius_.data(), grid_.Ly, L);
+        else
+#endif
         for (int l = 0; l < n; ++l) {
           const uint32_t i = nl_.pair_i[q0 + l], j = nl_.pair_j[q0 + l];
           const law::V3 r{g_.pos.x(i) - g_.pos.x(j), grid_.wrap_dy(g_.pos.y(i) - g_.pos.y(j)), g_.pos.z(i) - g_.pos.z(j)};
@@ -451,6 +535,8 @@ bool Simulation::kick_drift() {
     if (y < exit_y) y += Ly;
     else if (y >= top) y -= Ly;
     g_.pos.x(k) = x, g_.pos.y(k) = y, g_.pos.z(k) = z;
+    double* c = &centre_radius_[4 * k];  // the pair pass's copy (its radius set at the rebuild)
+    c[0] = x, c[1] = y, c[2] = z;
     const double dx = x - reference_.x(k), dy = grid_.wrap_dy(y - reference_.y(k)), dz = z - reference_.z(k);
     disp2 = std::max(disp2, dx * dx + dy * dy + dz * dz);
     bad |= !std::isfinite(x + y + z + vx + vy + vz);
@@ -559,6 +645,14 @@ void Simulation::assemble() {
 const char* law_copy() {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") ? "avx512f" : __builtin_cpu_supports("avx2") ? "avx2" : "sse2";
+}
+
+const char* pair_test_copy() {
+#ifdef SILO_PAIR_TEST_AVX512
+  static const bool cpu = (__builtin_cpu_init(), __builtin_cpu_supports("avx512f"));
+  if (cpu && core_settings().vector_pair_test) return "avx512f";
+#endif
+  return "scalar";
 }
 
 const char* visit_copy() {

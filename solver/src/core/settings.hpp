@@ -13,6 +13,9 @@ struct CoreSettings {
   // Whether the silo's five surfaces are folded into the per-grain pass (on) or get one pass each
   // (the generic path any other surface takes). A knob for the tests, which run both.
   bool fold_silo_walls = true;
+  // Whether the pair pass tests its listed pairs 8 at a time with AVX-512 where the CPU has it (on), or
+  // one at a time with the portable loop (off: the path of any other CPU). A knob for the tests.
+  bool vector_pair_test = true;
 };
 
 // The one instance; tests and the command line set it before they build a Simulation.

@@ -233,6 +233,14 @@ Simulation::HistoryIndex Simulation::history_index() const {
   return idx;
 }
 
+void Simulation::refresh_centres() {
+  centre_radius_.resize(4 * g_.size());
+  for (size_t k = 0; k < g_.size(); ++k) {
+    double* c = &centre_radius_[4 * k];
+    c[0] = g_.pos.x(k), c[1] = g_.pos.y(k), c[2] = g_.pos.z(k), c[3] = g_.radius[k];
+  }
+}
+
 void Simulation::rebuild() {
   // Keep the histories of the old lists, keyed by id pair, to hand to the new ones.
   const HistoryIndex keep = history_index();
@@ -278,6 +286,7 @@ void Simulation::rebuild() {
     }
   }
   reference_ = g_.pos;
+  refresh_centres();
   if (folded_walls_) find_near_walls();
   need_rebuild_ = false;
   ++rebuilds_;

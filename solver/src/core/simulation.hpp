@@ -58,6 +58,8 @@ int threads_for(long grains);
 // (forces.cpp; the same bits on each): avx512f, avx2 or sse2.
 const char* law_copy();
 const char* visit_copy();
+// The pair pass's test of its listed pairs: "avx512f" (8 pairs at a time) or "scalar" (forces.cpp).
+const char* pair_test_copy();
 // Whether step() may run on one thread where that is faster (thread_governor.hpp); on by default,
 // off for benchmarks that time a fixed thread count (silo: SILO_FIXED_THREADS in the environment).
 bool adaptive_threads();
@@ -231,6 +233,11 @@ class Simulation {
   // blocks start at tile_block_[t].
   std::vector<uint64_t> pair_answered_;
   std::vector<uint32_t> tile_block_;
+  // Each grain's centre and radius, (x, y, z, R): one 32-byte load of it for the pair pass's vector
+  // test. Made at each rebuild (refresh_centres: grains sorted, radii moved), which set_grains ends
+  // with; kept by each drift, which comes before any force evaluation but set_grains' own.
+  std::vector<double> centre_radius_;
+  void refresh_centres();
   bool keep_pair_forces_ = false, pair_forces_kept_ = false;  // asked for; done at the last pair pass
   std::vector<Surface> surfaces_;
   std::vector<VecArray> surface_shear_;  // per surface; empty for a frictionless one

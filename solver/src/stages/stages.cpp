@@ -181,10 +181,10 @@ void refuse_obstacle_above(const Scene& sc, double surface, const char* what) {
 namespace {
 // Bytes per grain and per listed pair of the solver's arrays (grains.hpp, neighbour.hpp, simulation.hpp),
 // counted from the code: a simulation's grain arrays (id, 5 vectors, 4 scalars), index, rebuild
-// reference, neighbour bookkeeping and the cell sort's scratch, the pair pass's sums (2 vectors) and the
-// cross lists' grains; a listed pair's indices, entries, shear, force and torque lever, its place in a
+// reference, neighbour bookkeeping and the cell sort's scratch, the pair pass's sums (2 vectors), its
+// copy of the centres and radii (32 B) and the cross lists' grains; a listed pair's indices, entries, shear, force and torque lever, its place in a
 // cross list, and at a rebuild the carried histories (PairHistory, the index, pending).
-constexpr double simulation_bytes_per_grain = 160 + 4 + 24 + 40 + 48 + 8;
+constexpr double simulation_bytes_per_grain = 160 + 4 + 24 + 40 + 48 + 32 + 8;
 constexpr double history_bytes_per_surface = 24;
 constexpr double bytes_per_listed_pair = 8 + 16 + 3 * 24 + 3 * 40 + 4;
 // Pairs within R_i + R_j + skin per grain: settled fills list 2.2 (150 grains, seed 7) to 2.6; twice
